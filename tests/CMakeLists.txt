@@ -1,0 +1,24 @@
+include(GoogleTest)
+
+# Shared test helpers (random samples, isolated meshes, process helpers).
+add_library(cairn_test_support STATIC support/random_sample.cpp)
+target_include_directories(cairn_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cairn_test_support PUBLIC cairn::proto GTest::gtest)
+cairn_warnings(cairn_test_support)
+
+# cairn_test(<name> SOURCES ... DEPS ... [LABELS ...]): one gtest binary, its tests discovered.
+function(cairn_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} cairn_test_support GTest::gtest_main)
+  cairn_warnings(${name})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
+               ENVIRONMENT "CAIRN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;CAIRN_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared"
+    DISCOVERY_TIMEOUT 30)
+endfunction()
+
+add_subdirectory(proto)
