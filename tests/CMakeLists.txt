@@ -1,9 +1,9 @@
 include(GoogleTest)
 
 # Shared test helpers (random samples, isolated meshes, process helpers).
-add_library(cairn_test_support STATIC support/random_sample.cpp)
+add_library(cairn_test_support STATIC support/random_sample.cpp support/mesh_env.cpp support/process.cpp)
 target_include_directories(cairn_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cairn_test_support PUBLIC cairn::proto GTest::gtest)
+target_link_libraries(cairn_test_support PUBLIC cairn::proto cairn::mesh GTest::gtest)
 cairn_warnings(cairn_test_support)
 
 # cairn_test(<name> SOURCES ... DEPS ... [LABELS ...]): one gtest binary, its tests discovered.
@@ -22,3 +22,4 @@ function(cairn_test name)
 endfunction()
 
 add_subdirectory(proto)
+add_subdirectory(mesh)

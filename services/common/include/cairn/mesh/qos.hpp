@@ -1,0 +1,43 @@
+// The mesh's named QoS profiles. Readers and writers always get explicit QoS (Cyclone's default
+// reader is best-effort keep-last 1, which silently loses data).
+#pragma once
+
+#include <cstdint>
+
+#include "dds/dds.h"
+
+namespace cairn::mesh {
+
+enum class QosProfile {
+  /// Scans, odometry: reliable keep-last 4, volatile. Reliable writers also match ROS 2
+  /// best-effort (sensor_data) subscribers.
+  kSensorStream,
+  /// Who is alive, robot state, clock membership: reliable, transient-local, keep-last 1 per
+  /// instance, so a late joiner gets the current state at once.
+  kReliableState,
+  /// Keyframe clouds and other large samples: reliable keep-last 2, volatile.
+  kBulk,
+  /// Everything that must arrive once and in order (RPC, ticks, loop closures, radio packets):
+  /// reliable keep-all, volatile.
+  kEvent,
+};
+
+const char* ToString(QosProfile profile);
+
+/// Owns a dds_qos_t.
+class Qos {
+ public:
+  /// `xcdr_version`: the data representation of the type (wire::XcdrVersion).
+  Qos(QosProfile profile, bool writer, std::uint32_t xcdr_version);
+  ~Qos() { dds_delete_qos(qos_); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+
+  const dds_qos_t* get() const { return qos_; }
+  dds_qos_t* get() { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+}  // namespace cairn::mesh
