@@ -1,1 +1,3 @@
-# (filled in below)
+add_executable(cairn main.cpp context.cpp services_cmd.cpp call_cmd.cpp topics_cmd.cpp mission_cmd.cpp)
+target_link_libraries(cairn PRIVATE cairn::mesh cairn::orchestration spdlog::spdlog CLI11::CLI11)
+cairn_warnings(cairn)

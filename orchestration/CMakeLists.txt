@@ -1,1 +1,26 @@
-# (filled in below)
+# The radio link model: pure, unit-tested without DDS.
+add_library(cairn_radio_model radio/radio_model.cpp)
+add_library(cairn::radio_model ALIAS cairn_radio_model)
+target_include_directories(cairn_radio_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+cairn_warnings(cairn_radio_model)
+
+add_executable(cairn-radio radio/main.cpp radio/radio_node.cpp)
+target_link_libraries(cairn-radio PRIVATE cairn::radio_model cairn::mesh spdlog::spdlog CLI11::CLI11)
+cairn_warnings(cairn-radio)
+
+add_library(cairn_report report/svg_plot.cpp)
+add_library(cairn::report ALIAS cairn_report)
+target_include_directories(cairn_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+cairn_warnings(cairn_report)
+
+add_executable(cairn-recorder recorder/main.cpp recorder/recorder_node.cpp)
+target_link_libraries(cairn-recorder PRIVATE cairn::report cairn::mesh spdlog::spdlog CLI11::CLI11)
+cairn_warnings(cairn-recorder)
+
+# Missions: schema, service catalog, supervisor, runner (used by the CLI and the tests).
+add_library(cairn_orchestration mission/mission.cpp mission/catalog.cpp mission/supervisor.cpp mission/runner.cpp)
+add_library(cairn::orchestration ALIAS cairn_orchestration)
+target_include_directories(cairn_orchestration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cairn_orchestration PUBLIC cairn::radio_model cairn::mesh nlohmann_json::nlohmann_json
+                      PRIVATE yaml-cpp spdlog::spdlog)
+cairn_warnings(cairn_orchestration)

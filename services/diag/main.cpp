@@ -50,8 +50,8 @@ int main(int argc, char** argv) {
   }
   try {
     cairn::mesh::Domain domain(*config);
-    cairn::mesh::ServiceHost host(domain, {name, robot, "", true}, {.workers = workers},
-                                  std::chrono::milliseconds(heartbeat_ms));
+    cairn::mesh::ServiceHost host(domain, {name, robot, "", true},
+                                  {.workers = workers, .heartbeat = std::chrono::milliseconds(heartbeat_ms)});
     std::atomic<std::uint64_t> served{0};
     host.rpc().Add<cairn_diag_EchoRequest, cairn_diag_EchoReply>(
         "Echo", [&](const cairn_diag_EchoRequest& q, cairn_diag_EchoReply& r) {

@@ -67,8 +67,10 @@ bool RawWriter::WaitForReaders(std::uint32_t n, std::chrono::milliseconds timeou
 }
 
 RawReader::RawReader(Participant& participant, std::string topic, const wire::StructInfo& type, QosProfile profile)
+    : RawReader(participant, std::move(topic), type, Qos(profile, false, wire::XcdrVersion(type))) {}
+
+RawReader::RawReader(Participant& participant, std::string topic, const wire::StructInfo& type, const Qos& qos)
     : topic_name_(std::move(topic)), type_(&type), topic_(participant, topic_name_, type) {
-  const Qos qos(profile, false, wire::XcdrVersion(type));
   handle_ = dds_create_reader(participant.handle(), topic_.handle(), qos.get(), nullptr);
   Check(handle_, "dds_create_reader(" + topic_name_ + ")");
   read_condition_ = dds_create_readcondition(handle_, DDS_ANY_STATE);

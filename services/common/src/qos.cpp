@@ -45,4 +45,14 @@ Qos::Qos(QosProfile profile, bool writer, std::uint32_t xcdr_version) : qos_(dds
   }
 }
 
+Qos Qos::ReaderFor(bool reliable, bool transient_local, std::int32_t depth, std::uint32_t xcdr_version) {
+  Qos q;
+  dds_qset_reliability(q.qos_, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_SECS(1));
+  dds_qset_durability(q.qos_, transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q.qos_, DDS_HISTORY_KEEP_LAST, depth);
+  const dds_data_representation_id_t reps[] = {DDS_DATA_REPRESENTATION_XCDR1, DDS_DATA_REPRESENTATION_XCDR2};
+  dds_qset_data_representation(q.qos_, xcdr_version >= 2 ? 1 : 2, xcdr_version >= 2 ? &reps[1] : reps);
+  return q;
+}
+
 }  // namespace cairn::mesh

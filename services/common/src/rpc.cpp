@@ -12,6 +12,10 @@ namespace {
 using Steady = std::chrono::steady_clock;
 
 constexpr std::chrono::milliseconds kSlice(50);
+constexpr std::chrono::milliseconds kFirstRetry(100);
+constexpr std::chrono::milliseconds kMaxRetry(1000);
+constexpr std::chrono::seconds kRememberReplies(60);
+constexpr std::size_t kMaxRemembered = 4096;
 
 const cairn_rpc_RequestHeader& RequestHeaderOf(const void* request) {
   return *static_cast<const cairn_rpc_RequestHeader*>(request);
@@ -176,6 +180,7 @@ void RpcServer::DispatchLoop() {
       for (;;) {
         wire::DynamicSample request(*m.request);
         if (!m.reader->TakeOne(request.data())) break;
+        if (!FirstTime(m, RequestHeaderOf(request.data()))) continue;
         if (m.inline_handler) {
           Handle(m, request);
         } else if (options_.executor) {
@@ -191,6 +196,31 @@ void RpcServer::DispatchLoop() {
       }
     }
   }
+}
+
+bool RpcServer::FirstTime(Method& m, const cairn_rpc_RequestHeader& h) {
+  if (h.client_id == 0) return true;  // rejected by Handle
+  std::shared_ptr<wire::DynamicSample> cached;
+  {
+    std::lock_guard lock(answered_mutex_);
+    const auto now = Steady::now();
+    if (answered_.size() > kMaxRemembered) {
+      for (auto it = answered_.begin(); it != answered_.end();) {
+        it = (it->second.reply && now - it->second.at > kRememberReplies) ? answered_.erase(it) : std::next(it);
+      }
+    }
+    auto [it, inserted] = answered_.try_emplace({h.client_id, h.sequence_number}, Answered{nullptr, now});
+    if (inserted) return true;
+    ++retries_;
+    cached = it->second.reply;
+  }
+  if (cached) (void)m.writer->Write(cached->data());
+  return false;
+}
+
+void RpcServer::Remember(const cairn_rpc_RequestHeader& h, std::shared_ptr<wire::DynamicSample> reply) {
+  std::lock_guard lock(answered_mutex_);
+  answered_[{h.client_id, h.sequence_number}] = Answered{std::move(reply), Steady::now()};
 }
 
 void RpcServer::WorkerLoop() {
@@ -209,7 +239,8 @@ void RpcServer::WorkerLoop() {
 
 void RpcServer::Handle(Method& m, wire::DynamicSample& request) {
   const cairn_rpc_RequestHeader& rq = RequestHeaderOf(request.data());
-  wire::DynamicSample reply(*m.reply);
+  auto shared_reply = std::make_shared<wire::DynamicSample>(*m.reply);
+  wire::DynamicSample& reply = *shared_reply;
   Status status;
   const auto begin = Steady::now();
   if (rq.client_id == 0) {
@@ -237,6 +268,7 @@ void RpcServer::Handle(Method& m, wire::DynamicSample& request) {
   ++m.requests;
   ++served_;
   (void)m.writer->Write(reply.data());  // a client that left cannot be told; it times out
+  if (rq.client_id != 0) Remember(rq, std::move(shared_reply));
 }
 
 Status RpcServer::Builtin(const std::string& name, const void*, void* reply) {
@@ -273,6 +305,10 @@ Status RpcServer::Builtin(const std::string& name, const void*, void* reply) {
     counters.emplace_back("rpc." + m->name + ".requests", static_cast<double>(m->requests.load()));
     counters.emplace_back("rpc." + m->name + ".errors", static_cast<double>(m->errors.load()));
     counters.emplace_back("rpc." + m->name + ".handler_s", static_cast<double>(m->handler_ns.load()) * 1e-9);
+  }
+  {
+    std::lock_guard lock(answered_mutex_);
+    counters.emplace_back("rpc.retries_received", static_cast<double>(retries_));
   }
   if (counters_) {
     for (auto& c : counters_()) counters.push_back(std::move(c));
@@ -415,14 +451,24 @@ Status RpcClient::CallRaw(std::string_view method, const wire::StructInfo& reque
     return Status::Unavailable(w.error());
   }
 
+  auto retry_after = kFirstRetry;
+  auto last_sent = Steady::now();
   std::unique_lock lock(mutex_);
   while (!pending.done) {
     const auto now = Steady::now();
+    if (now - last_sent >= retry_after) {
+      lock.unlock();
+      (void)ep.writer.Write(request);  // same client id and sequence: answered once
+      lock.lock();
+      last_sent = now;
+      retry_after = std::min(retry_after * 2, kMaxRetry);
+      continue;
+    }
     if (now >= deadline) {
       pending_.erase(seq);
       return Status::DeadlineExceeded("no reply from " + what + " within " + std::to_string(timeout.count()) + " ms");
     }
-    const auto slice = std::min<Steady::duration>(deadline - now, kSlice);
+    const auto slice = std::min<Steady::duration>({deadline - now, kSlice, last_sent + retry_after - now});
     if (!reading_) {
       // Leader/follower: one waiting caller reads replies for everyone, so a lone call is woken
       // straight by DDS without a hand-off between threads.

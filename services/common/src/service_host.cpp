@@ -20,12 +20,12 @@ ServiceIdentity WithVersion(ServiceIdentity identity) {
 }
 }  // namespace
 
-ServiceHost::ServiceHost(Domain& domain, ServiceIdentity identity, RpcServer::Options rpc,
-                         std::chrono::milliseconds heartbeat)
+ServiceHost::ServiceHost(Domain& domain, ServiceIdentity identity, HostOptions options)
     : participant_(domain, identity.instance()),
       executor_(participant_),
-      rpc_(participant_, WithVersion(std::move(identity)), rpc),
-      heartbeat_(heartbeat) {}
+      rpc_(participant_, WithVersion(std::move(identity)),
+           RpcServer::Options{options.workers, options.serialize_handlers ? &executor_ : nullptr}),
+      heartbeat_(options.heartbeat) {}
 
 ServiceHost::~ServiceHost() { rpc_.Stop(); }
 

@@ -60,6 +60,7 @@ class RawWriter {
 class RawReader {
  public:
   RawReader(Participant& participant, std::string topic, const wire::StructInfo& type, QosProfile profile);
+  RawReader(Participant& participant, std::string topic, const wire::StructInfo& type, const Qos& qos);
   ~RawReader();
   RawReader(const RawReader&) = delete;
   RawReader& operator=(const RawReader&) = delete;

@@ -29,7 +29,13 @@ class Qos {
  public:
   /// `xcdr_version`: the data representation of the type (wire::XcdrVersion).
   Qos(QosProfile profile, bool writer, std::uint32_t xcdr_version);
-  ~Qos() { dds_delete_qos(qos_); }
+  /// A reader that matches a writer with the given reliability and durability and keeps the
+  /// last `depth` samples (tools such as `cairn topics echo`).
+  static Qos ReaderFor(bool reliable, bool transient_local, std::int32_t depth, std::uint32_t xcdr_version);
+  Qos(Qos&& other) noexcept : qos_(other.qos_) { other.qos_ = nullptr; }
+  ~Qos() {
+    if (qos_) dds_delete_qos(qos_);
+  }
   Qos(const Qos&) = delete;
   Qos& operator=(const Qos&) = delete;
 
@@ -37,6 +43,7 @@ class Qos {
   dds_qos_t* get() { return qos_; }
 
  private:
+  Qos() : qos_(dds_create_qos()) {}
   dds_qos_t* qos_;
 };
 

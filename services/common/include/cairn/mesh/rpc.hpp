@@ -121,6 +121,10 @@ class RpcServer {
   void DispatchLoop();
   void WorkerLoop();
   void Handle(Method& method, wire::DynamicSample& request);
+  /// False when (client, sequence) was seen before: a retry. A retry of a finished call gets its
+  /// cached reply again; one of a call in progress is dropped (its reply is coming).
+  bool FirstTime(Method& method, const cairn_rpc_RequestHeader& header);
+  void Remember(const cairn_rpc_RequestHeader& header, std::shared_ptr<wire::DynamicSample> reply);
   Status Builtin(const std::string& name, const void* request, void* reply);
 
   Participant& participant_;
@@ -141,6 +145,14 @@ class RpcServer {
   std::mutex jobs_mutex_;
   std::condition_variable jobs_cv_;
   std::vector<std::unique_ptr<Job>> jobs_;
+
+  struct Answered {
+    std::shared_ptr<wire::DynamicSample> reply;  // null while in progress
+    std::chrono::steady_clock::time_point at;
+  };
+  std::mutex answered_mutex_;
+  std::map<std::pair<std::uint64_t, std::uint64_t>, Answered> answered_;  // (client, sequence)
+  std::uint64_t retries_ = 0;
 };
 
 class RpcClient {
@@ -153,6 +165,11 @@ class RpcClient {
   /// Calls `method`: stamps the request's header, waits for a server (UNAVAILABLE if none within
   /// the timeout), then for the reply (DEADLINE_EXCEEDED). `reply` must be empty; on OK it holds
   /// the answer. Thread-safe: many calls may be in flight at once.
+  ///
+  /// DDS discovery is not symmetric: our writer can see the server's reader before that reader
+  /// knows our writer, and a volatile reader never gets what was sent before it knew the writer.
+  /// So an unanswered request is sent again (100 ms, then doubling up to 1 s); the server answers
+  /// each (client, sequence) once and repeats its cached reply to a retry.
   Status CallRaw(std::string_view method, const wire::StructInfo& request_type, void* request,
                  const wire::StructInfo& reply_type, void* reply, std::chrono::milliseconds timeout);
 

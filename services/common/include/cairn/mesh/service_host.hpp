@@ -18,10 +18,18 @@ namespace cairn::mesh {
 /// The project version all services announce.
 const char* Version();
 
+struct HostOptions {
+  /// Handler threads of the RPC server (0: the dispatch thread), unless `serialize_handlers`.
+  unsigned workers = 1;
+  /// Run RPC handlers on the host's executor, one at a time with everything else the service
+  /// does (stateful services: no locks needed).
+  bool serialize_handlers = false;
+  std::chrono::milliseconds heartbeat{1000};
+};
+
 class ServiceHost {
  public:
-  ServiceHost(Domain& domain, ServiceIdentity identity, RpcServer::Options rpc = {},
-              std::chrono::milliseconds heartbeat = std::chrono::milliseconds(1000));
+  ServiceHost(Domain& domain, ServiceIdentity identity, HostOptions options = {});
   ~ServiceHost();
 
   Participant& participant() { return participant_; }

@@ -1,0 +1,100 @@
+#include "mission/catalog.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace cairn::orchestration {
+namespace {
+
+std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+std::string RobotList(const MissionSpec& m) {
+  std::string ids;
+  for (const auto& r : m.robots) ids += (ids.empty() ? "" : ",") + r.id;
+  return ids;
+}
+
+std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m, const std::string& robot,
+                                     const std::string& out_dir) {
+  std::vector<std::string> args;
+  if (e.service == "radio") {
+    args = {"--robots", RobotList(m), "--seed", std::to_string(m.seed), "--delay-s", Num(m.radio.delay_s),
+            "--jitter-s", Num(m.radio.jitter_s), "--bandwidth-mbps", Num(m.radio.bandwidth_bps / 1e6),
+            "--burst-bytes", Num(m.radio.burst_bytes), "--loss", Num(m.radio.loss), "--range-m", Num(m.radio.range_m),
+            "--queue-limit", std::to_string(m.radio.queue_limit)};
+    if (!m.time.lockstep) args.push_back("--realtime");
+  } else if (e.service == "recorder") {
+    args = {"--robots", RobotList(m), "--out", out_dir};
+  } else if (!robot.empty()) {
+    args = {"--robot", robot};
+  }
+  return args;
+}
+
+}  // namespace
+
+const std::vector<CatalogEntry>& Catalog() {
+  static const std::vector<CatalogEntry> catalog = {
+      {"radio", "cairn-radio", false, false, true, "simulated inter-robot radio (range, loss, bandwidth, delay)"},
+      {"recorder", "cairn-recorder", false, false, false, "writes metrics.json, trajectories and plots"},
+      {"diag", "cairn-diag", true, true, false, "mesh diagnostics responder (echo)"},
+  };
+  return catalog;
+}
+
+const CatalogEntry* FindService(const std::string& service) {
+  for (const auto& e : Catalog()) {
+    if (e.service == service) return &e;
+  }
+  return nullptr;
+}
+
+Result<std::vector<ProcessSpec>> PlanProcesses(const MissionSpec& m, const std::string& bin_dir,
+                                               const std::string& out_dir) {
+  std::vector<ProcessSpec> out;
+  auto add = [&](const std::string& service, const std::string& robot, const char* field) -> Result<void> {
+    const CatalogEntry* e = FindService(service);
+    if (!e) {
+      std::string known;
+      for (const auto& c : Catalog()) known += (known.empty() ? "" : ", ") + c.service;
+      return Error{std::string(field) + ": unknown service '" + service + "' (known: " + known + ")"};
+    }
+    if (e->per_robot == robot.empty()) {
+      return Error{std::string(field) + ": '" + service + "' is a " + (e->per_robot ? "per-robot" : "mission-wide") +
+                   " service; list it under stack." + (e->per_robot ? "robot" : "mission")};
+    }
+    const std::string binary = bin_dir + "/" + e->binary;
+    if (access(binary.c_str(), X_OK) != 0) return Error{"service '" + service + "': no executable " + binary};
+    ProcessSpec p;
+    p.instance = robot.empty() ? service : robot + "/" + service;
+    p.name = p.instance;
+    p.argv = {binary};
+    for (auto& a : ServiceArgs(*e, m, robot, out_dir)) p.argv.push_back(std::move(a));
+    if (auto it = m.settings.find(service); it != m.settings.end()) {
+      for (const auto& [flag, value] : it->second) {
+        p.argv.push_back("--" + flag);
+        p.argv.push_back(value);
+      }
+    }
+    p.restart = e->stateless;
+    p.lockstep_member = e->lockstep_member && m.time.lockstep;
+    out.push_back(std::move(p));
+    return Ok();
+  };
+  for (const auto& s : m.mission_services) {
+    if (auto r = add(s, "", "stack.mission"); !r) return Error{r.error()};
+  }
+  for (const auto& robot : m.robots) {
+    for (const auto& s : m.robot_services) {
+      if (auto r = add(s, robot.id, "stack.robot"); !r) return Error{r.error()};
+    }
+  }
+  return out;
+}
+
+}  // namespace cairn::orchestration

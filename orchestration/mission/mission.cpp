@@ -1,0 +1,283 @@
+#include "mission/mission.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "cairn/mesh/names.hpp"
+
+namespace cairn::orchestration {
+namespace {
+
+// Thrown inside the parser; turned into Result errors at its boundary.
+struct SchemaError {
+  std::string message;
+};
+
+[[noreturn]] void Fail(const std::string& path, const std::string& what) { throw SchemaError{path + ": " + what}; }
+
+std::string Describe(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a mapping";
+  return "nothing";
+}
+
+void OnlyKeys(const YAML::Node& n, const std::string& path, const std::set<std::string>& allowed) {
+  if (!n.IsMap()) Fail(path, "expected a mapping, got " + Describe(n));
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      Fail(path.empty() ? key : path + "." + key, "unknown key (allowed: " + list + ")");
+    }
+  }
+}
+
+double Number(const YAML::Node& n, const std::string& path) {
+  if (!n.IsScalar()) Fail(path, "expected a number, got " + Describe(n));
+  try {
+    const double v = n.as<double>();
+    if (!std::isfinite(v)) Fail(path, "expected a finite number, got " + Describe(n));
+    return v;
+  } catch (const YAML::Exception&) {
+    Fail(path, "expected a number, got " + Describe(n));
+  }
+}
+
+std::uint64_t Unsigned(const YAML::Node& n, const std::string& path) {
+  if (!n.IsScalar()) Fail(path, "expected a non-negative integer, got " + Describe(n));
+  const std::string s = n.Scalar();
+  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 19) {
+    Fail(path, "expected a non-negative integer, got " + Describe(n));
+  }
+  return std::stoull(s);
+}
+
+bool Bool(const YAML::Node& n, const std::string& path) {
+  if (!n.IsScalar()) Fail(path, "expected true or false, got " + Describe(n));
+  try {
+    return n.as<bool>();
+  } catch (const YAML::Exception&) {
+    Fail(path, "expected true or false, got " + Describe(n));
+  }
+}
+
+std::string String(const YAML::Node& n, const std::string& path) {
+  if (!n.IsScalar()) Fail(path, "expected a string, got " + Describe(n));
+  return n.Scalar();
+}
+
+std::vector<std::string> Strings(const YAML::Node& n, const std::string& path) {
+  if (!n.IsSequence()) Fail(path, "expected a list, got " + Describe(n));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) out.push_back(String(n[i], path + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
+std::array<double, 3> Vec3(const YAML::Node& n, const std::string& path) {
+  if (!n.IsSequence() || n.size() != 3) Fail(path, "expected [x, y, z], got " + Describe(n));
+  return {Number(n[0], path + "[0]"), Number(n[1], path + "[1]"), Number(n[2], path + "[2]")};
+}
+
+void ParseRobots(const YAML::Node& n, MissionSpec& m) {
+  if (n.IsScalar()) {
+    const std::uint64_t count = Unsigned(n, "robots");
+    if (count < 1 || count > 16) Fail("robots", "expected 1 to 16 robots, got " + n.Scalar());
+    m.robots = DefaultMission(static_cast<int>(count)).robots;
+    return;
+  }
+  if (!n.IsSequence()) Fail("robots", "expected a count or a list of robots, got " + Describe(n));
+  m.robots.clear();
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string path = "robots[" + std::to_string(i) + "]";
+    OnlyKeys(n[i], path, {"id", "start", "yaw"});
+    RobotSpec r;
+    if (!n[i]["id"]) Fail(path + ".id", "required");
+    r.id = String(n[i]["id"], path + ".id");
+    if (n[i]["start"]) r.start = Vec3(n[i]["start"], path + ".start");
+    if (n[i]["yaw"]) r.start_yaw = Number(n[i]["yaw"], path + ".yaw");
+    m.robots.push_back(r);
+  }
+}
+
+MissionSpec Parse(const YAML::Node& root) {
+  MissionSpec m = DefaultMission();
+  if (!root || root.IsNull()) return m;
+  OnlyKeys(root, "", {"name", "seed", "robots", "world", "time", "radio", "relay", "stack", "settings", "out"});
+  if (root["name"]) m.name = String(root["name"], "name");
+  if (root["seed"]) m.seed = Unsigned(root["seed"], "seed");
+  if (root["robots"]) ParseRobots(root["robots"], m);
+  if (const auto w = root["world"]) {
+    OnlyKeys(w, "world", {"name", "size", "seed", "file"});
+    if (w["name"]) m.world.name = String(w["name"], "world.name");
+    if (w["size"]) m.world.size = String(w["size"], "world.size");
+    if (w["seed"]) m.world.seed = Unsigned(w["seed"], "world.seed");
+    if (w["file"]) m.world.file = String(w["file"], "world.file");
+  }
+  if (const auto t = root["time"]) {
+    OnlyKeys(t, "time", {"lockstep", "tick_s", "speed", "limit_s"});
+    if (t["lockstep"]) m.time.lockstep = Bool(t["lockstep"], "time.lockstep");
+    if (t["tick_s"]) m.time.tick_s = Number(t["tick_s"], "time.tick_s");
+    if (t["speed"]) m.time.speed = Number(t["speed"], "time.speed");
+    if (t["limit_s"]) m.time.limit_s = Number(t["limit_s"], "time.limit_s");
+  }
+  if (const auto r = root["radio"]) {
+    OnlyKeys(r, "radio", {"delay_s", "jitter_s", "bandwidth_mbps", "burst_bytes", "loss", "range_m", "queue_limit"});
+    if (r["delay_s"]) m.radio.delay_s = Number(r["delay_s"], "radio.delay_s");
+    if (r["jitter_s"]) m.radio.jitter_s = Number(r["jitter_s"], "radio.jitter_s");
+    if (r["bandwidth_mbps"]) m.radio.bandwidth_bps = Number(r["bandwidth_mbps"], "radio.bandwidth_mbps") * 1e6;
+    if (r["burst_bytes"]) m.radio.burst_bytes = Number(r["burst_bytes"], "radio.burst_bytes");
+    if (r["loss"]) m.radio.loss = Number(r["loss"], "radio.loss");
+    if (r["range_m"]) m.radio.range_m = Number(r["range_m"], "radio.range_m");
+    if (r["queue_limit"]) {
+      const std::uint64_t q = Unsigned(r["queue_limit"], "radio.queue_limit");
+      if (q == 0 || q > 10'000'000) Fail("radio.queue_limit", "expected 1 to 10000000");
+      m.radio.queue_limit = static_cast<std::uint32_t>(q);
+    }
+  }
+  if (root["relay"]) m.relay = Bool(root["relay"], "relay");
+  if (const auto s = root["stack"]) {
+    OnlyKeys(s, "stack", {"mission", "robot"});
+    if (s["mission"]) m.mission_services = Strings(s["mission"], "stack.mission");
+    if (s["robot"]) m.robot_services = Strings(s["robot"], "stack.robot");
+  }
+  if (const auto s = root["settings"]) {
+    if (!s.IsMap()) Fail("settings", "expected a mapping of service -> {flag: value}, got " + Describe(s));
+    for (const auto& svc : s) {
+      const std::string service = svc.first.as<std::string>();
+      if (!svc.second.IsMap()) Fail("settings." + service, "expected a mapping of flag -> value");
+      for (const auto& kv : svc.second) {
+        const std::string flag = kv.first.as<std::string>();
+        m.settings[service][flag] = String(kv.second, "settings." + service + "." + flag);
+      }
+    }
+  }
+  if (root["out"]) m.out_dir = String(root["out"], "out");
+  return m;
+}
+
+bool SafeToken(const std::string& s) {
+  if (s.empty() || s.size() > 200) return false;
+  for (char c : s) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || std::string_view("-_.,:/+=").find(c) != std::string_view::npos)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+MissionSpec DefaultMission(int robots) {
+  MissionSpec m;
+  for (int i = 1; i <= robots; ++i) {
+    // A common deployment area: robots side by side, 3 m apart, facing +x.
+    m.robots.push_back({"r" + std::to_string(i), {0.0, 3.0 * (i - 1), 0.0}, 0.0});
+  }
+  return m;
+}
+
+Result<MissionSpec> ParseMission(const std::string& yaml_text, const std::string& origin) {
+  try {
+    MissionSpec m = Parse(YAML::Load(yaml_text));
+    if (auto ok = Validate(m); !ok) return Error{origin + ": " + ok.error()};
+    return m;
+  } catch (const SchemaError& e) {
+    return Error{origin + ": " + e.message};
+  } catch (const YAML::Exception& e) {
+    return Error{origin + ": not valid YAML: " + e.what()};
+  }
+}
+
+Result<MissionSpec> LoadMission(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open the mission file"};
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ParseMission(ss.str(), path);
+}
+
+Result<void> Validate(const MissionSpec& m) {
+  auto bad = [](const std::string& field, const std::string& why) { return Error{field + ": " + why}; };
+  if (!SafeToken(m.name) || m.name.find('/') != std::string::npos) return bad("name", "use letters, digits, '-', '_' or '.'");
+  if (m.robots.empty() || m.robots.size() > 16) return bad("robots", "expected 1 to 16 robots");
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < m.robots.size(); ++i) {
+    const std::string f = "robots[" + std::to_string(i) + "]";
+    if (auto ok = mesh::ValidateRobotId(m.robots[i].id); !ok) return bad(f + ".id", ok.error());
+    if (!ids.insert(m.robots[i].id).second) return bad(f + ".id", "duplicate robot id '" + m.robots[i].id + "'");
+    if (!std::isfinite(m.robots[i].start_yaw)) return bad(f + ".yaw", "must be finite");
+  }
+  static const std::set<std::string> worlds = {"urban", "campus", "industrial", "suburban", "open", "kitti", "file"};
+  if (!worlds.count(m.world.name)) {
+    return bad("world.name", "unknown world '" + m.world.name + "' (urban, campus, industrial, suburban, open, kitti, file)");
+  }
+  if (m.world.size != "S" && m.world.size != "M" && m.world.size != "L") return bad("world.size", "expected S, M or L");
+  if (m.world.name == "file" && m.world.file.empty()) return bad("world.file", "required when world.name is 'file'");
+  if (!(m.time.tick_s >= 0.001 && m.time.tick_s <= 10)) return bad("time.tick_s", "expected 0.001 to 10 s");
+  if (!(m.time.speed > 0 && m.time.speed <= 1000)) return bad("time.speed", "expected a factor in (0, 1000]");
+  if (!(m.time.limit_s > 0 && m.time.limit_s <= 86400)) return bad("time.limit_s", "expected (0, 86400] s");
+  if (const std::string e = radio::Validate(m.radio); !e.empty()) return Error{"radio." + e};
+  for (const auto& s : m.mission_services) {
+    if (!SafeToken(s)) return bad("stack.mission", "bad service name '" + s + "'");
+  }
+  for (const auto& s : m.robot_services) {
+    if (!SafeToken(s)) return bad("stack.robot", "bad service name '" + s + "'");
+  }
+  for (const auto& [service, flags] : m.settings) {
+    for (const auto& [flag, value] : flags) {
+      if (!SafeToken(flag) || flag[0] == '-') return bad("settings." + service + "." + flag, "bad flag name");
+      if (!SafeToken(value)) return bad("settings." + service + "." + flag, "value '" + value + "' has unsafe characters");
+    }
+  }
+  return Ok();
+}
+
+std::string ToYaml(const MissionSpec& m) {
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << m.name;
+  e << YAML::Key << "seed" << YAML::Value << m.seed;
+  e << YAML::Key << "robots" << YAML::Value << YAML::BeginSeq;
+  for (const auto& r : m.robots) {
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << r.id << YAML::Key << "start" << YAML::Value
+      << YAML::Flow << YAML::BeginSeq << r.start[0] << r.start[1] << r.start[2] << YAML::EndSeq << YAML::Key << "yaw"
+      << YAML::Value << r.start_yaw << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
+  e << YAML::Key << "world" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value
+    << m.world.name << YAML::Key << "size" << YAML::Value << m.world.size << YAML::Key << "seed" << YAML::Value
+    << m.world.seed;
+  if (!m.world.file.empty()) e << YAML::Key << "file" << YAML::Value << m.world.file;
+  e << YAML::EndMap;
+  e << YAML::Key << "time" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "lockstep" << YAML::Value
+    << m.time.lockstep << YAML::Key << "tick_s" << YAML::Value << m.time.tick_s << YAML::Key << "speed" << YAML::Value
+    << m.time.speed << YAML::Key << "limit_s" << YAML::Value << m.time.limit_s << YAML::EndMap;
+  e << YAML::Key << "radio" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "delay_s" << YAML::Value
+    << m.radio.delay_s << YAML::Key << "jitter_s" << YAML::Value << m.radio.jitter_s << YAML::Key << "bandwidth_mbps"
+    << YAML::Value << m.radio.bandwidth_bps / 1e6 << YAML::Key << "burst_bytes" << YAML::Value << m.radio.burst_bytes
+    << YAML::Key << "loss" << YAML::Value << m.radio.loss << YAML::Key << "range_m" << YAML::Value << m.radio.range_m
+    << YAML::Key << "queue_limit" << YAML::Value << m.radio.queue_limit << YAML::EndMap;
+  e << YAML::Key << "relay" << YAML::Value << m.relay;
+  e << YAML::Key << "stack" << YAML::Value << YAML::BeginMap << YAML::Key << "mission" << YAML::Value << YAML::Flow
+    << m.mission_services << YAML::Key << "robot" << YAML::Value << YAML::Flow << m.robot_services << YAML::EndMap;
+  if (!m.settings.empty()) {
+    e << YAML::Key << "settings" << YAML::Value << YAML::BeginMap;
+    for (const auto& [svc, flags] : m.settings) {
+      e << YAML::Key << svc << YAML::Value << YAML::Flow << YAML::BeginMap;
+      for (const auto& [k, v] : flags) e << YAML::Key << k << YAML::Value << v;
+      e << YAML::EndMap;
+    }
+    e << YAML::EndMap;
+  }
+  e << YAML::Key << "out" << YAML::Value << m.out_dir;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace cairn::orchestration

@@ -1,0 +1,63 @@
+// A mission: who runs, in which world, on which clock, over which radio. Loaded from YAML with a
+// strict schema (unknown keys, wrong types and out-of-range values are rejected naming the field)
+// or built from `cairn mission run` flags.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cairn/result.hpp"
+#include "radio/radio_model.hpp"
+
+namespace cairn::orchestration {
+
+struct RobotSpec {
+  std::string id;
+  std::array<double, 3> start = {0, 0, 0};  ///< start position in the team frame [m]
+  double start_yaw = 0;                     ///< [rad]
+};
+
+struct MissionSpec {
+  std::string name = "default";
+  std::uint64_t seed = 1;
+  std::vector<RobotSpec> robots;  ///< r1..r3 unless given
+
+  struct World {
+    std::string name = "urban";  ///< urban, campus, industrial, suburban, open, kitti, file
+    std::string size = "S";      ///< S, M, L
+    std::uint64_t seed = 1;
+    std::string file;            ///< world file when name == file
+  } world;
+
+  struct Time {
+    bool lockstep = true;
+    double tick_s = 0.1;   ///< sim time per tick [s]
+    double speed = 1.0;    ///< real-time mode: sim seconds per wall second
+    double limit_s = 180;  ///< the mission ends at this sim time [s]
+  } time;
+
+  radio::LinkConfig radio;
+  bool relay = true;  ///< robots talk through the radio (false: directly, as on real robots)
+
+  std::vector<std::string> mission_services = {"radio", "recorder"};
+  std::vector<std::string> robot_services = {"diag"};
+  /// Extra flags per service: settings[service][flag] = value (passed as --flag value).
+  std::map<std::string, std::map<std::string, std::string>> settings;
+
+  std::string out_dir;  ///< results directory; empty: results/<name>-<timestamp>
+};
+
+/// The default mission (3 robots, urban S, lockstep) with `robots` robots r1..rN.
+MissionSpec DefaultMission(int robots = 3);
+
+Result<MissionSpec> LoadMission(const std::string& path);
+Result<MissionSpec> ParseMission(const std::string& yaml_text, const std::string& origin);
+/// Checks everything that does not depend on files: the first problem, naming its field.
+Result<void> Validate(const MissionSpec& mission);
+/// The resolved mission as YAML (written into the results directory).
+std::string ToYaml(const MissionSpec& mission);
+
+}  // namespace cairn::orchestration

@@ -1,0 +1,280 @@
+#include "mission/runner.hpp"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+
+#include "cairn/mesh/clock.hpp"
+#include "cairn/mesh/discovery.hpp"
+#include "cairn/mesh/rpc.hpp"
+#include "cairn/mesh/service_host.hpp"
+#include "cairn/mission.reflect.hpp"
+#include "cairn/recorder.reflect.hpp"
+#include "cairn/wire/json.hpp"
+#include "cairn/wire/sample.hpp"
+#include "mission/catalog.hpp"
+#include "mission/supervisor.hpp"
+
+namespace cairn::orchestration {
+namespace {
+
+using Steady = std::chrono::steady_clock;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string DefaultOutDir(const MissionSpec& m) {
+  const std::time_t now = std::time(nullptr);
+  char stamp[32];
+  std::strftime(stamp, sizeof(stamp), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return "results/" + m.name + "-" + stamp;
+}
+
+// What the "mission" service reports; shared between the run loop and the RPC threads.
+struct SharedState {
+  std::mutex mutex;
+  Progress progress;
+  std::vector<ProcessStatus> processes;
+  std::string out_dir;
+  std::atomic<bool> stop_requested{false};
+  std::string stop_reason;
+};
+
+cairn_mission_ProcessState ToMessage(ProcState s) {
+  switch (s) {
+    case ProcState::kStarting: return cairn_mission_STARTING;
+    case ProcState::kRunning: return cairn_mission_RUNNING;
+    case ProcState::kRestarting: return cairn_mission_RESTARTING;
+    case ProcState::kExited: return cairn_mission_EXITED;
+    case ProcState::kFailed: return cairn_mission_FAILED;
+  }
+  return cairn_mission_FAILED;
+}
+
+json ProcessesJson(const std::vector<ProcessStatus>& processes) {
+  json out = json::array();
+  for (const auto& p : processes) {
+    out.push_back({{"name", p.name}, {"state", ToString(p.state)}, {"restarts", p.restarts}, {"exit_code", p.exit_code},
+                   {"log", p.log}, {"last_event", p.last_event}});
+  }
+  return out;
+}
+
+std::set<std::string> LiveInstances(mesh::Directory& dir) {
+  std::set<std::string> live;
+  for (const auto& r : dir.Live()) live.insert(r.instance);
+  return live;
+}
+
+}  // namespace
+
+MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const RunOptions& options) {
+  MissionResult result;
+  MissionSpec m = spec;
+  if (m.out_dir.empty()) m.out_dir = DefaultOutDir(m);
+  result.out_dir = m.out_dir;
+  std::error_code ec;
+  fs::create_directories(fs::path(m.out_dir) / "logs", ec);
+  if (ec) {
+    result.exit_code = 1;
+    result.error = "cannot create " + m.out_dir + ": " + ec.message();
+    return result;
+  }
+  const std::string out_abs = fs::absolute(m.out_dir).string();
+  std::ofstream(fs::path(m.out_dir) / "mission.yaml") << ToYaml(m);
+
+  auto planned = PlanProcesses(m, options.bin_dir, out_abs);
+  if (!planned) {
+    result.exit_code = 2;
+    result.error = planned.error();
+    return result;
+  }
+  std::vector<std::string> lockstep_members;
+  for (const auto& p : *planned) {
+    if (p.lockstep_member) lockstep_members.push_back(p.instance);
+  }
+
+  SharedState shared;
+  shared.out_dir = out_abs;
+  // The mission's own service, answering on its own threads while the loop below drives the clock.
+  mesh::ServiceHost host(domain, {"mission", "", "", false}, {.workers = 0});
+  host.rpc().Add<cairn_mission_StatusRequest, cairn_mission_StatusReply>(
+      "Status", [&](const cairn_mission_StatusRequest&, cairn_mission_StatusReply& r) {
+        std::lock_guard lock(shared.mutex);
+        wire::SetString(r.mission, m.name);
+        wire::SetString(r.state, shared.progress.state);
+        wire::SetString(r.out_dir, shared.out_dir);
+        r.tick = shared.progress.tick;
+        r.sim_time_s = shared.progress.sim_time_s;
+        r.wall_time_s = shared.progress.wall_time_s;
+        r.time_limit_s = m.time.limit_s;
+        auto procs = wire::Resize(r.processes, static_cast<std::uint32_t>(shared.processes.size()));
+        for (std::size_t i = 0; i < procs.size(); ++i) {
+          const ProcessStatus& p = shared.processes[i];
+          wire::SetString(procs[i].name, p.name);
+          procs[i].pid = p.pid;
+          procs[i].state = ToMessage(p.state);
+          procs[i].restarts = p.restarts;
+          procs[i].exit_code = p.exit_code;
+          wire::SetString(procs[i].log, p.log);
+        }
+        return mesh::Status::Ok();
+      });
+  host.rpc().Add<cairn_mission_StopRequest, cairn_mission_StopReply>(
+      "Stop", [&](const cairn_mission_StopRequest& q, cairn_mission_StopReply&) {
+        std::lock_guard lock(shared.mutex);
+        shared.stop_reason = wire::View(q.reason).empty() ? "stop requested" : std::string(wire::View(q.reason));
+        shared.stop_requested = true;
+        return mesh::Status::Ok();
+      });
+  std::thread service([&] { host.Run(); });
+
+  const auto wall_start = Steady::now();
+  auto publish = [&](const std::string& state, const std::string& note, std::uint64_t tick, double sim_s,
+                     const Supervisor& sup) {
+    Progress p;
+    p.tick = tick;
+    p.sim_time_s = sim_s;
+    p.limit_s = m.time.limit_s;
+    p.wall_time_s = std::chrono::duration<double>(Steady::now() - wall_start).count();
+    p.state = state;
+    p.note = note;
+    const auto procs = sup.Status();
+    p.processes_total = static_cast<int>(procs.size());
+    for (const auto& s : procs) p.processes_running += s.state == ProcState::kRunning;
+    {
+      std::lock_guard lock(shared.mutex);
+      shared.progress = p;
+      shared.processes = procs;
+    }
+    if (options.on_progress) options.on_progress(p);
+  };
+  auto interrupted = [&] { return (options.interrupt && options.interrupt->load()) || shared.stop_requested.load(); };
+
+  SupervisorOptions sup_options;
+  sup_options.log_dir = out_abs + "/logs";
+  sup_options.env = {"CAIRN_RUN_TAG=" + domain.config().run_tag, "CAIRN_DOMAIN_ID=" + std::to_string(domain.config().domain_id)};
+  Supervisor supervisor(*planned, sup_options);
+  mesh::Participant& participant = host.participant();
+  mesh::Directory directory(participant);
+  std::string failure;
+  int exit_code = 0;
+  std::uint64_t ticks = 0;
+  double sim_s = 0;
+
+  if (auto r = supervisor.StartAll(); !r) {
+    failure = r.error();
+    exit_code = 1;
+  }
+  // Start-up: every process announced, every lockstep member on the clock.
+  mesh::ClockSource clock(participant, {static_cast<std::int64_t>(m.time.tick_s * 1e9), m.time.lockstep, m.time.speed});
+  while (exit_code == 0) {
+    supervisor.Poll(LiveInstances(directory));
+    if (auto fatal = supervisor.Fatal()) {
+      failure = "start-up: " + *fatal;
+      exit_code = 1;
+      break;
+    }
+    if (interrupted()) {
+      failure = "interrupted during start-up";
+      exit_code = 130;
+      break;
+    }
+    if (supervisor.AllAnnounced() && clock.WaitForMembers(lockstep_members, std::chrono::milliseconds(0))) break;
+    publish("starting", "", 0, 0, supervisor);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const double startup_s = std::chrono::duration<double>(Steady::now() - wall_start).count();
+
+  // The mission proper: tick until the time limit.
+  const auto run_start = Steady::now();
+  auto last_report = Steady::now() - std::chrono::seconds(1);
+  auto stalled_since = Steady::now();
+  while (exit_code == 0) {
+    if (interrupted()) break;
+    if (sim_s >= m.time.limit_s - 1e-9) break;
+    const mesh::ClockSource::Step step = clock.Advance(std::chrono::milliseconds(200));
+    std::string note;
+    if (step.complete) {
+      ticks = step.tick;
+      sim_s = static_cast<double>(step.time_ns) * 1e-9;
+      stalled_since = Steady::now();
+    } else {
+      std::string who;
+      for (const auto& w : step.waiting_for) who += (who.empty() ? "" : ", ") + w;
+      note = "tick " + std::to_string(step.tick) + " waits for " + who;
+      if (Steady::now() - stalled_since > options.stall_timeout) {
+        failure = "stalled: " + note + " for " + std::to_string(options.stall_timeout.count() / 1000) + " s";
+        exit_code = 1;
+        break;
+      }
+    }
+    if (Steady::now() - last_report > std::chrono::milliseconds(500)) {
+      supervisor.Poll(LiveInstances(directory));
+      if (auto fatal = supervisor.Fatal()) {
+        failure = *fatal;
+        exit_code = 1;
+        break;
+      }
+      publish("running", note, ticks, sim_s, supervisor);
+      last_report = Steady::now();
+    }
+  }
+  const double run_wall_s = std::chrono::duration<double>(Steady::now() - run_start).count();
+  publish("stopping", "", ticks, sim_s, supervisor);
+
+  // Results: the recorder writes them while everything is still up.
+  json recorder_files = json::array();
+  json metrics;
+  bool has_recorder = false;
+  for (const auto& p : *planned) has_recorder = has_recorder || p.instance == "recorder";
+  if (has_recorder && supervisor.AllAnnounced()) {
+    mesh::RpcClient recorder(participant, "recorder");
+    wire::Owned<cairn_recorder_FinalizeRequest> req;
+    wire::SetString(req->reason, exit_code == 0 ? "mission ended" : failure);
+    wire::Owned<cairn_recorder_FinalizeReply> rep;
+    const mesh::Status st = recorder.Call("Finalize", *req, rep, std::chrono::milliseconds(60000));
+    if (st.ok()) {
+      for (const auto& f : wire::Elements(rep->files)) recorder_files.push_back(std::string(wire::View(f)));
+      metrics = json::parse(std::string(wire::View(rep->metrics_json)), nullptr, false);
+    } else if (exit_code == 0) {
+      failure = "recorder.Finalize: " + st.ToString();
+      exit_code = 1;
+    }
+  }
+  supervisor.StopAll();
+  host.Stop();
+  service.join();
+
+  const bool interrupted_run = exit_code == 0 && interrupted();
+  if (interrupted_run) {
+    std::lock_guard lock(shared.mutex);
+    failure = shared.stop_requested ? shared.stop_reason : "interrupted";
+  }
+  json summary = {
+      {"mission", m.name},
+      {"out_dir", out_abs},
+      {"ended", exit_code != 0 ? "failed" : (interrupted_run ? "stopped" : "time limit")},
+      {"error", failure},
+      {"robots", m.robots.size()},
+      {"lockstep", m.time.lockstep},
+      {"ticks", ticks},
+      {"sim_time_s", sim_s},
+      {"startup_wall_s", startup_s},
+      {"run_wall_s", run_wall_s},
+      {"speed_vs_realtime", run_wall_s > 0 ? sim_s / run_wall_s : 0.0},
+      {"processes", ProcessesJson(supervisor.Status())},
+      {"files", recorder_files},
+  };
+  if (!metrics.is_discarded() && !metrics.is_null()) summary["metrics"] = metrics;
+  std::ofstream(fs::path(m.out_dir) / "summary.json") << summary.dump(2) << "\n";
+  result.exit_code = interrupted_run ? 130 : exit_code;
+  result.error = failure;
+  result.summary = std::move(summary);
+  return result;
+}
+
+}  // namespace cairn::orchestration

@@ -1,0 +1,210 @@
+#include "recorder/recorder_node.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "cairn/mesh/discovery.hpp"
+#include "cairn/mesh/names.hpp"
+#include "cairn/radio.reflect.hpp"
+#include "cairn/wire/json.hpp"
+#include "cairn/wire/sample.hpp"
+#include "report/svg_plot.hpp"
+
+namespace cairn::recorder {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+constexpr std::chrono::milliseconds kRpcTimeout(3000);
+
+double Seconds(const builtin_interfaces_msg_dds__Time_& t) { return t.sec + t.nanosec * 1e-9; }
+
+PoseSample FromPose(double t, const geometry_msgs_msg_dds__Pose_& p) {
+  return {t, {p.position.x, p.position.y, p.position.z}, {p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w}};
+}
+
+void Append(std::vector<PoseSample>& track, const PoseSample& s) {
+  if (!track.empty() && s.t <= track.back().t) return;  // duplicate or out of order stamp
+  track.push_back(s);
+}
+
+}  // namespace
+
+bool WriteTum(const std::string& path, const std::vector<PoseSample>& samples) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  for (const auto& s : samples) {
+    std::fprintf(f, "%.9f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", s.t, s.p[0], s.p[1], s.p[2], s.q[0], s.q[1], s.q[2], s.q[3]);
+  }
+  return std::fclose(f) == 0;
+}
+
+RecorderNode::RecorderNode(mesh::ServiceHost& host, RecorderOptions options)
+    : host_(host),
+      options_(std::move(options)),
+      clock_(host.participant(), host.identity().instance(), mesh::stage::kRobots, /*lockstep=*/false),
+      radio_(host.participant(), "radio") {
+  mesh::Participant& p = host.participant();
+  for (const std::string& robot : options_.robots) {
+    Track& t = tracks_[robot];
+    t.odom_reader = std::make_unique<mesh::Reader<nav_msgs_msg_dds__Odometry_>>(p, mesh::RosTopic(robot, "odom"),
+                                                                                mesh::QosProfile::kSensorStream);
+    t.gt_reader = std::make_unique<mesh::Reader<nav_msgs_msg_dds__Odometry_>>(p, mesh::EvalTopic(robot, "ground_truth"),
+                                                                              mesh::QosProfile::kSensorStream);
+    t.est_reader = std::make_unique<mesh::Reader<nav_msgs_msg_dds__Path_>>(p, mesh::RosTopic(robot, "trajectory"),
+                                                                           mesh::QosProfile::kReliableState);
+    for (mesh::RawReader* r : {static_cast<mesh::RawReader*>(t.odom_reader.get()), static_cast<mesh::RawReader*>(t.gt_reader.get()),
+                               static_cast<mesh::RawReader*>(t.est_reader.get())}) {
+      host.executor().Watch(*r, [this] { DrainTracks(); });
+    }
+  }
+  host.executor().Watch(clock_.reader(), [this] {
+    while (auto tick = clock_.Next()) OnTick(*tick);
+  });
+  host.rpc().Add<cairn_recorder_FinalizeRequest, cairn_recorder_FinalizeReply>(
+      "Finalize", [this](const cairn_recorder_FinalizeRequest& q, cairn_recorder_FinalizeReply& r) { return Finalize(q, r); });
+}
+
+void RecorderNode::DrainTracks() {
+  for (auto& [robot, t] : tracks_) {
+    t.odom_reader->Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) {
+      Append(t.odom, FromPose(Seconds(o.header.stamp), o.pose.pose));
+    });
+    t.gt_reader->Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) {
+      Append(t.gt, FromPose(Seconds(o.header.stamp), o.pose.pose));
+    });
+    t.est_reader->Take([&](const nav_msgs_msg_dds__Path_& path, const dds_sample_info_t&) {
+      // The estimate is re-published whole after every optimization: keep the latest.
+      t.est.clear();
+      for (const auto& ps : wire::Elements(path.poses)) Append(t.est, FromPose(Seconds(ps.header.stamp), ps.pose));
+    });
+  }
+}
+
+void RecorderNode::OnTick(const cairn_clock_Tick& tick) {
+  now_ns_ = tick.time_ns;
+  if (now_ns_ >= next_sample_ns_) {
+    next_sample_ns_ = now_ns_ + static_cast<std::int64_t>(options_.sample_s * 1e9);
+    SampleTraffic();
+  }
+}
+
+void RecorderNode::SampleTraffic() {
+  if (!radio_.Connected("Stats", wire::Reflect<cairn_radio_StatsRequest>::Info(), wire::Reflect<cairn_radio_StatsReply>::Info())) {
+    return;  // no radio in this mission (or not yet up)
+  }
+  wire::Owned<cairn_radio_StatsRequest> req;
+  wire::Owned<cairn_radio_StatsReply> rep;
+  if (!radio_.Call("Stats", *req, rep, kRpcTimeout).ok()) return;
+  last_radio_ = wire::ToJson(*rep);
+  last_radio_.erase("header");
+  std::map<std::string, double> by_category;
+  for (const auto& c : wire::Elements(rep->channels)) by_category[std::string(wire::View(c.category))] += static_cast<double>(c.tx_bytes);
+  const double t = static_cast<double>(rep->sim_time_ns) * 1e-9;
+  for (const auto& [cat, bytes] : by_category) traffic_[cat].push_back({t, bytes});
+}
+
+json RecorderNode::ServiceMetrics() {
+  mesh::Directory dir(host_.participant());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  json out = json::object();
+  for (const auto& r : dir.Live()) {
+    if (r.instance == host_.identity().instance()) continue;
+    mesh::RpcClient client(host_.participant(), r.instance);
+    wire::Owned<cairn_rpc_MetricsRequest> req;
+    wire::Owned<cairn_rpc_MetricsReply> rep;
+    const mesh::Status st = client.Call("Metrics", *req, rep, kRpcTimeout);
+    if (!st.ok()) {
+      out[r.instance] = {{"error", st.ToString()}};
+      continue;
+    }
+    json counters = json::object();
+    for (const auto& c : wire::Elements(rep->counters)) counters[std::string(wire::View(c.name))] = c.value;
+    json written = json::object();
+    for (const auto& t : wire::Elements(rep->written)) {
+      written[std::string(wire::View(t.topic))] = {{"type", std::string(wire::View(t.type_name))}, {"messages", t.messages}, {"bytes", t.bytes}};
+    }
+    out[r.instance] = {{"service", r.service}, {"robot", r.robot}, {"counters", counters}, {"written", written}};
+  }
+  return out;
+}
+
+mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cairn_recorder_FinalizeReply& r) {
+  DrainTracks();
+  SampleTraffic();
+  std::error_code ec;
+  fs::create_directories(fs::path(options_.out_dir) / "trajectories", ec);
+  if (ec) return mesh::Status::Internal("cannot create " + options_.out_dir + "/trajectories: " + ec.message());
+  std::vector<std::string> files;
+
+  json trajectories = json::object();
+  for (const auto& [robot, t] : tracks_) {
+    json counts = json::object();
+    for (const auto& [kind, samples] : {std::pair{"est", &t.est}, std::pair{"odom", &t.odom}, std::pair{"gt", &t.gt}}) {
+      counts[kind] = samples->size();
+      if (samples->empty()) continue;
+      const std::string path = options_.out_dir + "/trajectories/" + robot + "." + kind + ".tum";
+      if (!WriteTum(path, *samples)) return mesh::Status::Internal("cannot write " + path);
+      files.push_back(path);
+    }
+    trajectories[robot] = counts;
+  }
+
+  // Traffic by category over sim time: CSV for tools, SVG for people.
+  json traffic = json::object();
+  if (!last_radio_.is_null()) {
+    json by_category = json::object();
+    json by_channel = json::object();
+    for (const auto& c : last_radio_["channels"]) {
+      const std::string cat = c["category"];
+      const double tx = c["tx_bytes"].get<double>();
+      by_category[cat] = by_category.value(cat, 0.0) + tx;
+      by_channel[c["robot"].get<std::string>() + "/" + c["channel"].get<std::string>()] = c;
+    }
+    double total = 0;
+    for (const auto& [cat, bytes] : by_category.items()) total += bytes.get<double>();
+    const double sim_s = last_radio_["sim_time_ns"].get<double>() * 1e-9;
+    traffic = {{"total_bytes", total}, {"total_mb", total / 1e6}, {"kb_per_s", sim_s > 0 ? total / 1e3 / sim_s : 0.0},
+               {"by_category_bytes", by_category}, {"by_robot_channel", by_channel}, {"links", last_radio_["links"]},
+               {"radio_config", last_radio_["config"]}};
+    const std::string csv = options_.out_dir + "/traffic.csv";
+    std::ofstream out(csv);
+    out << "category,sim_time_s,cumulative_bytes\n";
+    std::vector<report::Series> series;
+    for (const auto& [cat, pts] : traffic_) {
+      report::Series s{cat, {}};
+      for (const auto& [t, b] : pts) {
+        out << cat << "," << t << "," << b << "\n";
+        s.points.push_back({t, b / 1e3});
+      }
+      series.push_back(std::move(s));
+    }
+    files.push_back(csv);
+    const std::string svg = options_.out_dir + "/traffic.svg";
+    std::ofstream(svg) << report::LineChart(series, {"Inter-robot traffic by message type (radio payload)", "sim time [s]",
+                                                     "cumulative payload [kB]"});
+    files.push_back(svg);
+  }
+
+  json metrics = {{"reason", std::string(wire::View(q.reason))},
+                  {"sim_time_s", static_cast<double>(now_ns_) * 1e-9},
+                  {"robots", options_.robots},
+                  {"trajectory_samples", trajectories},
+                  {"traffic", traffic},
+                  {"services", ServiceMetrics()}};
+  const std::string path = options_.out_dir + "/metrics.json";
+  std::ofstream(path) << metrics.dump(2) << "\n";
+  files.push_back(path);
+
+  auto out_files = wire::Resize(r.files, static_cast<std::uint32_t>(files.size()));
+  for (std::size_t i = 0; i < files.size(); ++i) wire::SetString(out_files[i], files[i]);
+  wire::SetString(r.metrics_json, metrics.dump());
+  spdlog::info("results written to {}", options_.out_dir);
+  return mesh::Status::Ok();
+}
+
+}  // namespace cairn::recorder
