@@ -23,3 +23,5 @@ endfunction()
 
 add_subdirectory(proto)
 add_subdirectory(mesh)
+add_subdirectory(orchestration)
+add_subdirectory(service)

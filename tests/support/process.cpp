@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
@@ -26,7 +27,7 @@ std::string BinaryPath(const std::string& name) {
   return dir.substr(0, dir.find_last_of('/')) + "/" + name;
 }
 
-ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& log_path) {
+ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& log_path, const std::string& err_path) {
   std::vector<char*> args;
   for (auto& a : argv) args.push_back(a.data());
   args.push_back(nullptr);
@@ -45,7 +46,11 @@ ChildProcess::ChildProcess(std::vector<std::string> argv, const std::string& log
   posix_spawn_file_actions_init(&actions);
   if (!log_path.empty()) {
     posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    if (err_path.empty()) {
+      posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    } else {
+      posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    }
   }
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
@@ -85,6 +90,26 @@ int ChildProcess::Wait(std::chrono::milliseconds timeout) {
 }
 
 bool ChildProcess::Running() { return Wait(std::chrono::milliseconds(0)) == -1; }
+
+CommandResult RunCommand(std::vector<std::string> argv, std::chrono::milliseconds timeout) {
+  static int counter = 0;
+  const std::string base = "/tmp/cairn-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+  CommandResult r;
+  {
+    ChildProcess child(std::move(argv), base + ".out", base + ".err");
+    const int st = child.Wait(timeout);
+    if (st != -1) r.exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  }
+  auto slurp = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  r.out = slurp(base + ".out");
+  r.err = slurp(base + ".err");
+  std::remove((base + ".out").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
 
 bool ProcessAlive(pid_t pid) {
   if (kill(pid, 0) != 0) return false;

@@ -17,7 +17,8 @@ class ChildProcess {
  public:
   /// Starts `argv` with CAIRN_RUN_TAG set to the test's tag; stdout/stderr go to `log_path`
   /// (or are inherited when empty).
-  explicit ChildProcess(std::vector<std::string> argv, const std::string& log_path = "");
+  explicit ChildProcess(std::vector<std::string> argv, const std::string& log_path = "",
+                        const std::string& err_path = "");
   ~ChildProcess();  ///< SIGKILL + reap if still running
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
@@ -36,5 +37,14 @@ class ChildProcess {
 
 /// True if a process with this pid exists (zombies count as gone).
 bool ProcessAlive(pid_t pid);
+
+struct CommandResult {
+  int exit_code = -1;  ///< -1: did not finish in time
+  std::string out;
+  std::string err;
+};
+
+/// Runs `argv` to completion (with the test's run tag) and captures its output.
+CommandResult RunCommand(std::vector<std::string> argv, std::chrono::milliseconds timeout = std::chrono::seconds(60));
 
 }  // namespace cairn::testing

@@ -1,0 +1,112 @@
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include "mission/catalog.hpp"
+#include "mission/mission.hpp"
+
+namespace cairn::orchestration {
+namespace {
+
+TEST(MissionSchema, EmptyFileIsTheDefaultMission) {
+  auto m = ParseMission("", "empty.yaml");
+  ASSERT_TRUE(m.ok()) << m.error();
+  EXPECT_EQ(m->robots.size(), 3u);
+  EXPECT_EQ(m->robots[2].id, "r3");
+  EXPECT_EQ(m->world.name, "urban");
+  EXPECT_TRUE(m->time.lockstep);
+}
+
+TEST(MissionSchema, FullFileParsesAndRoundTrips) {
+  const char* text = R"(
+name: delay-test
+seed: 42
+robots:
+  - {id: alpha, start: [0, 0, 0], yaw: 0.5}
+  - {id: bravo, start: [3, 0, 0]}
+world: {name: industrial, size: M, seed: 9}
+time: {lockstep: false, tick_s: 0.05, speed: 2.0, limit_s: 300}
+radio: {delay_s: 1.0, jitter_s: 0.1, bandwidth_mbps: 2.5, loss: 0.01, range_m: 120, queue_limit: 500}
+relay: true
+stack: {mission: [radio], robot: [diag]}
+settings: {diag: {workers: "2"}}
+out: results/x
+)";
+  auto m = ParseMission(text, "m.yaml");
+  ASSERT_TRUE(m.ok()) << m.error();
+  EXPECT_EQ(m->name, "delay-test");
+  EXPECT_EQ(m->robots[0].id, "alpha");
+  EXPECT_DOUBLE_EQ(m->robots[0].start_yaw, 0.5);
+  EXPECT_EQ(m->world.size, "M");
+  EXPECT_FALSE(m->time.lockstep);
+  EXPECT_DOUBLE_EQ(m->radio.bandwidth_bps, 2.5e6);
+  EXPECT_EQ(m->radio.queue_limit, 500u);
+  EXPECT_EQ(m->settings.at("diag").at("workers"), "2");
+  auto again = ParseMission(ToYaml(*m), "resolved.yaml");
+  ASSERT_TRUE(again.ok()) << again.error() << "\n" << ToYaml(*m);
+  EXPECT_EQ(ToYaml(*again), ToYaml(*m));
+}
+
+struct Bad {
+  const char* yaml;
+  const char* error;
+};
+
+class MissionSchemaErrors : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(MissionSchemaErrors, NameTheFieldAndTheReason) {
+  auto m = ParseMission(GetParam().yaml, "bad.yaml");
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error(), std::string("bad.yaml: ") + GetParam().error);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, MissionSchemaErrors,
+    ::testing::Values(
+        Bad{"robot: 3", "robot: unknown key (allowed: name, out, radio, relay, robots, seed, settings, stack, time, world)"},
+        Bad{"robots: 0", "robots: expected 1 to 16 robots, got 0"},
+        Bad{"robots: many", "robots: expected a non-negative integer, got 'many'"},
+        Bad{"robots: [{id: r1}, {id: r1}]", "robots[1].id: duplicate robot id 'r1'"},
+        Bad{"robots: [{id: R1}]", "robots[0].id: robot id 'R1': must start with a lowercase letter"},
+        Bad{"robots: [{name: r1}]", "robots[0].name: unknown key (allowed: id, start, yaw)"},
+        Bad{"robots: [{id: r1, start: [1, 2]}]", "robots[0].start: expected [x, y, z], got a list"},
+        Bad{"world: {name: moon}", "world.name: unknown world 'moon' (urban, campus, industrial, suburban, open, kitti, file)"},
+        Bad{"world: {size: XL}", "world.size: expected S, M or L"},
+        Bad{"world: {name: file}", "world.file: required when world.name is 'file'"},
+        Bad{"time: {tick_s: abc}", "time.tick_s: expected a number, got 'abc'"},
+        Bad{"time: {tick_s: 0}", "time.tick_s: expected 0.001 to 10 s"},
+        Bad{"time: {lockstep: maybe}", "time.lockstep: expected true or false, got 'maybe'"},
+        Bad{"time: {limit_s: .inf}", "time.limit_s: expected a finite number, got '.inf'"},
+        Bad{"radio: {loss: 1.5}", "radio.loss: must be in [0, 1]"},
+        Bad{"radio: {delay: 1}", "radio.delay: unknown key (allowed: bandwidth_mbps, burst_bytes, delay_s, jitter_s, loss, queue_limit, range_m)"},
+        Bad{"radio: {delay_s: 0.1, jitter_s: 0.5}", "radio.jitter_s: must not exceed delay_s (a delay cannot be negative)"},
+        Bad{"stack: {robot: [diag; rm -rf]}", "stack.robot: bad service name 'diag; rm -rf'"},
+        Bad{"settings: {diag: {workers: \"1 2\"}}", "settings.diag.workers: value '1 2' has unsafe characters"},
+        Bad{"name: [a]", "name: expected a string, got a list"},
+        Bad{"time: [1, 2", "not valid YAML: yaml-cpp: error at line 1, column 1: end of sequence flow not found"}));
+
+TEST(MissionSchema, MissingFileIsAnError) {
+  auto m = LoadMission("/nonexistent/mission.yaml");
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.error(), "/nonexistent/mission.yaml: cannot open the mission file");
+}
+
+TEST(Catalog, PlansProcessesAndRejectsUnknownServices) {
+  MissionSpec m = DefaultMission(2);
+  m.robot_services = {"diag"};
+  auto bad = PlanProcesses(m, "/nonexistent/bin", "/tmp/out");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error(), "service 'radio': no executable /nonexistent/bin/cairn-radio");
+  m.mission_services = {};
+  m.robot_services = {"teleporter"};
+  bad = PlanProcesses(m, "/bin", "/tmp/out");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("stack.robot: unknown service 'teleporter'"), std::string::npos) << bad.error();
+  m.robot_services = {"radio"};
+  bad = PlanProcesses(m, "/bin", "/tmp/out");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("mission-wide service"), std::string::npos) << bad.error();
+}
+
+}  // namespace
+}  // namespace cairn::orchestration

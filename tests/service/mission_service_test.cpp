@@ -1,0 +1,110 @@
+// Whole missions through the runner: the default mission to its time limit, results written,
+// and a mission stopped from outside through its own service, with no process left behind.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <thread>
+
+#include "cairn/mesh/rpc.hpp"
+#include "cairn/mission.reflect.hpp"
+#include "cairn/wire/sample.hpp"
+#include "mission/runner.hpp"
+#include "support/mesh_env.hpp"
+#include "support/process.hpp"
+
+namespace cairn::orchestration {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+std::string BinDir() {
+  const std::string radio = testing::BinaryPath("cairn-radio");
+  return radio.substr(0, radio.find_last_of('/'));
+}
+
+MissionSpec ShortMission(double limit_s) {
+  MissionSpec m = DefaultMission(3);
+  m.name = "test";
+  m.time.limit_s = limit_s;
+  m.out_dir = fs::temp_directory_path() / testing::UniqueName("mission");
+  fs::remove_all(m.out_dir);
+  return m;
+}
+
+TEST(MissionService, DefaultMissionRunsToItsLimitAndWritesResults) {
+  // Run it in a child-free way: the runner in this process, the services as processes.
+  setenv("CAIRN_LEASE_S", "2", 1);
+  const MissionSpec m = ShortMission(3.0);
+  RunOptions o;
+  o.bin_dir = BinDir();
+  const MissionResult r = RunMission(m, testing::TestDomain(), o);
+  ASSERT_EQ(r.exit_code, 0) << r.error;
+  EXPECT_EQ(r.summary["ticks"], 30);
+  EXPECT_DOUBLE_EQ(r.summary["sim_time_s"].get<double>(), 3.0);
+  EXPECT_EQ(r.summary["ended"], "time limit");
+  for (const char* f : {"mission.yaml", "summary.json", "metrics.json", "traffic.svg", "traffic.csv", "logs/radio.log",
+                        "logs/r1_diag.log", "logs/recorder.log"}) {
+    EXPECT_TRUE(fs::exists(fs::path(m.out_dir) / f)) << f;
+  }
+  ASSERT_EQ(r.summary["processes"].size(), 5u);
+  for (const auto& p : r.summary["processes"]) {
+    EXPECT_EQ(p["state"], "exited") << p.dump();
+    EXPECT_EQ(p["exit_code"], 0) << p.dump();
+  }
+  // Every service answered the recorder's metrics call.
+  for (const char* s : {"radio", "r1/diag", "r2/diag", "r3/diag", "mission"}) {
+    EXPECT_TRUE(r.summary["metrics"]["services"].contains(s)) << s;
+    EXPECT_FALSE(r.summary["metrics"]["services"][s].contains("error")) << r.summary["metrics"]["services"][s].dump();
+  }
+}
+
+TEST(MissionService, StopFromOutsideEndsItCleanly) {
+  setenv("CAIRN_LEASE_S", "2", 1);
+  const MissionSpec m = ShortMission(100000.0);
+  RunOptions o;
+  o.bin_dir = BinDir();
+  o.stall_timeout = 10s;
+  auto run = std::async(std::launch::async, [&] { return RunMission(m, testing::TestDomain(), o); });
+
+  mesh::Participant p(testing::TestDomain(), "operator");
+  mesh::RpcClient client(p, "mission");
+  // Wait until it is running, then stop it through its service, as `cairn mission stop` does.
+  std::vector<int> pids;
+  for (int i = 0; i < 300; ++i) {
+    wire::Owned<cairn_mission_StatusRequest> q;
+    wire::Owned<cairn_mission_StatusReply> rep;
+    if (client.Call("Status", *q, rep, 2s).ok() && wire::View(rep->state) == "running" && rep->tick > 10) {
+      for (const auto& proc : wire::Elements(rep->processes)) pids.push_back(proc.pid);
+      break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_EQ(pids.size(), 5u);
+  wire::Owned<cairn_mission_StopRequest> stop;
+  wire::SetString(stop->reason, "test says stop");
+  wire::Owned<cairn_mission_StopReply> ack;
+  ASSERT_TRUE(client.Call("Stop", *stop, ack, 5s).ok());
+
+  ASSERT_EQ(run.wait_for(60s), std::future_status::ready);
+  const MissionResult r = run.get();
+  EXPECT_EQ(r.exit_code, 130);
+  EXPECT_EQ(r.summary["ended"], "stopped");
+  EXPECT_EQ(r.summary["error"], "test says stop");
+  EXPECT_TRUE(fs::exists(fs::path(m.out_dir) / "metrics.json"));
+  for (int pid : pids) EXPECT_FALSE(testing::ProcessAlive(pid)) << pid;
+}
+
+TEST(MissionService, AMissingServiceBinaryFailsBeforeAnythingStarts) {
+  MissionSpec m = ShortMission(1.0);
+  RunOptions o;
+  o.bin_dir = "/nonexistent";
+  const MissionResult r = RunMission(m, testing::TestDomain(), o);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.error, "service 'radio': no executable /nonexistent/cairn-radio");
+}
+
+}  // namespace
+}  // namespace cairn::orchestration
