@@ -31,13 +31,19 @@ RadioNode::RadioNode(mesh::ServiceHost& host, RadioOptions options)
   for (const std::string& robot : options_.robots) {
     Inbox& in = inboxes_[robot];
     in.reader = std::make_unique<mesh::Reader<cairn_radio_Packet>>(p, mesh::RadioTxTopic(robot), mesh::QosProfile::kEvent);
-    outboxes_[robot] = std::make_unique<mesh::Writer<cairn_radio_Packet>>(p, mesh::RadioRxTopic(robot), mesh::QosProfile::kEvent);
+    outboxes_[robot].writer =
+        std::make_unique<mesh::Writer<cairn_radio_Packet>>(p, mesh::RadioRxTopic(robot), mesh::QosProfile::kEvent);
     ground_truth_.push_back(std::make_unique<mesh::Reader<nav_msgs_msg_dds__Odometry_>>(
         p, mesh::EvalTopic(robot, "ground_truth"), mesh::QosProfile::kSensorStream));
     host.executor().Watch(*in.reader, [this] { DrainInboxes(); });
   }
   host.executor().Watch(clock_.reader(), [this] {
     while (auto tick = clock_.Next()) OnTick(*tick);
+  });
+  host.executor().Every(std::chrono::milliseconds(20), [this] {
+    for (auto& [robot, out] : outboxes_) {
+      if (!out.linked) Flush(robot, out);
+    }
   });
   host.rpc().Add<cairn_radio_StatsRequest, cairn_radio_StatsReply>(
       "Stats", [this](const cairn_radio_StatsRequest&, cairn_radio_StatsReply& r) { return Stats(r); });
@@ -110,31 +116,43 @@ void RadioNode::OfferPending(std::int64_t now_ns) {
   }
 }
 
+void RadioNode::Flush(const std::string& robot, Outbox& out) {
+  if (!out.linked) {
+    if (out.writer->MatchedReaders() == 0) return;
+    out.linked = true;
+  }
+  for (auto& [packet, channel] : out.held) {
+    if (auto w = out.writer->Write(**packet); w) {
+      ChannelCount& c = channels_[{robot, channel}];
+      ++c.rx_messages;
+      c.rx_bytes += (*packet)->payload._length;
+    } else {
+      spdlog::warn("delivery to {} failed: {}", robot, w.error());
+    }
+  }
+  out.held.clear();
+  if (options_.lockstep && out.marker_tick > 0) {
+    wire::Owned<cairn_radio_Packet> marker;
+    (void)wire::SetString(marker->source, "radio");
+    (void)wire::SetString(marker->destination, robot);
+    marker->kind = cairn_radio_END_OF_TICK;
+    marker->tick = out.marker_tick;
+    marker->stamp_ns = now_ns_;
+    if (auto w = out.writer->Write(*marker); !w) spdlog::warn("END_OF_TICK to {} failed: {}", robot, w.error());
+  }
+}
+
 void RadioNode::Deliver(std::int64_t now_ns, std::uint64_t tick) {
   for (const Delivery& d : model_.Advance(now_ns)) {
     auto it = payloads_.find(d.id);
     if (it == payloads_.end()) continue;
-    if (!d.lost) {
-      if (auto w = outboxes_.at(d.to)->Write(**it->second.packet); w) {
-        ChannelCount& c = channels_[{d.to, d.channel}];
-        ++c.rx_messages;
-        c.rx_bytes += d.bytes;
-      } else {
-        spdlog::warn("delivery to {} failed: {}", d.to, w.error());
-      }
-    }
+    if (!d.lost) outboxes_.at(d.to).held.emplace_back(it->second.packet, d.channel);
     if (--it->second.copies_in_flight == 0) payloads_.erase(it);
   }
-  if (options_.lockstep) {
-    for (auto& [robot, out] : outboxes_) {
-      wire::Owned<cairn_radio_Packet> marker;
-      (void)wire::SetString(marker->source, "radio");
-      (void)wire::SetString(marker->destination, robot);
-      marker->kind = cairn_radio_END_OF_TICK;
-      marker->tick = tick;
-      marker->stamp_ns = now_ns;
-      if (auto w = out->Write(*marker); !w) spdlog::warn("END_OF_TICK to {} failed: {}", robot, w.error());
-    }
+  now_ns_ = now_ns;
+  for (auto& [robot, out] : outboxes_) {
+    out.marker_tick = tick;
+    Flush(robot, out);
   }
 }
 

@@ -40,7 +40,15 @@ class RadioNode {
     bool active = false;            ///< has sent a marker: expected to close every tick
   };
 
+  struct Outbox {
+    std::unique_ptr<mesh::Writer<cairn_radio_Packet>> writer;
+    /// Until the writer knows the robot's reader, what it writes would be lost: hold it.
+    bool linked = false;
+    std::vector<std::pair<std::shared_ptr<wire::Owned<cairn_radio_Packet>>, std::string>> held;  // packet, channel
+    std::uint64_t marker_tick = 0;  ///< last END_OF_TICK owed to the robot
+  };
   void OnTick(const cairn_clock_Tick& tick);
+  void Flush(const std::string& robot, Outbox& out);
   void DrainInboxes();
   void WaitForMarkers(std::uint64_t tick);
   void OfferPending(std::int64_t now_ns);
@@ -53,7 +61,7 @@ class RadioNode {
   RadioModel model_;
   mesh::ClockFollower clock_;
   std::map<std::string, Inbox> inboxes_;
-  std::map<std::string, std::unique_ptr<mesh::Writer<cairn_radio_Packet>>> outboxes_;
+  std::map<std::string, Outbox> outboxes_;
   std::vector<std::unique_ptr<mesh::Reader<nav_msgs_msg_dds__Odometry_>>> ground_truth_;
   struct Payload {
     std::shared_ptr<wire::Owned<cairn_radio_Packet>> packet;

@@ -2,6 +2,7 @@
 // sim time at the receiver, within 5% of the configuration.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <numeric>
 
 #include "cairn/mesh/clock.hpp"
@@ -30,7 +31,8 @@ class RadioHarness {
   explicit RadioHarness(std::vector<std::string> radio_flags) {
     std::vector<std::string> argv = {testing::BinaryPath("cairn-radio"), "--robots", "r1,r2", "--seed", "11"};
     argv.insert(argv.end(), radio_flags.begin(), radio_flags.end());
-    radio_ = std::make_unique<testing::ChildProcess>(argv);
+    log_ = std::filesystem::temp_directory_path() / (testing::UniqueName("radio") + ".log");
+    radio_ = std::make_unique<testing::ChildProcess>(argv, log_);
     clock_participant_ = std::make_unique<Participant>(testing::TestDomain(), "clock");
     clock_ = std::make_unique<ClockSource>(*clock_participant_, ClockConfig{kTickNs, true, 1.0});
     for (const char* id : {"r1", "r2"}) {
@@ -42,17 +44,24 @@ class RadioHarness {
   }
 
   bool Ready() {
-    return clock_->WaitForMembers({"radio", "r1/robot", "r2/robot"}, 20s) &&
-           robots_["r1"].link->readers()[0]->WaitForWriters(1, 10s) && robots_["r2"].link->readers()[0]->WaitForWriters(1, 10s);
+    return clock_->WaitForMembers({"radio", "r1/robot", "r2/robot"}, 20s) && robots_["r1"].link->WaitConnected(10s) &&
+           robots_["r2"].link->WaitConnected(10s);
   }
 
   /// Runs `ticks` lockstep ticks; `send(tick, link)` is r1's work in each tick.
   void Run(int ticks, const std::function<void(std::uint64_t, TeamLink&)>& send) {
+    const auto deadline = std::chrono::steady_clock::now() + 120s;
     for (int done = 0; done < ticks;) {
       const auto step = clock_->Advance(5ms);
       for (auto& [id, r] : robots_) Serve(id, r, send);
       if (step.complete) ++done;
-      ASSERT_LT(stall_, 4000) << "lockstep stalled";
+      if (std::chrono::steady_clock::now() > deadline || stall_ > 10) {
+        std::string waiting;
+        for (const auto& w : step.waiting_for) waiting += w + " ";
+        FAIL() << "lockstep stalled at tick " << step.tick << " waiting for [" << waiting << "], radio "
+               << (radio_->Running() ? "running" : "gone") << ", r1 delivered " << robots_["r1"].link->delivered_tick()
+               << ", r2 delivered " << robots_["r2"].link->delivered_tick() << "; radio log: " << log_;
+      }
     }
   }
 
@@ -93,6 +102,7 @@ class RadioHarness {
                         *wire::SerializedSize(wire::Reflect<cairn_team_CloudReply>::Info(), message)});
   }
 
+  std::string log_;
   std::unique_ptr<testing::ChildProcess> radio_;
   std::unique_ptr<Participant> clock_participant_;
   std::unique_ptr<ClockSource> clock_;

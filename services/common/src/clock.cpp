@@ -57,6 +57,8 @@ void ClockSource::Publish(std::uint32_t stage) {
   for (const auto& [name, m] : members_) {
     if (m.second && m.first == stage) expected_.insert(name);
   }
+  published_at_ = std::chrono::steady_clock::now();
+  republish_after_ = std::chrono::milliseconds(200);
   wire::Owned<cairn_clock_Tick> t;
   t->number = tick_;
   t->stage = stage;
@@ -123,6 +125,14 @@ ClockSource::Step ClockSource::Advance(std::chrono::milliseconds timeout) {
       continue;
     }
     const auto now = std::chrono::steady_clock::now();
+    if (now - published_at_ > republish_after_) {
+      // A volatile reader misses what was written before its writer knew it: say it again.
+      const auto backoff = std::min(republish_after_ * 2, std::chrono::milliseconds(2000));
+      const std::set<std::string> expected = expected_;
+      Publish(*stage_);
+      expected_ = expected;  // still waiting for the same members
+      republish_after_ = backoff;
+    }
     if (now >= end) return {false, tick_, time_ns(), std::move(missing)};
     dds_attach_t t[2];
     dds_waitset_wait(waitset_, t, 2,
@@ -153,9 +163,13 @@ std::optional<cairn_clock_Tick> ClockFollower::Next() {
     ticks_.Take(
         [&](const cairn_clock_Tick& t, const dds_sample_info_t&) {
           any = true;
-          if (t.stage == stage_ || t.stage == kAllStages || (!lockstep_ && t.number > last_tick_)) {
+          const bool ours = t.stage == stage_ || t.stage == kAllStages || !lockstep_;
+          if (!ours) return;
+          if (t.number > last_tick_) {
             out = t;
             last_tick_ = t.number;
+          } else if (lockstep_ && t.number == last_acked_ && t.stage == stage_) {
+            Ack(last_acked_, last_compute_ns_);  // our ack may not have arrived
           }
         },
         1);
@@ -166,6 +180,8 @@ std::optional<cairn_clock_Tick> ClockFollower::Next() {
 }
 
 void ClockFollower::Ack(std::uint64_t tick, std::int64_t compute_ns) {
+  last_acked_ = tick;
+  last_compute_ns_ = compute_ns;
   wire::Owned<cairn_clock_TickAck> a;
   wire::SetString(a->participant, name_);
   a->tick = tick;

@@ -70,6 +70,12 @@ TeamLink::TeamLink(Participant& participant, std::string robot, TeamMode mode)
 
 TeamLink::~TeamLink() = default;
 
+bool TeamLink::Connected() const { return mode_ == TeamMode::kDirect || tx_->MatchedReaders() > 0; }
+
+bool TeamLink::WaitConnected(std::chrono::milliseconds timeout) const {
+  return mode_ == TeamMode::kDirect || tx_->WaitForReaders(1, timeout);
+}
+
 std::vector<RawReader*> TeamLink::readers() {
   std::vector<RawReader*> out;
   if (rx_) out.push_back(rx_.get());

@@ -80,6 +80,8 @@ class ClockSource {
   std::uint64_t tick_ = 0;
   std::optional<std::uint32_t> stage_;     // stage in progress of tick_, if any
   std::set<std::string> expected_;         // lockstep members of stage_ when it was published
+  std::chrono::steady_clock::time_point published_at_;
+  std::chrono::milliseconds republish_after_{200};
   std::chrono::steady_clock::time_point next_realtime_;
 };
 
@@ -90,7 +92,9 @@ class ClockFollower {
   ~ClockFollower();  ///< leaves the clock (disposes its membership)
 
   /// The next tick for this follower's stage, if one arrived. A follower that is not a lockstep
-  /// member gets each tick once, at whichever stage it is first published.
+  /// member gets each tick once, at whichever stage it is first published. A repeated tick (the
+  /// clock re-sends when an acknowledgement is slow: discovery may have lost the first copy of a
+  /// tick or of its ack) is not returned again; its acknowledgement is re-sent instead.
   std::optional<cairn_clock_Tick> Next();
   /// Acknowledges `tick` (lockstep members must, or the clock waits).
   void Ack(std::uint64_t tick, std::int64_t compute_ns = 0);
@@ -104,6 +108,8 @@ class ClockFollower {
   std::uint32_t stage_;
   bool lockstep_;
   std::uint64_t last_tick_ = 0;
+  std::uint64_t last_acked_ = 0;
+  std::int64_t last_compute_ns_ = 0;
   Reader<cairn_clock_Tick> ticks_;
   Writer<cairn_clock_TickAck> acks_;
   Writer<cairn_clock_Member> member_;

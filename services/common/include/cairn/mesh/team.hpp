@@ -65,6 +65,11 @@ class TeamLink {
   /// Relay + lockstep: the last tick whose deliveries are complete (radio's END_OF_TICK).
   std::uint64_t delivered_tick() const { return delivered_tick_; }
 
+  /// Relay mode: true once our transmit topic reaches the radio (a writer that does not know its
+  /// reader yet loses what it writes). Direct mode: always true.
+  bool Connected() const;
+  bool WaitConnected(std::chrono::milliseconds timeout) const;
+
   /// Readers to watch in an executor.
   std::vector<RawReader*> readers();
 
