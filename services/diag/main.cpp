@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (auto ok = cairn::mesh::ValidateServiceName(name); !ok) {
+    spdlog::error("--name: {}", ok.error());
+    return 2;
+  }
   auto config = cairn::mesh::MeshConfig::FromEnvironment();
   if (!config) {
     spdlog::error("{}", config.error());

@@ -30,6 +30,7 @@ std::string UniqueName(const std::string& prefix) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = prefix + "_" + (info ? std::string(info->test_suite_name()) + "_" + info->name() : "x");
   for (char& c : name) {
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '/') c = '_';
   }
   return name;

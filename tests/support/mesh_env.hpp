@@ -12,7 +12,7 @@ namespace cairn::testing {
 mesh::Domain& TestDomain();
 /// The run tag of TestDomain(), for child processes that must join it (CAIRN_RUN_TAG).
 const std::string& TestRunTag();
-/// A topic/instance-safe name unique to the running test: "<prefix>_<suite>_<test>".
+/// A topic/instance-safe name unique to the running test: "<prefix>_<suite>_<test>", lowercase.
 std::string UniqueName(const std::string& prefix);
 
 }  // namespace cairn::testing

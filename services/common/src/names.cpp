@@ -2,15 +2,22 @@
 
 namespace cairn::mesh {
 
-Result<void> ValidateRobotId(std::string_view id) {
-  const auto bad = [&](const char* why) { return Error{"robot id '" + std::string(id) + "': " + why}; };
-  if (id.empty() || id.size() > 31) return bad("must have 1 to 31 characters");
+namespace {
+
+Result<void> ValidateIdentifier(std::string_view id, const char* what, std::size_t max) {
+  const auto bad = [&](const std::string& why) { return Error{std::string(what) + " '" + std::string(id) + "': " + why}; };
+  if (id.empty() || id.size() > max) return bad("must have 1 to " + std::to_string(max) + " characters");
   if (!(id[0] >= 'a' && id[0] <= 'z')) return bad("must start with a lowercase letter");
   for (char c : id) {
     if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return bad("may only use a-z, 0-9 and '_'");
   }
   return Ok();
 }
+
+}  // namespace
+
+Result<void> ValidateRobotId(std::string_view id) { return ValidateIdentifier(id, "robot id", 31); }
+Result<void> ValidateServiceName(std::string_view name) { return ValidateIdentifier(name, "service name", 63); }
 
 std::string RosTopic(std::string_view robot, std::string_view name) {
   return robot.empty() ? "rt/" + std::string(name) : "rt/" + std::string(robot) + "/" + std::string(name);

@@ -24,7 +24,11 @@ Qos::Qos(QosProfile profile, bool writer, std::uint32_t xcdr_version) : qos_(dds
       dds_qset_durability(qos_, DDS_DURABILITY_TRANSIENT_LOCAL);
       break;
     case QosProfile::kBulk:
-      dds_qset_history(qos_, DDS_HISTORY_KEEP_LAST, 2);
+      // Keep-all with a bounded queue: a writer that is 16 samples ahead of its slowest reader
+      // blocks (flow control) instead of dropping what was not acknowledged yet.
+      dds_qset_history(qos_, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(qos_, 16, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+      dds_qset_reliability(qos_, DDS_RELIABILITY_RELIABLE, DDS_SECS(5));
       dds_qset_durability(qos_, DDS_DURABILITY_VOLATILE);
       break;
     case QosProfile::kEvent:

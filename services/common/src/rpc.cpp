@@ -4,6 +4,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "cairn/mesh/names.hpp"
 #include "cairn/wire/sample.hpp"
 
 namespace cairn::mesh {
@@ -14,8 +15,8 @@ using Steady = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds kSlice(50);
 constexpr std::chrono::milliseconds kFirstRetry(100);
 constexpr std::chrono::milliseconds kMaxRetry(1000);
-constexpr std::chrono::seconds kRememberReplies(60);
-constexpr std::size_t kMaxRemembered = 4096;
+constexpr std::chrono::seconds kRememberReplies(2);  // after the call's deadline
+constexpr std::size_t kMaxRemembered = 100000;
 
 const cairn_rpc_RequestHeader& RequestHeaderOf(const void* request) {
   return *static_cast<const cairn_rpc_RequestHeader*>(request);
@@ -88,7 +89,10 @@ struct RpcServer::Job {
 
 RpcServer::RpcServer(Participant& participant, ServiceIdentity identity, Options options)
     : participant_(participant), identity_(std::move(identity)), options_(options) {
-  if (identity_.service.empty()) throw std::invalid_argument("a service needs a name");
+  if (auto ok = ValidateServiceName(identity_.service); !ok) throw std::invalid_argument(ok.error());
+  if (!identity_.robot.empty()) {
+    if (auto ok = ValidateRobotId(identity_.robot); !ok) throw std::invalid_argument(ok.error());
+  }
   auto builtin = [this](const char* name, const wire::StructInfo& req, const wire::StructInfo& rep) {
     AddRaw(name, req, rep, [this, n = std::string(name)](const void* q, void* r) { return Builtin(n, q, r); });
     methods_.back()->inline_handler = true;
@@ -198,21 +202,30 @@ void RpcServer::DispatchLoop() {
   }
 }
 
+void RpcServer::Expire(std::int64_t now_ns) {
+  // Amortised O(log n) per call: only what has expired is visited.
+  while (!expiry_.empty() && (expiry_.begin()->first < now_ns || expiry_.size() > kMaxRemembered)) {
+    answered_.erase(expiry_.begin()->second);
+    expiry_.erase(expiry_.begin());
+  }
+}
+
 bool RpcServer::FirstTime(Method& m, const cairn_rpc_RequestHeader& h) {
   if (h.client_id == 0) return true;  // rejected by Handle
   std::shared_ptr<wire::DynamicSample> cached;
   {
     std::lock_guard lock(answered_mutex_);
-    const auto now = Steady::now();
-    if (answered_.size() > kMaxRemembered) {
-      for (auto it = answered_.begin(); it != answered_.end();) {
-        it = (it->second.reply && now - it->second.at > kRememberReplies) ? answered_.erase(it) : std::next(it);
-      }
+    const std::int64_t now = WallNowNs();
+    Expire(now);
+    auto [it, inserted] = answered_.try_emplace({h.client_id, h.sequence_number}, nullptr);
+    if (inserted) {
+      const std::int64_t keep_until =
+          (h.deadline_ns ? h.deadline_ns : now) + std::chrono::duration_cast<std::chrono::nanoseconds>(kRememberReplies).count();
+      expiry_.emplace(keep_until, it->first);
+      return true;
     }
-    auto [it, inserted] = answered_.try_emplace({h.client_id, h.sequence_number}, Answered{nullptr, now});
-    if (inserted) return true;
     ++retries_;
-    cached = it->second.reply;
+    cached = it->second;
   }
   if (cached) (void)m.writer->Write(cached->data());
   return false;
@@ -220,7 +233,7 @@ bool RpcServer::FirstTime(Method& m, const cairn_rpc_RequestHeader& h) {
 
 void RpcServer::Remember(const cairn_rpc_RequestHeader& h, std::shared_ptr<wire::DynamicSample> reply) {
   std::lock_guard lock(answered_mutex_);
-  answered_[{h.client_id, h.sequence_number}] = Answered{std::move(reply), Steady::now()};
+  if (auto it = answered_.find({h.client_id, h.sequence_number}); it != answered_.end()) it->second = std::move(reply);
 }
 
 void RpcServer::WorkerLoop() {

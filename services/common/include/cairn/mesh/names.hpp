@@ -12,6 +12,10 @@ namespace cairn::mesh {
 /// Robot ids: 1-31 characters of [a-z0-9_], starting with a letter (they are ROS namespaces).
 Result<void> ValidateRobotId(std::string_view id);
 
+/// Service names: 1-63 characters of [a-z0-9_], starting with a letter (they become parts of DDS
+/// topic names, which allow neither '-' nor '.').
+Result<void> ValidateServiceName(std::string_view name);
+
 /// "rt/<robot>/<name>"; an empty robot gives "rt/<name>".
 std::string RosTopic(std::string_view robot, std::string_view name);
 

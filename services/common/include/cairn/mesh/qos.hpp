@@ -15,7 +15,8 @@ enum class QosProfile {
   /// Who is alive, robot state, clock membership: reliable, transient-local, keep-last 1 per
   /// instance, so a late joiner gets the current state at once.
   kReliableState,
-  /// Keyframe clouds and other large samples: reliable keep-last 2, volatile.
+  /// Keyframe clouds and other large samples: reliable keep-all with at most 16 samples queued
+  /// (the writer blocks beyond that: flow control), volatile.
   kBulk,
   /// Everything that must arrive once and in order (RPC, ticks, loop closures, radio packets):
   /// reliable keep-all, volatile.

@@ -125,6 +125,7 @@ class RpcServer {
   /// cached reply again; one of a call in progress is dropped (its reply is coming).
   bool FirstTime(Method& method, const cairn_rpc_RequestHeader& header);
   void Remember(const cairn_rpc_RequestHeader& header, std::shared_ptr<wire::DynamicSample> reply);
+  void Expire(std::int64_t now_ns);
   Status Builtin(const std::string& name, const void* request, void* reply);
 
   Participant& participant_;
@@ -146,12 +147,11 @@ class RpcServer {
   std::condition_variable jobs_cv_;
   std::vector<std::unique_ptr<Job>> jobs_;
 
-  struct Answered {
-    std::shared_ptr<wire::DynamicSample> reply;  // null while in progress
-    std::chrono::steady_clock::time_point at;
-  };
+  // Calls seen, kept until their deadline has passed (a retry cannot come later than that).
+  using CallKey = std::pair<std::uint64_t, std::uint64_t>;  // (client, sequence)
   std::mutex answered_mutex_;
-  std::map<std::pair<std::uint64_t, std::uint64_t>, Answered> answered_;  // (client, sequence)
+  std::map<CallKey, std::shared_ptr<wire::DynamicSample>> answered_;  // reply; null while in progress
+  std::multimap<std::int64_t, CallKey> expiry_;                      // wall time [ns] -> call
   std::uint64_t retries_ = 0;
 };
 
