@@ -110,3 +110,21 @@ TEST(Catalog, PlansProcessesAndRejectsUnknownServices) {
 
 }  // namespace
 }  // namespace cairn::orchestration
+
+namespace cairn::orchestration {
+namespace {
+
+// The example missions in docs/ must stay valid.
+TEST(MissionSchema, DocumentedExamplesLoad) {
+  const std::string dir = std::string(CAIRN_SOURCE_DIR) + "/docs/missions";
+  int n = 0;
+  for (const char* f : {"default.yaml", "delay.yaml", "realtime.yaml"}) {
+    auto m = LoadMission(dir + "/" + f);
+    EXPECT_TRUE(m.ok()) << m.error();
+    ++n;
+  }
+  EXPECT_EQ(n, 3);
+}
+
+}  // namespace
+}  // namespace cairn::orchestration

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <memory>
 #include <random>
 
@@ -28,7 +29,14 @@ mesh::Domain& TestDomain() {
 
 std::string UniqueName(const std::string& prefix) {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = prefix + "_" + (info ? std::string(info->test_suite_name()) + "_" + info->name() : "x");
+  const std::string full = info ? std::string(info->test_suite_name()) + "." + info->name() : "x";
+  std::uint32_t h = 2166136261u;  // FNV-1a: short, stable, distinct per test
+  for (unsigned char c : full) h = (h ^ c) * 16777619u;
+  std::string head = info ? info->name() : "x";
+  head = head.substr(0, 24);
+  char hash[16];
+  std::snprintf(hash, sizeof(hash), "%08x", h);
+  std::string name = prefix + "_" + head + "_" + hash;
   for (char& c : name) {
     c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '/') c = '_';

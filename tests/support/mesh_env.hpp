@@ -12,7 +12,8 @@ namespace cairn::testing {
 mesh::Domain& TestDomain();
 /// The run tag of TestDomain(), for child processes that must join it (CAIRN_RUN_TAG).
 const std::string& TestRunTag();
-/// A topic/instance-safe name unique to the running test: "<prefix>_<suite>_<test>", lowercase.
+/// A topic/instance-safe name unique to the running test: "<prefix>_<test, cut>_<hash>",
+/// lowercase, short enough for a service name.
 std::string UniqueName(const std::string& prefix);
 
 }  // namespace cairn::testing
