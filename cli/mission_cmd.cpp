@@ -58,6 +58,15 @@ void PrintReport(const json& s) {
                     std::to_string(p.value("exit_code", 0)), p.value("last_event", "")});
   }
   PrintTable(rows);
+  if (s.contains("health") && !s["health"].empty()) {
+    std::vector<std::vector<std::string>> rows = {{"SERVICE", "HEALTH", "STATE", "FIRST CALL"}};
+    for (const auto& h : s["health"]) {
+      rows.push_back({h.value("instance", ""), h.value("status", ""), h.value("state", ""),
+                      Fixed(h.value("first_call_ms", 0.0), 1) + " ms"});
+    }
+    std::cout << "\nHealth of every service, asked over the mesh at start-up:\n";
+    PrintTable(rows);
+  }
   if (s.contains("metrics")) {
     const json& m = s["metrics"];
     if (m.contains("traffic") && m["traffic"].is_object() && !m["traffic"].empty()) {

@@ -189,6 +189,21 @@ MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const Ru
   }
   const double startup_s = std::chrono::duration<double>(Steady::now() - wall_start).count();
 
+  // Every service is asked for its health once it is up: the mesh's first end-to-end check.
+  json health = json::array();
+  if (exit_code == 0) {
+    for (const auto& p : *planned) {
+      mesh::RpcClient client(participant, p.instance);
+      wire::Owned<cairn_rpc_HealthRequest> req;
+      wire::Owned<cairn_rpc_HealthReply> rep;
+      const auto t0 = Steady::now();
+      const mesh::Status st = client.Call("Health", *req, rep, std::chrono::milliseconds(3000));
+      const double ms = std::chrono::duration<double, std::milli>(Steady::now() - t0).count();
+      health.push_back({{"instance", p.instance}, {"status", st.ToString()},
+                        {"state", st.ok() ? std::string(wire::View(rep->state)) : ""}, {"first_call_ms", ms}});
+    }
+  }
+
   // The mission proper: tick until the time limit.
   const auto run_start = Steady::now();
   auto last_report = Steady::now() - std::chrono::seconds(1);
@@ -267,6 +282,7 @@ MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const Ru
       {"run_wall_s", run_wall_s},
       {"speed_vs_realtime", run_wall_s > 0 ? sim_s / run_wall_s : 0.0},
       {"processes", ProcessesJson(supervisor.Status())},
+      {"health", health},
       {"files", recorder_files},
   };
   if (!metrics.is_discarded() && !metrics.is_null()) summary["metrics"] = metrics;
