@@ -1,6 +1,5 @@
 // cairn-radio: the simulated wireless link between robots (sim only).
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
 #include "cairn/mesh/names.hpp"
 #include "radio/radio_node.hpp"
@@ -30,33 +29,15 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
   CLI11_PARSE(app, argc, argv);
 
-  cairn::mesh::InitLogging("radio");
-  for (const auto& r : robots) {
-    if (auto ok = cairn::mesh::ValidateRobotId(r); !ok) {
-      spdlog::error("--robots: {}", ok.error());
-      return 2;
-    }
-  }
-  opt.robots = robots;
-  opt.link.bandwidth_bps = bandwidth_mbps * 1e6;
-  opt.lockstep = !realtime;
-  opt.marker_timeout = std::chrono::milliseconds(marker_timeout_ms);
-  if (const std::string bad = cairn::radio::Validate(opt.link); !bad.empty()) {
-    spdlog::error("link: {}", bad);
-    return 2;
-  }
-  auto config = cairn::mesh::MeshConfig::FromEnvironment();
-  if (!config) {
-    spdlog::error("{}", config.error());
-    return 2;
-  }
-  try {
-    cairn::mesh::Domain domain(*config);
+  return cairn::mesh::ServiceMain("radio", [&](cairn::mesh::Domain& domain) {
+    if (auto ok = cairn::mesh::ValidateRobotIds(robots); !ok) throw cairn::mesh::ConfigError("--robots: " + ok.error());
+    opt.robots = robots;
+    opt.link.bandwidth_bps = bandwidth_mbps * 1e6;
+    opt.lockstep = !realtime;
+    opt.marker_timeout = std::chrono::milliseconds(marker_timeout_ms);
+    if (const std::string bad = cairn::radio::Validate(opt.link); !bad.empty()) throw cairn::mesh::ConfigError("link: " + bad);
     cairn::mesh::ServiceHost host(domain, {"radio", "", "", false}, {.serialize_handlers = true});
     cairn::radio::RadioNode node(host, opt);
     return host.Run(&signals);
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -1,6 +1,5 @@
 // cairn-recorder: collects a mission's results and writes them on Finalize.
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
 #include "cairn/mesh/names.hpp"
 #include "recorder/recorder_node.hpp"
@@ -15,25 +14,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 3600.0));
   CLI11_PARSE(app, argc, argv);
 
-  cairn::mesh::InitLogging("recorder");
-  for (const auto& r : opt.robots) {
-    if (auto ok = cairn::mesh::ValidateRobotId(r); !ok) {
-      spdlog::error("--robots: {}", ok.error());
-      return 2;
-    }
-  }
-  auto config = cairn::mesh::MeshConfig::FromEnvironment();
-  if (!config) {
-    spdlog::error("{}", config.error());
-    return 2;
-  }
-  try {
-    cairn::mesh::Domain domain(*config);
+  return cairn::mesh::ServiceMain("recorder", [&](cairn::mesh::Domain& domain) {
+    if (auto ok = cairn::mesh::ValidateRobotIds(opt.robots); !ok) throw cairn::mesh::ConfigError("--robots: " + ok.error());
     cairn::mesh::ServiceHost host(domain, {"recorder", "", "", false}, {.serialize_handlers = true});
     cairn::recorder::RecorderNode node(host, opt);
     return host.Run(&signals);
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -1,7 +1,6 @@
 // cairn-diag: a stateless echo service for measuring and testing the mesh (RPC latency and
 // throughput, deadlines, failures, supervision), on the bench and on real robots alike.
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -36,24 +35,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(50, 60000));
   CLI11_PARSE(app, argc, argv);
 
-  cairn::mesh::InitLogging(robot.empty() ? name : robot + "/" + name);
-  if (!robot.empty()) {
-    if (auto ok = cairn::mesh::ValidateRobotId(robot); !ok) {
-      spdlog::error("--robot: {}", ok.error());
-      return 2;
+  return cairn::mesh::ServiceMain(robot.empty() ? name : robot + "/" + name, [&](cairn::mesh::Domain& domain) {
+    if (!robot.empty()) {
+      if (auto ok = cairn::mesh::ValidateRobotId(robot); !ok) throw cairn::mesh::ConfigError("--robot: " + ok.error());
     }
-  }
-  if (auto ok = cairn::mesh::ValidateServiceName(name); !ok) {
-    spdlog::error("--name: {}", ok.error());
-    return 2;
-  }
-  auto config = cairn::mesh::MeshConfig::FromEnvironment();
-  if (!config) {
-    spdlog::error("{}", config.error());
-    return 2;
-  }
-  try {
-    cairn::mesh::Domain domain(*config);
+    if (auto ok = cairn::mesh::ValidateServiceName(name); !ok) throw cairn::mesh::ConfigError("--name: " + ok.error());
     cairn::mesh::ServiceHost host(domain, {name, robot, "", true},
                                   {.workers = workers, .heartbeat = std::chrono::milliseconds(heartbeat_ms)});
     std::atomic<std::uint64_t> served{0};
@@ -76,8 +62,5 @@ int main(int argc, char** argv) {
       return std::vector<std::pair<std::string, double>>{{"echo.served", static_cast<double>(served.load())}};
     });
     return host.Run(&signals);
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
+  });
 }

@@ -17,6 +17,17 @@ Result<void> ValidateIdentifier(std::string_view id, const char* what, std::size
 }  // namespace
 
 Result<void> ValidateRobotId(std::string_view id) { return ValidateIdentifier(id, "robot id", 31); }
+Result<void> ValidateRobotIds(const std::vector<std::string>& ids) {
+  if (ids.empty()) return Error{"no robot ids"};
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (auto ok = ValidateRobotId(ids[i]); !ok) return ok;
+    for (std::size_t j = 0; j < i; ++j) {
+      if (ids[j] == ids[i]) return Error{"robot id '" + ids[i] + "' given twice"};
+    }
+  }
+  return Ok();
+}
+
 Result<void> ValidateServiceName(std::string_view name) { return ValidateIdentifier(name, "service name", 63); }
 
 std::string RosTopic(std::string_view robot, std::string_view name) {

@@ -48,6 +48,25 @@ int ServiceHost::Run(ShutdownSignals* signals) {
   return 0;
 }
 
+int ServiceMain(const std::string& log_name, const std::function<int(Domain&)>& serve) {
+  InitLogging(log_name);
+  auto config = MeshConfig::FromEnvironment();
+  if (!config) {
+    spdlog::error("{}", config.error());
+    return 2;
+  }
+  try {
+    Domain domain(*config);
+    return serve(domain);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
+
 void InitLogging(const std::string& name) {
   auto logger = spdlog::stderr_logger_mt(name);
   logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ [%n] %v");

@@ -4,6 +4,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "cairn/result.hpp"
 
@@ -11,6 +12,9 @@ namespace cairn::mesh {
 
 /// Robot ids: 1-31 characters of [a-z0-9_], starting with a letter (they are ROS namespaces).
 Result<void> ValidateRobotId(std::string_view id);
+
+/// Every id of a list (as given to --robots), and no id twice.
+Result<void> ValidateRobotIds(const std::vector<std::string>& ids);
 
 /// Service names: 1-63 characters of [a-z0-9_], starting with a letter (they become parts of DDS
 /// topic names, which allow neither '-' nor '.').

@@ -3,7 +3,9 @@
 // adds its methods, and calls Run().
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <stdexcept>
 #include <optional>
 #include <string>
 
@@ -52,5 +54,16 @@ class ServiceHost {
 
 /// Logs to stderr as "<time> <level> [<name>] message"; level from $CAIRN_LOG (info by default).
 void InitLogging(const std::string& name);
+
+/// The frame of every service main after its flags are parsed: logging, the mesh settings from
+/// the environment, the domain, and failures as exit codes (2: bad configuration, 1: runtime).
+/// `serve` builds the service on the domain and returns ServiceHost::Run's code.
+int ServiceMain(const std::string& log_name, const std::function<int(Domain& domain)>& serve);
+
+/// Thrown by a service's setup for a bad flag or setting: ServiceMain logs it and exits with 2.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 }  // namespace cairn::mesh
