@@ -63,7 +63,7 @@ void Call(Context& ctx, const std::string& service, const std::string& method, c
   if (!st.ok()) throw Failure(record.instance + "." + method + ": " + st.ToString());
   json out = wire::ToJson(*spec->reply, reply.data());
   out.erase("header");
-  std::cout << out.dump(2) << "\n";
+  std::cout << Dump(out) << "\n";
 }
 
 }  // namespace

@@ -71,6 +71,10 @@ mesh::ServiceRecord Context::Resolve(const std::string& name, std::chrono::milli
                 (names.empty() ? std::string(" (none is running)") : " (live: " + names + ")"));
 }
 
+std::string Dump(const nlohmann::json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 void PrintTable(const std::vector<std::vector<std::string>>& rows) {
   std::vector<std::size_t> width;
   for (const auto& row : rows) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "cairn/mesh/discovery.hpp"
 #include "cairn/mesh/participant.hpp"
@@ -55,6 +56,9 @@ class Context {
   std::unique_ptr<mesh::Domain> domain_;
   std::unique_ptr<mesh::Participant> participant_;
 };
+
+/// JSON text for people and programs; invalid UTF-8 from the wire becomes U+FFFD instead of an error.
+std::string Dump(const nlohmann::json& j, int indent = 2);
 
 /// Prints rows as aligned columns; the first row is the header.
 void PrintTable(const std::vector<std::vector<std::string>>& rows);

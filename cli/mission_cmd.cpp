@@ -59,13 +59,13 @@ void PrintReport(const json& s) {
   }
   PrintTable(rows);
   if (s.contains("health") && !s["health"].empty()) {
-    std::vector<std::vector<std::string>> rows = {{"SERVICE", "HEALTH", "STATE", "FIRST CALL"}};
+    std::vector<std::vector<std::string>> health = {{"SERVICE", "HEALTH", "STATE", "FIRST CALL"}};
     for (const auto& h : s["health"]) {
-      rows.push_back({h.value("instance", ""), h.value("status", ""), h.value("state", ""),
-                      Fixed(h.value("first_call_ms", 0.0), 1) + " ms"});
+      health.push_back({h.value("instance", ""), h.value("status", ""), h.value("state", ""),
+                        Fixed(h.value("first_call_ms", 0.0), 1) + " ms"});
     }
     std::cout << "\nHealth of every service, asked over the mesh at start-up:\n";
-    PrintTable(rows);
+    PrintTable(health);
   }
   if (s.contains("metrics")) {
     const json& m = s["metrics"];
@@ -164,7 +164,7 @@ void Run(Context& ctx, const RunFlags& f) {
   const orchestration::MissionResult r = orchestration::RunMission(m, ctx.domain(), options);
   if (tty) std::printf("\n");
   if (f.json_out) {
-    std::cout << r.summary.dump(2) << "\n";
+    std::cout << Dump(r.summary) << "\n";
   } else if (!r.summary.is_null()) {
     PrintReport(r.summary);
   }
@@ -181,7 +181,7 @@ void Status(Context& ctx, bool as_json, int timeout_ms) {
   json j = wire::ToJson(*rep);
   j.erase("header");
   if (as_json) {
-    std::cout << j.dump(2) << "\n";
+    std::cout << Dump(j) << "\n";
     return;
   }
   std::cout << "mission " << j["mission"].get<std::string>() << ": " << j["state"].get<std::string>() << ", tick "
@@ -213,7 +213,7 @@ void Report(const std::string& dir, bool as_json) {
   json s = json::parse(in, nullptr, false);
   if (s.is_discarded()) throw Failure(summary.string() + ": not valid JSON", 2);
   if (as_json) {
-    std::cout << s.dump(2) << "\n";
+    std::cout << Dump(s) << "\n";
   } else {
     PrintReport(s);
   }

@@ -33,7 +33,7 @@ void List(Context& ctx, int wait_ms, bool as_json) {
   if (as_json) {
     json out = json::array();
     for (const auto& r : live) out.push_back(RecordJson(r));
-    std::cout << out.dump(2) << "\n";
+    std::cout << Dump(out) << "\n";
     return;
   }
   if (live.empty()) {
@@ -74,7 +74,7 @@ void Describe(Context& ctx, const std::string& name, int timeout_ms, bool as_jso
     }
   }
   if (as_json) {
-    std::cout << out.dump(2) << "\n";
+    std::cout << Dump(out) << "\n";
     return;
   }
   std::cout << out["instance"].get<std::string>() << "  (service " << out["service"].get<std::string>()

@@ -43,7 +43,7 @@ void List(Context& ctx, int wait_ms, bool as_json) {
       out.push_back({{"topic", t.name}, {"type", t.type_name}, {"writers", t.writers}, {"readers", t.readers},
                      {"reliable", t.reliable}, {"transient_local", t.transient_local}});
     }
-    std::cout << out.dump(2) << "\n";
+    std::cout << Dump(out) << "\n";
     return;
   }
   std::vector<std::vector<std::string>> rows = {{"TOPIC", "TYPE", "WRITERS", "READERS"}};
@@ -67,7 +67,7 @@ void Echo(Context& ctx, const std::string& topic, bool once, int count, int max_
     reader.Take(
         [&](const void* sample, const dds_sample_info_t&) {
           if (!sample || (limit > 0 && printed >= limit)) return;
-          std::cout << wire::ToJson(type, sample, options).dump(2) << "\n---" << std::endl;
+          std::cout << Dump(wire::ToJson(type, sample, options)) << "\n---" << std::endl;
           ++printed;
         },
         16);

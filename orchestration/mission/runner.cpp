@@ -8,6 +8,8 @@
 #include <mutex>
 #include <thread>
 
+#include <spdlog/spdlog.h>
+
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/discovery.hpp"
 #include "cairn/mesh/rpc.hpp"
@@ -63,15 +65,17 @@ json ProcessesJson(const std::vector<ProcessStatus>& processes) {
   return out;
 }
 
-std::set<std::string> LiveInstances(mesh::Directory& dir) {
-  std::set<std::string> live;
-  for (const auto& r : dir.Live()) live.insert(r.instance);
+std::map<std::string, int> LiveInstances(mesh::Directory& dir) {
+  std::map<std::string, int> live;
+  for (const auto& r : dir.Live()) live[r.instance] = r.pid;
   return live;
 }
 
 }  // namespace
 
-MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const RunOptions& options) {
+namespace {
+
+MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOptions& options) {
   MissionResult result;
   MissionSpec m = spec;
   if (m.out_dir.empty()) m.out_dir = DefaultOutDir(m);
@@ -130,7 +134,22 @@ MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const Ru
         shared.stop_requested = true;
         return mesh::Status::Ok();
       });
-  std::thread service([&] { host.Run(); });
+  std::thread service([&] {
+    try {
+      host.Run();
+    } catch (const std::exception& e) {
+      spdlog::error("mission service: {}", e.what());
+    }
+  });
+  // Whatever happens below, the service thread is stopped and joined before `host` goes.
+  struct JoinGuard {
+    mesh::ServiceHost& host;
+    std::thread& thread;
+    ~JoinGuard() {
+      host.Stop();
+      if (thread.joinable()) thread.join();
+    }
+  } join_guard{host, service};
 
   const auto wall_start = Steady::now();
   auto publish = [&](const std::string& state, const std::string& note, std::uint64_t tick, double sim_s,
@@ -261,8 +280,6 @@ MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const Ru
     }
   }
   supervisor.StopAll();
-  host.Stop();
-  service.join();
 
   const bool interrupted_run = exit_code == 0 && interrupted();
   if (interrupted_run) {
@@ -291,6 +308,21 @@ MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const Ru
   result.error = failure;
   result.summary = std::move(summary);
   return result;
+}
+
+}  // namespace
+
+MissionResult RunMission(const MissionSpec& spec, mesh::Domain& domain, const RunOptions& options) {
+  try {
+    return Run(spec, domain, options);
+  } catch (const std::exception& e) {
+    // Supervisor and service thread are torn down by their destructors on the way here.
+    MissionResult r;
+    r.exit_code = 1;
+    r.error = e.what();
+    r.out_dir = spec.out_dir;
+    return r;
+  }
 }
 
 }  // namespace cairn::orchestration

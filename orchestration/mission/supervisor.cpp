@@ -67,7 +67,16 @@ Supervisor::~Supervisor() { StopAll(); }
 Result<void> Supervisor::Spawn(Child& c) {
   // Everything the child needs is prepared before fork: after it, only async-signal-safe calls.
   std::vector<std::string> env_strings;
-  for (char** e = environ; *e; ++e) env_strings.emplace_back(*e);
+  auto overridden = [&](std::string_view entry) {
+    for (const auto& e : options_.env) {
+      const auto eq = e.find('=');
+      if (entry.substr(0, entry.find('=')) == std::string_view(e).substr(0, eq)) return true;
+    }
+    return false;
+  };
+  for (char** e = environ; *e; ++e) {
+    if (!overridden(*e)) env_strings.emplace_back(*e);  // getenv takes the first: ours must be the only one
+  }
   for (const auto& e : options_.env) env_strings.push_back(e);
   std::vector<char*> envp;
   for (auto& e : env_strings) envp.push_back(e.data());
@@ -99,7 +108,10 @@ Result<void> Supervisor::Spawn(Child& c) {
     dup2(log, 2);
     const int devnull = open("/dev/null", O_RDONLY);
     if (devnull >= 0) dup2(devnull, 0);
-    syscall(SYS_close_range, 3u, ~0u, 0u);  // the parent's DDS sockets stay with the parent
+    // The parent's DDS sockets stay with the parent (close_range needs Linux 5.9; else loop).
+    if (syscall(SYS_close_range, 3u, ~0u, 0u) != 0) {
+      for (int fd = 3; fd < 65536; ++fd) close(fd);
+    }
     sigset_t none;
     sigemptyset(&none);
     for (int s = 1; s < NSIG; ++s) signal(s, SIG_DFL);
@@ -110,6 +122,7 @@ Result<void> Supervisor::Spawn(Child& c) {
   pthread_sigmask(SIG_SETMASK, &old, nullptr);
   close(log);
   if (pid < 0) return Error{"fork for " + c.spec.name + ": " + std::strerror(errno)};
+  setpgid(pid, pid);  // also here, so that a kill(-pid) right after fork reaches the group
   c.status.pid = pid;
   c.status.state = ProcState::kStarting;
   c.started = Steady::now();
@@ -154,7 +167,16 @@ void Supervisor::HandleExit(Child& c, int wait_status) {
   Restart(c, Describe(wait_status));
 }
 
-void Supervisor::Poll(const std::set<std::string>& live) {
+void Supervisor::Kill(Child& c) {
+  kill(-c.status.pid, SIGKILL);  // the whole process group: its own children too
+  kill(c.status.pid, SIGKILL);
+  int st = 0;
+  waitpid(c.status.pid, &st, 0);
+  c.status.exit_code = ExitCodeOf(st);
+  c.status.pid = -1;
+}
+
+void Supervisor::Poll(const std::map<std::string, int>& live) {
   if (stopped_) return;
   const auto now = Steady::now();
   for (Child& c : children_) {
@@ -164,22 +186,20 @@ void Supervisor::Poll(const std::set<std::string>& live) {
         HandleExit(c, st);
         continue;
       }
-      if (live.count(c.spec.instance)) {
+      // Only this process's own announcements count: a crashed predecessor's last heartbeat
+      // stays in the directory for a while.
+      auto it = live.find(c.spec.instance);
+      if (it != live.end() && it->second == c.status.pid) {
         c.seen = true;
         c.last_seen = now;
         c.status.state = ProcState::kRunning;
       } else if (c.seen && now - c.last_seen > options_.heartbeat_timeout) {
         // Alive but silent: hung. Kill it; the exit is handled like any other.
-        kill(c.status.pid, SIGKILL);
-        waitpid(c.status.pid, &st, 0);
-        c.status.exit_code = ExitCodeOf(st);
-        c.status.pid = -1;
+        Kill(c);
         Restart(c, "stopped heartbeating for " +
                        std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.heartbeat_timeout).count()) + " ms");
       } else if (!c.seen && now - c.started > options_.startup_timeout) {
-        kill(c.status.pid, SIGKILL);
-        waitpid(c.status.pid, &st, 0);
-        c.status.pid = -1;
+        Kill(c);
         Restart(c, "did not announce itself within " +
                        std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(options_.startup_timeout).count()) + " ms");
       }
@@ -220,12 +240,7 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
   }
   for (Child& c : children_) {
     if (c.status.pid <= 0) continue;
-    kill(-c.status.pid, SIGKILL);  // its whole process group
-    kill(c.status.pid, SIGKILL);
-    int st = 0;
-    waitpid(c.status.pid, &st, 0);
-    c.status.exit_code = ExitCodeOf(st);
-    c.status.pid = -1;
+    Kill(c);
     c.status.state = ProcState::kExited;
     c.status.last_event = "killed after " + std::to_string(grace.count()) + " ms grace";
   }

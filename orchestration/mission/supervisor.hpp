@@ -8,7 +8,7 @@
 
 #include <chrono>
 #include <optional>
-#include <set>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -49,8 +49,8 @@ class Supervisor {
 
   Result<void> StartAll();
   /// Reaps exits, restarts what may be restarted, and treats services absent from
-  /// `live_instances` (the Directory's view) for too long as hung.
-  void Poll(const std::set<std::string>& live_instances);
+  /// `live_instances` (the Directory's view: instance -> announcing pid) for too long as hung.
+  void Poll(const std::map<std::string, int>& live_instances);
   /// SIGTERM to all, SIGKILL after `grace`, every child reaped.
   void StopAll(std::chrono::milliseconds grace = std::chrono::milliseconds(5000));
 
@@ -72,6 +72,7 @@ class Supervisor {
   Result<void> Spawn(Child& child);
   void HandleExit(Child& child, int wait_status);
   void Restart(Child& child, const std::string& why);
+  void Kill(Child& child);
 
   std::vector<Child> children_;
   SupervisorOptions options_;

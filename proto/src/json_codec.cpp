@@ -105,7 +105,8 @@ Result<void> StoreInteger(const json& j, void* p, const std::string& path) {
       const double d = j.get<double>();
       if (std::floor(d) == d && std::isfinite(d)) {
         // Integral floats ("3.0") are accepted when they are exactly representable.
-        if (d < static_cast<double>(std::numeric_limits<I>::min()) || d > static_cast<double>(std::numeric_limits<I>::max()))
+        // The upper bound is 2^digits exactly: max() itself rounds up to it as a double.
+        if (d < static_cast<double>(std::numeric_limits<I>::min()) || d >= std::ldexp(1.0, std::numeric_limits<I>::digits))
           return Bad(path, "value " + j.dump() + " is out of range");
         Store<I>(p, static_cast<I>(d));
         return Ok();

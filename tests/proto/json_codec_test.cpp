@@ -129,3 +129,22 @@ TEST(Base64, RoundTripsAllLengths) {
 
 }  // namespace
 }  // namespace cairn::wire
+
+namespace cairn::wire {
+namespace {
+
+TEST(JsonCodec, IntegersAtTheEdgeOfTheirRangeAreRejectedNotWrapped) {
+  Owned<cairn_rpc_RequestHeader> h;
+  const StructInfo& info = Reflect<cairn_rpc_RequestHeader>::Info();
+  // 2^63 as a float: max() of int64 rounds up to it as a double, so it must not pass.
+  auto r = FromJson(info, json::parse(R"({"timeout_ns": 9223372036854775808.0})"), h.get());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("timeout_ns: value"), std::string::npos) << r.error();
+  r = FromJson(info, json::parse(R"({"client_id": 18446744073709551616.0})"), h.get());
+  ASSERT_FALSE(r.ok());
+  ASSERT_TRUE(FromJson(info, json::parse(R"({"client_id": 18446744073709551615})"), h.get()).ok());
+  EXPECT_EQ(h->client_id, 18446744073709551615ull);
+}
+
+}  // namespace
+}  // namespace cairn::wire

@@ -37,8 +37,8 @@ class SupervisorTest : public ::testing::Test {
   bool PollUntil(Supervisor& sup, Pred pred) {
     const auto end = std::chrono::steady_clock::now() + 20s;
     while (std::chrono::steady_clock::now() < end) {
-      std::set<std::string> live;
-      for (const auto& r : dir_.Live()) live.insert(r.instance);
+      std::map<std::string, int> live;
+      for (const auto& r : dir_.Live()) live[r.instance] = r.pid;
       sup.Poll(live);
       if (pred()) return true;
       std::this_thread::sleep_for(50ms);
@@ -51,6 +51,8 @@ class SupervisorTest : public ::testing::Test {
 };
 
 TEST_F(SupervisorTest, RestartsAKilledStatelessServiceAndLeavesNothingBehind) {
+  // The supervisor's own settings win over whatever the environment it inherits says.
+  setenv("CAIRN_RUN_TAG", "someone-elses-tag", 1);
   const std::string name = testing::UniqueName("diag");
   Supervisor sup({Diag(name, true)}, Options());
   ASSERT_TRUE(sup.StartAll().ok());

@@ -61,11 +61,6 @@ std::string ReplyTopic(std::string_view instance, std::string_view method) {
   return "rr/" + std::string(instance) + "/" + std::string(method);
 }
 
-std::int64_t WallNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 // ------------------------------------------------------------------------------------------------
 // Server
 
@@ -85,7 +80,17 @@ struct RpcServer::Method {
 struct RpcServer::Job {
   Method* method;
   wire::DynamicSample request;
+  Steady::time_point deadline;
 };
+
+namespace {
+RpcServer::Steady::time_point DeadlineOf(const cairn_rpc_RequestHeader& h, RpcServer::Steady::time_point arrival) {
+  if (h.timeout_ns <= 0) return RpcServer::Steady::time_point::max();
+  const auto room = RpcServer::Steady::time_point::max() - arrival;
+  const auto timeout = std::chrono::nanoseconds(h.timeout_ns);
+  return timeout >= room ? RpcServer::Steady::time_point::max() : arrival + std::chrono::duration_cast<RpcServer::Steady::duration>(timeout);
+}
+}  // namespace
 
 RpcServer::RpcServer(Participant& participant, ServiceIdentity identity, Options options)
     : participant_(participant), identity_(std::move(identity)), options_(options) {
@@ -155,10 +160,17 @@ void RpcServer::Start() {
 
 void RpcServer::Stop() {
   if (!dispatcher_.joinable()) return;
-  stopping_ = true;
+  {
+    std::lock_guard lock(jobs_mutex_);  // a worker between its predicate and its wait must not miss it
+    stopping_ = true;
+  }
   dds_set_guardcondition(guard_, true);
   dispatcher_.join();
   jobs_cv_.notify_all();
+  {
+    std::lock_guard lock(gate_->mutex);  // waits for an executor-run handler in progress
+    gate_->open = false;
+  }
   for (auto& w : workers_) w.join();
   workers_.clear();
   {
@@ -184,16 +196,20 @@ void RpcServer::DispatchLoop() {
       for (;;) {
         wire::DynamicSample request(*m.request);
         if (!m.reader->TakeOne(request.data())) break;
-        if (!FirstTime(m, RequestHeaderOf(request.data()))) continue;
+        const auto deadline = DeadlineOf(RequestHeaderOf(request.data()), Steady::now());
+        if (!FirstTime(m, RequestHeaderOf(request.data()), deadline)) continue;
         if (m.inline_handler) {
-          Handle(m, request);
+          Handle(m, request, deadline);
         } else if (options_.executor) {
           auto shared = std::make_shared<wire::DynamicSample>(std::move(request));
-          options_.executor->Post([this, &m, shared] { Handle(m, *shared); });
+          options_.executor->Post([this, &m, shared, deadline, gate = gate_] {
+            std::lock_guard lock(gate->mutex);
+            if (gate->open) Handle(m, *shared, deadline);
+          });
         } else {
           {
             std::lock_guard lock(jobs_mutex_);
-            jobs_.push_back(std::make_unique<Job>(Job{&m, std::move(request)}));
+            jobs_.push_back(std::make_unique<Job>(Job{&m, std::move(request), deadline}));
           }
           jobs_cv_.notify_one();
         }
@@ -202,26 +218,26 @@ void RpcServer::DispatchLoop() {
   }
 }
 
-void RpcServer::Expire(std::int64_t now_ns) {
+void RpcServer::Expire(Steady::time_point now) {
   // Amortised O(log n) per call: only what has expired is visited.
-  while (!expiry_.empty() && (expiry_.begin()->first < now_ns || expiry_.size() > kMaxRemembered)) {
+  while (!expiry_.empty() && (expiry_.begin()->first < now || expiry_.size() > kMaxRemembered)) {
     answered_.erase(expiry_.begin()->second);
     expiry_.erase(expiry_.begin());
   }
 }
 
-bool RpcServer::FirstTime(Method& m, const cairn_rpc_RequestHeader& h) {
+bool RpcServer::FirstTime(Method& m, const cairn_rpc_RequestHeader& h, Steady::time_point deadline) {
   if (h.client_id == 0) return true;  // rejected by Handle
   std::shared_ptr<wire::DynamicSample> cached;
   {
     std::lock_guard lock(answered_mutex_);
-    const std::int64_t now = WallNowNs();
+    const auto now = Steady::now();
     Expire(now);
     auto [it, inserted] = answered_.try_emplace({h.client_id, h.sequence_number}, nullptr);
     if (inserted) {
-      const std::int64_t keep_until =
-          (h.deadline_ns ? h.deadline_ns : now) + std::chrono::duration_cast<std::chrono::nanoseconds>(kRememberReplies).count();
-      expiry_.emplace(keep_until, it->first);
+      // A retry cannot come after the client gave up; calls without a deadline are kept a while.
+      const auto base = deadline == Steady::time_point::max() ? now + std::chrono::seconds(60) : deadline;
+      expiry_.emplace(base + kRememberReplies, it->first);
       return true;
     }
     ++retries_;
@@ -246,11 +262,11 @@ void RpcServer::WorkerLoop() {
       job = std::move(jobs_.front());
       jobs_.erase(jobs_.begin());
     }
-    Handle(*job->method, job->request);
+    Handle(*job->method, job->request, job->deadline);
   }
 }
 
-void RpcServer::Handle(Method& m, wire::DynamicSample& request) {
+void RpcServer::Handle(Method& m, wire::DynamicSample& request, Steady::time_point deadline) {
   const cairn_rpc_RequestHeader& rq = RequestHeaderOf(request.data());
   auto shared_reply = std::make_shared<wire::DynamicSample>(*m.reply);
   wire::DynamicSample& reply = *shared_reply;
@@ -258,7 +274,7 @@ void RpcServer::Handle(Method& m, wire::DynamicSample& request) {
   const auto begin = Steady::now();
   if (rq.client_id == 0) {
     status = Status::InvalidArgument("header.client_id must not be 0");
-  } else if (rq.deadline_ns != 0 && WallNowNs() > rq.deadline_ns) {
+  } else if (Steady::now() > deadline) {
     status = Status::DeadlineExceeded("the deadline passed before " + m.name + " was served");
   } else {
     try {
@@ -275,7 +291,7 @@ void RpcServer::Handle(Method& m, wire::DynamicSample& request) {
   cairn_rpc_ReplyHeader& rp = ReplyHeaderOf(reply.data());
   rp.client_id = rq.client_id;
   rp.sequence_number = rq.sequence_number;
-  rp.deadline_ns = rq.deadline_ns;
+  rp.timeout_ns = rq.timeout_ns;
   rp.status = static_cast<cairn_rpc_StatusCode>(status.code);
   wire::SetString(rp.message, status.message);
   ++m.requests;
@@ -365,7 +381,8 @@ RpcClient::RpcClient(Participant& participant, std::string instance)
     : participant_(participant), instance_(std::move(instance)) {
   std::random_device rd;
   do {
-    client_id_ = (std::uint64_t{rd()} << 32) ^ rd() ^ static_cast<std::uint64_t>(WallNowNs());
+    client_id_ = (std::uint64_t{rd()} << 32) ^ rd() ^
+                 static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
   } while (client_id_ == 0);
   waitset_ = Check(dds_create_waitset(participant.handle()), "dds_create_waitset(rpc client)");
 }
@@ -450,7 +467,7 @@ Status RpcClient::CallRaw(std::string_view method, const wire::StructInfo& reque
   auto& header = *static_cast<cairn_rpc_RequestHeader*>(request);
   header.client_id = client_id_;
   header.sequence_number = next_sequence_++;
-  header.deadline_ns = WallNowNs() + std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+  header.timeout_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - Steady::now()).count();
   const std::uint64_t seq = header.sequence_number;
 
   Pending pending{reply};
@@ -471,6 +488,7 @@ Status RpcClient::CallRaw(std::string_view method, const wire::StructInfo& reque
     const auto now = Steady::now();
     if (now - last_sent >= retry_after) {
       lock.unlock();
+      header.timeout_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count();
       (void)ep.writer.Write(request);  // same client id and sequence: answered once
       lock.lock();
       last_sent = now;

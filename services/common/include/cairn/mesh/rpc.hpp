@@ -2,7 +2,7 @@
 //
 // Method M of service instance S: requests on "rq/S/M", replies on "rr/S/M", each typed by the IDL
 // (the request starts with cairn::rpc::RequestHeader, the reply with ReplyHeader). The client
-// waits for a matched server before it sends, stamps {client_id, sequence_number, deadline_ns},
+// waits for a matched server before it sends, stamps {client_id, sequence_number, timeout_ns},
 // and keeps only the replies addressed to it. Every server answers Health, Describe and Metrics.
 #pragma once
 
@@ -71,15 +71,14 @@ struct MethodSpec {
   const wire::StructInfo* reply;
 };
 
-/// Wall-clock now as the RPC deadline clock [ns since epoch].
-std::int64_t WallNowNs();
-
 class RpcServer {
  public:
+  using Steady = std::chrono::steady_clock;
   struct Options {
     /// Threads that run handlers; 0 runs them on the dispatch thread (cheapest round trip).
     unsigned workers = 1;
-    /// When set, handlers run on this executor's thread instead (services with state).
+    /// When set, handlers run on this executor's thread instead (services with state). Stop()
+    /// waits for a handler in progress; handlers still queued are skipped.
     Executor* executor = nullptr;
   };
   /// Fills `reply` (zeroed, its header already echoed) from `request`.
@@ -120,12 +119,13 @@ class RpcServer {
   struct Job;
   void DispatchLoop();
   void WorkerLoop();
-  void Handle(Method& method, wire::DynamicSample& request);
+  /// `deadline`: when the client gives up, on this host's steady clock (max: never).
+  void Handle(Method& method, wire::DynamicSample& request, Steady::time_point deadline);
   /// False when (client, sequence) was seen before: a retry. A retry of a finished call gets its
   /// cached reply again; one of a call in progress is dropped (its reply is coming).
-  bool FirstTime(Method& method, const cairn_rpc_RequestHeader& header);
+  bool FirstTime(Method& method, const cairn_rpc_RequestHeader& header, Steady::time_point deadline);
   void Remember(const cairn_rpc_RequestHeader& header, std::shared_ptr<wire::DynamicSample> reply);
-  void Expire(std::int64_t now_ns);
+  void Expire(Steady::time_point now);
   Status Builtin(const std::string& name, const void* request, void* reply);
 
   Participant& participant_;
@@ -146,12 +146,19 @@ class RpcServer {
   std::mutex jobs_mutex_;
   std::condition_variable jobs_cv_;
   std::vector<std::unique_ptr<Job>> jobs_;
+  /// Handlers posted to an executor hold the gate while they run; Stop() closes it, so a handler
+  /// that runs after Stop() (or after the server is gone) does nothing.
+  struct Gate {
+    std::mutex mutex;
+    bool open = true;
+  };
+  std::shared_ptr<Gate> gate_ = std::make_shared<Gate>();
 
   // Calls seen, kept until their deadline has passed (a retry cannot come later than that).
   using CallKey = std::pair<std::uint64_t, std::uint64_t>;  // (client, sequence)
   std::mutex answered_mutex_;
   std::map<CallKey, std::shared_ptr<wire::DynamicSample>> answered_;  // reply; null while in progress
-  std::multimap<std::int64_t, CallKey> expiry_;                      // wall time [ns] -> call
+  std::multimap<Steady::time_point, CallKey> expiry_;                // forget after -> call
   std::uint64_t retries_ = 0;
 };
 
