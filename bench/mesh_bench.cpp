@@ -264,10 +264,11 @@ int main(int argc, char** argv) {
     const Latency rpc0 = CairnRpc(domain, tag, bin, 0, seconds);
     std::cerr << "cairn RPC (one worker thread) ...\n";
     const Latency rpc1 = CairnRpc(domain, tag, bin, 1, seconds);
-    // Throughput on this shared VM varies from second to second: alternate the two twice and
+    // Throughput on this VM is bimodal from run to run (ddsperf: ~0.8 or ~2.9 kS/s of 1 MiB with
+    // the same configuration): alternate the two three times and
     // keep each one's better run.
     double dds_mbps = 0, cairn_mbps = 0;
-    for (int round = 0; round < 2; ++round) {
+    for (int round = 0; round < 3; ++round) {
       std::cerr << "ddsperf pub/sub 1 MiB (round " << round + 1 << ") ...\n";
       {
         Child sub({"ddsperf", "-D", std::to_string(static_cast<int>(seconds) + 3), "sub", "waitset"}, dds_env, "/tmp/cairn-bench-ddssub.txt");
