@@ -23,6 +23,7 @@ find_package(CLI11 CONFIG REQUIRED)
 
 add_subdirectory(proto)
 add_subdirectory(services)
+add_subdirectory(sim)
 add_subdirectory(orchestration)
 add_subdirectory(cli)
 

@@ -67,5 +67,6 @@ void AddServicesCommands(CLI::App& app, Context& ctx);
 void AddCallCommand(CLI::App& app, Context& ctx);
 void AddTopicsCommands(CLI::App& app, Context& ctx);
 void AddMissionCommands(CLI::App& app, Context& ctx);
+void AddSimCommands(CLI::App& app, Context& ctx);
 
 }  // namespace cairn::cli

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cairn::cli::AddCallCommand(app, ctx);
   cairn::cli::AddTopicsCommands(app, ctx);
   cairn::cli::AddMissionCommands(app, ctx);
+  cairn::cli::AddSimCommands(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

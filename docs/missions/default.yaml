@@ -6,5 +6,5 @@ world: {name: urban, size: S, seed: 1}
 time: {lockstep: true, tick_s: 0.1, limit_s: 180}
 radio: {delay_s: 0, jitter_s: 0, bandwidth_mbps: 0, loss: 0, range_m: 0}
 stack:
-  mission: [radio, recorder]
+  mission: [sim, radio, recorder]
   robot: [diag]

@@ -22,7 +22,19 @@ std::string RobotList(const MissionSpec& m) {
 std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m, const std::string& robot,
                                      const std::string& out_dir) {
   std::vector<std::string> args;
-  if (e.service == "radio") {
+  if (e.service == "sim") {
+    args = {"--robots", RobotList(m), "--world", m.world.name, "--size", m.world.size, "--world-seed",
+            std::to_string(m.world.seed), "--seed", std::to_string(m.seed)};
+    if (!m.world.file.empty()) args.insert(args.end(), {"--file", m.world.file});
+    std::string starts;
+    bool all = true;
+    for (const auto& r : m.robots) {
+      all = all && r.has_start;
+      starts += (starts.empty() ? "" : ";") + Num(r.start[0]) + "," + Num(r.start[1]) + "," + Num(r.start_yaw);
+    }
+    if (all) args.insert(args.end(), {"--starts", starts});
+    if (!m.time.lockstep) args.push_back("--realtime");
+  } else if (e.service == "radio") {
     args = {"--robots", RobotList(m), "--seed", std::to_string(m.seed), "--delay-s", Num(m.radio.delay_s),
             "--jitter-s", Num(m.radio.jitter_s), "--bandwidth-mbps", Num(m.radio.bandwidth_bps / 1e6),
             "--burst-bytes", Num(m.radio.burst_bytes), "--loss", Num(m.radio.loss), "--range-m", Num(m.radio.range_m),
@@ -40,6 +52,7 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
 
 const std::vector<CatalogEntry>& Catalog() {
   static const std::vector<CatalogEntry> catalog = {
+      {"sim", "cairn-sim", false, false, true, "simulated vehicles, LiDARs, odometry; ground truth and coverage"},
       {"radio", "cairn-radio", false, false, true, "simulated inter-robot radio (range, loss, bandwidth, delay)"},
       {"recorder", "cairn-recorder", false, false, false, "writes metrics.json, trajectories and plots"},
       {"diag", "cairn-diag", true, true, false, "mesh diagnostics responder (echo)"},

@@ -99,8 +99,14 @@ void ParseRobots(const YAML::Node& n, MissionSpec& m) {
     RobotSpec r;
     if (!n[i]["id"]) Fail(path + ".id", "required");
     r.id = String(n[i]["id"], path + ".id");
-    if (n[i]["start"]) r.start = Vec3(n[i]["start"], path + ".start");
-    if (n[i]["yaw"]) r.start_yaw = Number(n[i]["yaw"], path + ".yaw");
+    if (n[i]["start"]) {
+      r.start = Vec3(n[i]["start"], path + ".start");
+      r.has_start = true;
+    }
+    if (n[i]["yaw"]) {
+      if (!r.has_start) Fail(path + ".yaw", "needs a start");
+      r.start_yaw = Number(n[i]["yaw"], path + ".yaw");
+    }
     m.robots.push_back(r);
   }
 }
@@ -175,10 +181,7 @@ bool SafeToken(const std::string& s) {
 
 MissionSpec DefaultMission(int robots) {
   MissionSpec m;
-  for (int i = 1; i <= robots; ++i) {
-    // A common deployment area: robots side by side, 3 m apart, facing +x.
-    m.robots.push_back({"r" + std::to_string(i), {0.0, 3.0 * (i - 1), 0.0}, 0.0});
-  }
+  for (int i = 1; i <= robots; ++i) m.robots.push_back({"r" + std::to_string(i), false, {0, 0, 0}, 0.0});
   return m;
 }
 
@@ -212,6 +215,7 @@ Result<void> Validate(const MissionSpec& m) {
     if (auto ok = mesh::ValidateRobotId(m.robots[i].id); !ok) return bad(f + ".id", ok.error());
     if (!ids.insert(m.robots[i].id).second) return bad(f + ".id", "duplicate robot id '" + m.robots[i].id + "'");
     if (!std::isfinite(m.robots[i].start_yaw)) return bad(f + ".yaw", "must be finite");
+    if (m.robots[i].has_start != m.robots[0].has_start) return bad(f + ".start", "give every robot a start, or none");
   }
   static const std::set<std::string> worlds = {"urban", "campus", "industrial", "suburban", "open", "kitti", "file"};
   if (!worlds.count(m.world.name)) {
@@ -245,9 +249,12 @@ std::string ToYaml(const MissionSpec& m) {
   e << YAML::Key << "seed" << YAML::Value << m.seed;
   e << YAML::Key << "robots" << YAML::Value << YAML::BeginSeq;
   for (const auto& r : m.robots) {
-    e << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << r.id << YAML::Key << "start" << YAML::Value
-      << YAML::Flow << YAML::BeginSeq << r.start[0] << r.start[1] << r.start[2] << YAML::EndSeq << YAML::Key << "yaw"
-      << YAML::Value << r.start_yaw << YAML::EndMap;
+    e << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << r.id;
+    if (r.has_start) {
+      e << YAML::Key << "start" << YAML::Value << YAML::Flow << YAML::BeginSeq << r.start[0] << r.start[1] << r.start[2]
+        << YAML::EndSeq << YAML::Key << "yaw" << YAML::Value << r.start_yaw;
+    }
+    e << YAML::EndMap;
   }
   e << YAML::EndSeq;
   e << YAML::Key << "world" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value

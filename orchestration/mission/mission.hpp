@@ -16,7 +16,9 @@ namespace cairn::orchestration {
 
 struct RobotSpec {
   std::string id;
-  std::array<double, 3> start = {0, 0, 0};  ///< start position in the team frame [m]
+  /// Start pose in the world; without one the robot starts in the world's deployment area.
+  bool has_start = false;
+  std::array<double, 3> start = {0, 0, 0};  ///< [m]
   double start_yaw = 0;                     ///< [rad]
 };
 
@@ -42,7 +44,7 @@ struct MissionSpec {
   radio::LinkConfig radio;
   bool relay = true;  ///< robots talk through the radio (false: directly, as on real robots)
 
-  std::vector<std::string> mission_services = {"radio", "recorder"};
+  std::vector<std::string> mission_services = {"sim", "radio", "recorder"};
   std::vector<std::string> robot_services = {"diag"};
   /// Extra flags per service: settings[service][flag] = value (passed as --flag value).
   std::map<std::string, std::map<std::string, std::string>> settings;
@@ -50,7 +52,8 @@ struct MissionSpec {
   std::string out_dir;  ///< results directory; empty: results/<name>-<timestamp>
 };
 
-/// The default mission (3 robots, urban S, lockstep) with `robots` robots r1..rN.
+/// The default mission (3 robots, urban S, lockstep) with `robots` robots r1..rN, starting in the
+/// world's deployment area.
 MissionSpec DefaultMission(int robots = 3);
 
 Result<MissionSpec> LoadMission(const std::string& path);

@@ -47,7 +47,8 @@ RecorderNode::RecorderNode(mesh::ServiceHost& host, RecorderOptions options)
     : host_(host),
       options_(std::move(options)),
       clock_(host.participant(), host.identity().instance(), mesh::stage::kRobots, /*lockstep=*/false),
-      radio_(host.participant(), "radio") {
+      radio_(host.participant(), "radio"),
+      sim_(host.participant(), "sim") {
   mesh::Participant& p = host.participant();
   for (const std::string& robot : options_.robots) {
     Track& t = tracks_[robot];
@@ -62,6 +63,8 @@ RecorderNode::RecorderNode(mesh::ServiceHost& host, RecorderOptions options)
       host.executor().Watch(*r, [this] { DrainTracks(); });
     }
   }
+  coverage_reader_ = std::make_unique<mesh::Reader<cairn_sim_Coverage>>(p, "cairn/eval/coverage", mesh::QosProfile::kReliableState);
+  host.executor().Watch(*coverage_reader_, [this] { DrainCoverage(); });
   host.executor().Watch(clock_.reader(), [this] {
     while (auto tick = clock_.Next()) OnTick(*tick);
   });
@@ -83,6 +86,38 @@ void RecorderNode::DrainTracks() {
       for (const auto& ps : wire::Elements(path.poses)) Append(t.est, FromPose(Seconds(ps.header.stamp), ps.pose));
     });
   }
+}
+
+void RecorderNode::DrainCoverage() {
+  coverage_reader_->Take([&](const cairn_sim_Coverage& c, const dds_sample_info_t&) {
+    const double t = static_cast<double>(c.stamp_ns) * 1e-9;
+    if (coverage_.empty() || t > coverage_.back().first) coverage_.emplace_back(t, c.fraction);
+    last_coverage_ = wire::ToJson(c);
+  });
+}
+
+std::string RecorderNode::RenderTrajectories() {
+  const auto& req_info = wire::Reflect<cairn_sim_RenderRequest>::Info();
+  const auto& rep_info = wire::Reflect<cairn_sim_RenderReply>::Info();
+  if (!sim_.Connected("Render", req_info, rep_info)) return {};
+  wire::Owned<cairn_sim_RenderRequest> req;
+  const std::string path = options_.out_dir + "/trajectories.png";
+  wire::SetString(req->path, path);
+  auto out = wire::Resize(req->trajectories, static_cast<std::uint32_t>(tracks_.size()));
+  std::size_t k = 0;
+  for (const auto& [robot, t] : tracks_) {
+    wire::SetString(out[k].label, robot);
+    auto pts = wire::Resize(out[k].points, static_cast<std::uint32_t>(t.gt.size()));
+    for (std::size_t i = 0; i < t.gt.size(); ++i) pts[i] = {t.gt[i].p[0], t.gt[i].p[1], t.gt[i].p[2]};
+    ++k;
+  }
+  wire::Owned<cairn_sim_RenderReply> rep;
+  const mesh::Status st = sim_.Call("Render", *req, rep, std::chrono::milliseconds(30000));
+  if (!st.ok()) {
+    spdlog::warn("sim.Render: {}", st.ToString());
+    return {};
+  }
+  return path;
 }
 
 void RecorderNode::OnTick(const cairn_clock_Tick& tick) {
@@ -135,6 +170,7 @@ json RecorderNode::ServiceMetrics() {
 
 mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cairn_recorder_FinalizeReply& r) {
   DrainTracks();
+  DrainCoverage();
   SampleTraffic();
   std::error_code ec;
   fs::create_directories(fs::path(options_.out_dir) / "trajectories", ec);
@@ -190,7 +226,26 @@ mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cai
     files.push_back(svg);
   }
 
+  json coverage = json::object();
+  if (!coverage_.empty()) {
+    const std::string csv = options_.out_dir + "/coverage.csv";
+    std::ofstream out(csv);
+    out << "sim_time_s,coverage\n";
+    report::Series s{"team", {}};
+    for (const auto& [t, f] : coverage_) {
+      out << t << "," << f << "\n";
+      s.points.push_back({t, 100 * f});
+    }
+    files.push_back(csv);
+    const std::string svg = options_.out_dir + "/coverage.svg";
+    std::ofstream(svg) << report::LineChart({s}, {"Explored share of the explorable area", "sim time [s]", "coverage [%]"});
+    files.push_back(svg);
+    coverage = last_coverage_;
+  }
+  if (const std::string png = RenderTrajectories(); !png.empty()) files.push_back(png);
+
   json metrics = {{"reason", std::string(wire::View(q.reason))},
+                  {"coverage", coverage},
                   {"sim_time_s", static_cast<double>(now_ns_) * 1e-9},
                   {"robots", options_.robots},
                   {"trajectory_samples", trajectories},

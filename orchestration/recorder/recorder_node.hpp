@@ -15,6 +15,7 @@
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/recorder.reflect.hpp"
+#include "cairn/sim.reflect.hpp"
 #include "nav_msgs/msg/Odometry.reflect.hpp"
 #include "nav_msgs/msg/Path.reflect.hpp"
 
@@ -45,6 +46,9 @@ class RecorderNode {
   };
   void OnTick(const cairn_clock_Tick& tick);
   void DrainTracks();
+  void DrainCoverage();
+  /// Asks the simulator to draw the ground-truth trajectories over the world.
+  std::string RenderTrajectories();
   void SampleTraffic();
   mesh::Status Finalize(const cairn_recorder_FinalizeRequest& request, cairn_recorder_FinalizeReply& reply);
   nlohmann::json ServiceMetrics();
@@ -53,6 +57,10 @@ class RecorderNode {
   RecorderOptions options_;
   mesh::ClockFollower clock_;
   mesh::RpcClient radio_;
+  mesh::RpcClient sim_;
+  std::unique_ptr<mesh::Reader<cairn_sim_Coverage>> coverage_reader_;
+  nlohmann::json last_coverage_;
+  std::vector<std::pair<double, double>> coverage_;  ///< (t, fraction)
   std::map<std::string, Track> tracks_;
   std::int64_t now_ns_ = 0;
   std::int64_t next_sample_ns_ = 0;

@@ -23,12 +23,12 @@ name: delay-test
 seed: 42
 robots:
   - {id: alpha, start: [0, 0, 0], yaw: 0.5}
-  - {id: bravo, start: [3, 0, 0]}
+  - {id: bravo, start: [3, 0, 0]}  # every robot has a start, or none
 world: {name: industrial, size: M, seed: 9}
 time: {lockstep: false, tick_s: 0.05, speed: 2.0, limit_s: 300}
 radio: {delay_s: 1.0, jitter_s: 0.1, bandwidth_mbps: 2.5, loss: 0.01, range_m: 120, queue_limit: 500}
 relay: true
-stack: {mission: [radio], robot: [diag]}
+stack: {mission: [sim, radio], robot: [diag]}
 settings: {diag: {workers: "2"}}
 out: results/x
 )";
@@ -70,6 +70,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"robots: [{id: R1}]", "robots[0].id: robot id 'R1': must start with a lowercase letter"},
         Bad{"robots: [{name: r1}]", "robots[0].name: unknown key (allowed: id, start, yaw)"},
         Bad{"robots: [{id: r1, start: [1, 2]}]", "robots[0].start: expected [x, y, z], got a list"},
+        Bad{"robots: [{id: r1, start: [1, 2, 0]}, {id: r2}]", "robots[1].start: give every robot a start, or none"},
+        Bad{"robots: [{id: r1, yaw: 1}]", "robots[0].yaw: needs a start"},
         Bad{"world: {name: moon}", "world.name: unknown world 'moon' (urban, campus, industrial, suburban, open, kitti, file)"},
         Bad{"world: {size: XL}", "world.size: expected S, M or L"},
         Bad{"world: {name: file}", "world.file: required when world.name is 'file'"},
@@ -96,7 +98,7 @@ TEST(Catalog, PlansProcessesAndRejectsUnknownServices) {
   m.robot_services = {"diag"};
   auto bad = PlanProcesses(m, "/nonexistent/bin", "/tmp/out");
   ASSERT_FALSE(bad.ok());
-  EXPECT_EQ(bad.error(), "service 'radio': no executable /nonexistent/bin/cairn-radio");
+  EXPECT_EQ(bad.error(), "service 'sim': no executable /nonexistent/bin/cairn-sim");
   m.mission_services = {};
   m.robot_services = {"teleporter"};
   bad = PlanProcesses(m, "/bin", "/tmp/out");

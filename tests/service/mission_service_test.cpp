@@ -46,16 +46,17 @@ TEST(MissionService, DefaultMissionRunsToItsLimitAndWritesResults) {
   EXPECT_DOUBLE_EQ(r.summary["sim_time_s"].get<double>(), 3.0);
   EXPECT_EQ(r.summary["ended"], "time limit");
   for (const char* f : {"mission.yaml", "summary.json", "metrics.json", "traffic.svg", "traffic.csv", "logs/radio.log",
-                        "logs/r1_diag.log", "logs/recorder.log"}) {
+                        "logs/r1_diag.log", "logs/recorder.log", "logs/sim.log", "coverage.svg", "trajectories.png",
+                        "trajectories/r1.gt.tum", "trajectories/r3.odom.tum"}) {
     EXPECT_TRUE(fs::exists(fs::path(m.out_dir) / f)) << f;
   }
-  ASSERT_EQ(r.summary["processes"].size(), 5u);
+  ASSERT_EQ(r.summary["processes"].size(), 6u);
   for (const auto& p : r.summary["processes"]) {
     EXPECT_EQ(p["state"], "exited") << p.dump();
     EXPECT_EQ(p["exit_code"], 0) << p.dump();
   }
   // Every service answered the recorder's metrics call.
-  for (const char* s : {"radio", "r1/diag", "r2/diag", "r3/diag", "mission"}) {
+  for (const char* s : {"sim", "radio", "r1/diag", "r2/diag", "r3/diag", "mission"}) {
     EXPECT_TRUE(r.summary["metrics"]["services"].contains(s)) << s;
     EXPECT_FALSE(r.summary["metrics"]["services"][s].contains("error")) << r.summary["metrics"]["services"][s].dump();
   }
@@ -82,7 +83,7 @@ TEST(MissionService, StopFromOutsideEndsItCleanly) {
     }
     std::this_thread::sleep_for(100ms);
   }
-  ASSERT_EQ(pids.size(), 5u);
+  ASSERT_EQ(pids.size(), 6u);
   wire::Owned<cairn_mission_StopRequest> stop;
   wire::SetString(stop->reason, "test says stop");
   wire::Owned<cairn_mission_StopReply> ack;
@@ -103,7 +104,7 @@ TEST(MissionService, AMissingServiceBinaryFailsBeforeAnythingStarts) {
   o.bin_dir = "/nonexistent";
   const MissionResult r = RunMission(m, testing::TestDomain(), o);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.error, "service 'radio': no executable /nonexistent/cairn-radio");
+  EXPECT_EQ(r.error, "service 'sim': no executable /nonexistent/cairn-sim");
 }
 
 }  // namespace

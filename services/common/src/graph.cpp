@@ -11,7 +11,7 @@ void Drain(dds_entity_t reader, bool writers, const dds_guid_t& self, std::map<s
   void* samples[64] = {nullptr};
   dds_sample_info_t infos[64];
   for (;;) {
-    const dds_return_t n = dds_read(reader, samples, infos, 64, 64);
+    const dds_return_t n = dds_take(reader, samples, infos, 64, 64);  // take: a read would return the same 64 forever
     if (n <= 0) return;
     for (dds_return_t i = 0; i < n; ++i) {
       if (!infos[i].valid_data || infos[i].instance_state != DDS_IST_ALIVE) continue;

@@ -1,0 +1,337 @@
+#include "cairn/sim/world_file.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace cairn::sim {
+namespace {
+
+struct Bad {
+  std::string message;
+};
+[[noreturn]] void Fail(const std::string& path, const std::string& what) { throw Bad{path + ": " + what}; }
+
+void OnlyKeys(const YAML::Node& n, const std::string& path, const std::set<std::string>& allowed) {
+  if (!n.IsMap()) Fail(path, "expected a mapping");
+  for (const auto& kv : n) {
+    const std::string key = kv.first.as<std::string>();
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      Fail(path.empty() ? key : path + "." + key, "unknown key (allowed: " + list + ")");
+    }
+  }
+}
+
+double Num(const YAML::Node& n, const std::string& path) {
+  if (!n || !n.IsScalar()) Fail(path, "expected a number");
+  try {
+    const double v = n.as<double>();
+    if (!std::isfinite(v)) Fail(path, "expected a finite number");
+    return v;
+  } catch (const YAML::Exception&) {
+    Fail(path, "expected a number, got '" + n.Scalar() + "'");
+  }
+}
+
+std::vector<double> Nums(const YAML::Node& n, const std::string& path, std::size_t count) {
+  if (!n || !n.IsSequence() || n.size() != count) Fail(path, "expected a list of " + std::to_string(count) + " numbers");
+  std::vector<double> v;
+  for (std::size_t i = 0; i < count; ++i) v.push_back(Num(n[i], path + "[" + std::to_string(i) + "]"));
+  return v;
+}
+
+Material ParseMaterial(const YAML::Node& n, const std::string& path, Material fallback) {
+  if (!n) return fallback;
+  static const std::map<std::string, Material> names = {
+      {"ground", Material::kGround}, {"road", Material::kRoad},         {"sidewalk", Material::kSidewalk},
+      {"ramp", Material::kRamp},     {"building", Material::kBuilding}, {"wall", Material::kWall},
+      {"car", Material::kCar},       {"pole", Material::kPole},         {"trunk", Material::kTrunk},
+      {"foliage", Material::kFoliage}, {"container", Material::kContainer}, {"fence", Material::kFence},
+      {"prop", Material::kProp}};
+  const std::string s = n.IsScalar() ? n.Scalar() : "";
+  auto it = names.find(s);
+  if (it == names.end()) Fail(path, "unknown material '" + s + "'");
+  return it->second;
+}
+
+// ---- mesh readers ----
+
+Mesh ReadObj(std::istream& in, const std::string& path) {
+  Mesh m;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    std::istringstream ss(line);
+    std::string tag;
+    if (!(ss >> tag)) continue;
+    if (tag == "v") {
+      double x, y, z;
+      if (!(ss >> x >> y >> z)) Fail(path + ":" + std::to_string(n), "a vertex needs x y z");
+      m.vertices.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    } else if (tag == "f") {
+      std::vector<int> idx;
+      std::string tok;
+      while (ss >> tok) {
+        const int i = std::atoi(tok.c_str());  // "i", "i/t", "i/t/n"
+        if (i == 0) Fail(path + ":" + std::to_string(n), "bad face index '" + tok + "'");
+        idx.push_back(i > 0 ? i - 1 : static_cast<int>(m.vertices.size()) + i);
+      }
+      if (idx.size() < 3) Fail(path + ":" + std::to_string(n), "a face needs 3 vertices");
+      for (std::size_t k = 1; k + 1 < idx.size(); ++k) m.triangles.emplace_back(idx[0], idx[k], idx[k + 1]);
+    }
+  }
+  return m;
+}
+
+Mesh ReadPly(std::istream& in, const std::string& path) {
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("ply", 0) != 0) Fail(path, "not a PLY file");
+  std::string format;
+  std::size_t nverts = 0, nfaces = 0;
+  std::vector<std::pair<std::string, std::string>> vprops;  // (type, name)
+  std::string face_count_type, face_index_type;
+  std::string element;
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    std::string w;
+    ss >> w;
+    if (w == "format") {
+      ss >> format;
+    } else if (w == "element") {
+      std::size_t count = 0;
+      ss >> element >> count;
+      if (element == "vertex") nverts = count;
+      if (element == "face") nfaces = count;
+    } else if (w == "property") {
+      std::string type;
+      ss >> type;
+      if (type == "list") {
+        ss >> face_count_type >> face_index_type;
+      } else if (element == "vertex") {
+        std::string name;
+        ss >> name;
+        vprops.emplace_back(type, name);
+      }
+    } else if (w == "end_header") {
+      break;
+    }
+  }
+  if (format != "ascii" && format != "binary_little_endian") Fail(path, "PLY format '" + format + "' not supported");
+  if (nverts == 0) Fail(path, "no vertices");
+  if (nverts > 50'000'000 || nfaces > 50'000'000) Fail(path, "too large");
+  auto size_of = [&](const std::string& t) -> std::size_t {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    Fail(path, "unknown PLY type '" + t + "'");
+  };
+  auto read_value = [&](const std::string& t, const unsigned char* p) -> double {
+    if (t == "float" || t == "float32") { float v; std::memcpy(&v, p, 4); return v; }
+    if (t == "double" || t == "float64") { double v; std::memcpy(&v, p, 8); return v; }
+    if (t == "uchar" || t == "uint8") return p[0];
+    if (t == "char" || t == "int8") return static_cast<std::int8_t>(p[0]);
+    if (t == "ushort" || t == "uint16") { std::uint16_t v; std::memcpy(&v, p, 2); return v; }
+    if (t == "short" || t == "int16") { std::int16_t v; std::memcpy(&v, p, 2); return v; }
+    if (t == "uint" || t == "uint32") { std::uint32_t v; std::memcpy(&v, p, 4); return v; }
+    std::int32_t v; std::memcpy(&v, p, 4); return v;
+  };
+  int ix = -1, iy = -1, iz = -1;
+  for (std::size_t i = 0; i < vprops.size(); ++i) {
+    if (vprops[i].second == "x") ix = static_cast<int>(i);
+    if (vprops[i].second == "y") iy = static_cast<int>(i);
+    if (vprops[i].second == "z") iz = static_cast<int>(i);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) Fail(path, "vertices need x, y and z properties");
+  Mesh m;
+  m.vertices.reserve(nverts);
+  if (format == "ascii") {
+    for (std::size_t v = 0; v < nverts; ++v) {
+      if (!std::getline(in, line)) Fail(path, "truncated: " + std::to_string(v) + " of " + std::to_string(nverts) + " vertices");
+      std::istringstream ss(line);
+      std::vector<double> vals(vprops.size());
+      for (double& x : vals) {
+        if (!(ss >> x)) Fail(path, "bad vertex line " + std::to_string(v));
+      }
+      m.vertices.emplace_back(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
+    }
+    for (std::size_t f = 0; f < nfaces; ++f) {
+      if (!std::getline(in, line)) Fail(path, "truncated: " + std::to_string(f) + " of " + std::to_string(nfaces) + " faces");
+      std::istringstream ss(line);
+      std::size_t k = 0;
+      ss >> k;
+      std::vector<int> idx(k);
+      for (int& i : idx) {
+        if (!(ss >> i)) Fail(path, "bad face line " + std::to_string(f));
+      }
+      for (std::size_t t = 1; t + 1 < k; ++t) m.triangles.emplace_back(idx[0], idx[t], idx[t + 1]);
+    }
+  } else {
+    std::size_t stride = 0;
+    std::vector<std::size_t> offset;
+    for (const auto& [t, name] : vprops) {
+      offset.push_back(stride);
+      stride += size_of(t);
+    }
+    std::vector<unsigned char> buf(stride);
+    for (std::size_t v = 0; v < nverts; ++v) {
+      if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(stride))) {
+        Fail(path, "truncated: " + std::to_string(v) + " of " + std::to_string(nverts) + " vertices");
+      }
+      m.vertices.emplace_back(static_cast<float>(read_value(vprops[ix].first, &buf[offset[ix]])),
+                              static_cast<float>(read_value(vprops[iy].first, &buf[offset[iy]])),
+                              static_cast<float>(read_value(vprops[iz].first, &buf[offset[iz]])));
+    }
+    if (nfaces) {
+      const std::size_t cs = size_of(face_count_type), is = size_of(face_index_type);
+      unsigned char cb[8], ib[8];
+      for (std::size_t f = 0; f < nfaces; ++f) {
+        if (!in.read(reinterpret_cast<char*>(cb), static_cast<std::streamsize>(cs))) Fail(path, "truncated faces");
+        const auto k = static_cast<std::size_t>(read_value(face_count_type, cb));
+        if (k > 64) Fail(path, "face with " + std::to_string(k) + " vertices");
+        std::vector<int> idx(k);
+        for (int& i : idx) {
+          if (!in.read(reinterpret_cast<char*>(ib), static_cast<std::streamsize>(is))) Fail(path, "truncated faces");
+          i = static_cast<int>(read_value(face_index_type, ib));
+        }
+        for (std::size_t t = 1; t + 1 < k; ++t) m.triangles.emplace_back(idx[0], idx[t], idx[t + 1]);
+      }
+    }
+  }
+  return m;
+}
+
+void CheckMesh(const Mesh& m, const std::string& path) {
+  for (const auto& v : m.vertices) {
+    if (!v.allFinite()) Fail(path, "a vertex is not finite");
+  }
+  for (const auto& t : m.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || t[k] >= static_cast<int>(m.vertices.size())) Fail(path, "face index " + std::to_string(t[k]) + " out of range");
+    }
+  }
+}
+
+}  // namespace
+
+Result<Mesh> LoadMesh(const std::string& path) {
+  try {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{path + ": cannot open the mesh"};
+    const std::string ext = std::filesystem::path(path).extension().string();
+    Mesh m;
+    if (ext == ".obj" || ext == ".OBJ") {
+      m = ReadObj(in, path);
+    } else if (ext == ".ply" || ext == ".PLY") {
+      m = ReadPly(in, path);
+    } else {
+      return Error{path + ": unknown mesh format (use .ply or .obj)"};
+    }
+    CheckMesh(m, path);
+    if (m.triangles.empty()) return Error{path + ": no faces"};
+    return m;
+  } catch (const Bad& e) {
+    return Error{e.message};
+  }
+}
+
+Result<World> LoadWorldFile(const std::string& path) {
+  try {
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(path);
+    } catch (const YAML::BadFile&) {
+      return Error{path + ": cannot open the world file"};
+    } catch (const YAML::Exception& e) {
+      return Error{path + ": not valid YAML: " + e.what()};
+    }
+    OnlyKeys(root, "", {"name", "bounds", "ground", "boxes", "cylinders", "meshes", "spawns"});
+    World w;
+    w.name = root["name"] ? root["name"].as<std::string>() : std::filesystem::path(path).stem().string();
+    if (!root["bounds"] || !root["bounds"].IsSequence() || root["bounds"].size() != 2) Fail("bounds", "required: [[xmin, ymin], [xmax, ymax]]");
+    const auto lo = Nums(root["bounds"][0], "bounds[0]", 2), hi = Nums(root["bounds"][1], "bounds[1]", 2);
+    if (!(hi[0] > lo[0] && hi[1] > lo[1])) Fail("bounds", "max must exceed min");
+    if (hi[0] - lo[0] > 5000 || hi[1] - lo[1] > 5000) Fail("bounds", "at most 5 km across");
+    w.min = {lo[0], lo[1]};
+    w.max = {hi[0], hi[1]};
+    double ground_z = 0;
+    if (const auto g = root["ground"]) {
+      OnlyKeys(g, "ground", {"z"});
+      if (g["z"]) ground_z = Num(g["z"], "ground.z");
+    }
+    w.terrain = FlatTerrain(w.min, w.max, ground_z);
+    if (const auto boxes = root["boxes"]) {
+      if (!boxes.IsSequence()) Fail("boxes", "expected a list");
+      for (std::size_t i = 0; i < boxes.size(); ++i) {
+        const std::string p = "boxes[" + std::to_string(i) + "]";
+        OnlyKeys(boxes[i], p, {"center", "size", "yaw", "material"});
+        const auto c = Nums(boxes[i]["center"], p + ".center", 3), s = Nums(boxes[i]["size"], p + ".size", 3);
+        if (s[0] <= 0 || s[1] <= 0 || s[2] <= 0) Fail(p + ".size", "must be positive");
+        w.boxes.push_back({{c[0], c[1], c[2]}, {s[0], s[1], s[2]}, boxes[i]["yaw"] ? Num(boxes[i]["yaw"], p + ".yaw") : 0.0,
+                           ParseMaterial(boxes[i]["material"], p + ".material", Material::kBuilding)});
+      }
+    }
+    if (const auto cyl = root["cylinders"]) {
+      if (!cyl.IsSequence()) Fail("cylinders", "expected a list");
+      for (std::size_t i = 0; i < cyl.size(); ++i) {
+        const std::string p = "cylinders[" + std::to_string(i) + "]";
+        OnlyKeys(cyl[i], p, {"center", "radius", "z", "material"});
+        const auto c = Nums(cyl[i]["center"], p + ".center", 2), z = Nums(cyl[i]["z"], p + ".z", 2);
+        const double r = Num(cyl[i]["radius"], p + ".radius");
+        if (r <= 0) Fail(p + ".radius", "must be positive");
+        if (z[1] <= z[0]) Fail(p + ".z", "top must be above bottom");
+        w.cylinders.push_back({{c[0], c[1]}, r, z[0], z[1], ParseMaterial(cyl[i]["material"], p + ".material", Material::kPole)});
+      }
+    }
+    if (const auto meshes = root["meshes"]) {
+      if (!meshes.IsSequence()) Fail("meshes", "expected a list");
+      for (std::size_t i = 0; i < meshes.size(); ++i) {
+        const std::string p = "meshes[" + std::to_string(i) + "]";
+        OnlyKeys(meshes[i], p, {"file", "position", "yaw", "scale", "material"});
+        if (!meshes[i]["file"]) Fail(p + ".file", "required");
+        std::filesystem::path file = meshes[i]["file"].as<std::string>();
+        if (file.is_relative()) file = std::filesystem::path(path).parent_path() / file;
+        auto mesh = LoadMesh(file.string());
+        if (!mesh) Fail(p + ".file", mesh.error());
+        const auto pos = meshes[i]["position"] ? Nums(meshes[i]["position"], p + ".position", 3) : std::vector<double>{0, 0, 0};
+        const double yaw = meshes[i]["yaw"] ? Num(meshes[i]["yaw"], p + ".yaw") : 0.0;
+        const double scale = meshes[i]["scale"] ? Num(meshes[i]["scale"], p + ".scale") : 1.0;
+        if (scale <= 0) Fail(p + ".scale", "must be positive");
+        const double c = std::cos(yaw), s = std::sin(yaw);
+        for (auto& v : mesh->vertices) {
+          const double x = scale * v.x(), y = scale * v.y();
+          v = Eigen::Vector3f(static_cast<float>(pos[0] + c * x - s * y), static_cast<float>(pos[1] + s * x + c * y),
+                              static_cast<float>(pos[2] + scale * v.z()));
+        }
+        mesh->material = ParseMaterial(meshes[i]["material"], p + ".material", Material::kProp);
+        w.meshes.push_back(std::move(*mesh));
+      }
+    }
+    if (const auto sp = root["spawns"]) {
+      if (!sp.IsSequence()) Fail("spawns", "expected a list of [x, y, yaw]");
+      for (std::size_t i = 0; i < sp.size(); ++i) {
+        const auto v = Nums(sp[i], "spawns[" + std::to_string(i) + "]", 3);
+        w.spawns.push_back({v[0], v[1], v[2]});
+      }
+    } else {
+      for (int i = 0; i < 8; ++i) w.spawns.push_back({w.min.x() + 3 + 3.0 * (i / 2), (i % 2 ? -1.5 : 1.5), 0.0});
+    }
+    return w;
+  } catch (const Bad& e) {
+    return Error{path + ": " + e.message};
+  } catch (const YAML::Exception& e) {
+    return Error{path + ": " + e.what()};
+  }
+}
+
+}  // namespace cairn::sim

@@ -1,0 +1,6 @@
+cairn_test(sim_test
+  SOURCES lidar_test.cpp world_test.cpp navgrid_test.cpp vehicle_test.cpp odometry_test.cpp world_file_test.cpp
+  DEPS cairn::sim
+  LABELS sim
+  TIMEOUT 300)
+target_compile_definitions(sim_test PRIVATE CAIRN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

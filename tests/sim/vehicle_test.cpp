@@ -1,0 +1,123 @@
+// Vehicles follow their paths and never enter obstacles or each other, checked against the
+// world's exact geometry (not the grid they drive by).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cairn/sim/rng.hpp"
+#include "cairn/sim/simulator.hpp"
+#include "cairn/sim/worldgen.hpp"
+
+namespace cairn::sim {
+namespace {
+
+// Distance from (x, y) to the footprint of a primitive that reaches into the band [z0, z1].
+double DistanceToBox(const Box& b, double x, double y) {
+  const double c = std::cos(b.yaw), s = std::sin(b.yaw), dx = x - b.center.x(), dy = y - b.center.y();
+  const double lx = std::abs(c * dx + s * dy) - 0.5 * b.size.x(), ly = std::abs(-s * dx + c * dy) - 0.5 * b.size.y();
+  return std::hypot(std::max(lx, 0.0), std::max(ly, 0.0)) + std::min(std::max(lx, ly), 0.0);
+}
+
+double NearestObstacle(const World& w, const NavGrid& nav, double x, double y) {
+  const double g = nav.Ground(x, y), lo = g + nav.params().max_step_m, hi = g + nav.params().height_m;
+  double best = 1e9;
+  for (const Box& b : w.boxes) {
+    if (Walkable(b.material)) continue;
+    if (b.center.z() + 0.5 * b.size.z() <= lo || b.center.z() - 0.5 * b.size.z() >= hi) continue;
+    best = std::min(best, DistanceToBox(b, x, y));
+  }
+  for (const Cylinder& c : w.cylinders) {
+    if (c.z1 <= lo || c.z0 >= hi) continue;
+    best = std::min(best, std::hypot(x - c.center.x(), y - c.center.y()) - c.radius);
+  }
+  return best;
+}
+
+TEST(Vehicle, ReachesItsGoalAlongThePath) {
+  World w;
+  w.min = {-20, -20};
+  w.max = {20, 20};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.spawns = {{-10, 0, 0}};
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}});
+  sim.SetPath(0, {{-10, 0}, {0, 0}, {0, 10}, {8, 10}}, 7);
+  for (int k = 0; k < 600 && sim.vehicle(0).state().mode != DriveMode::kArrived; ++k) sim.Step(0.1);
+  const auto& s = sim.vehicle(0).state();
+  EXPECT_EQ(s.mode, DriveMode::kArrived);
+  EXPECT_NEAR(s.x, 8, 0.35);
+  EXPECT_NEAR(s.y, 10, 0.35);
+  EXPECT_EQ(s.path_id, 7u);
+  EXPECT_GT(s.odometer_m, 26.0);  // 28 m of path, corners cut by pure pursuit
+  EXPECT_LT(s.odometer_m, 29.0);
+}
+
+TEST(Vehicle, RespectsSpeedAndTurnRateLimits) {
+  World w;
+  w.min = {-30, -30};
+  w.max = {30, 30};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.spawns = {{0, 0, 0}};
+  VehicleParams p;
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), p, DriftParams::None()}});
+  sim.SetPath(0, {{0, 0}, {20, 0}, {20, 20}, {-20, 20}}, 1);
+  double prev_yaw = 0;
+  for (int k = 0; k < 400; ++k) {
+    sim.Step(0.1);
+    const auto& s = sim.vehicle(0).state();
+    EXPECT_LE(std::abs(s.v), p.max_speed_mps + 1e-9);
+    EXPECT_LE(std::abs(s.w), p.max_yaw_rate + 1e-9);
+    const double dyaw = std::atan2(std::sin(s.yaw - prev_yaw), std::cos(s.yaw - prev_yaw));
+    EXPECT_LE(std::abs(dyaw), p.max_yaw_rate * 0.1 + 1e-6);
+    prev_yaw = s.yaw;
+  }
+}
+
+TEST(Vehicle, ARobotInTheWayBlocksAndIsReported) {
+  World w;
+  w.min = {-20, -20};
+  w.max = {20, 20};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.spawns = {{-5, 0, 0}, {0, 0, 3.14159}};
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, {}}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, {}}});
+  sim.SetPath(0, {{-5, 0}, {5, 0}}, 1);
+  for (int k = 0; k < 100; ++k) sim.Step(0.1);
+  const auto& s = sim.vehicle(0).state();
+  EXPECT_EQ(s.mode, DriveMode::kBlocked);
+  EXPECT_NE(s.reason.find("another robot in the way"), std::string::npos) << s.reason;
+  EXPECT_GE(std::hypot(s.x - 0, s.y - 0), 2 * NavParams{}.radius_m - 1e-6);
+}
+
+TEST(Vehicle, LongRandomDrivesNeverEnterObstaclesOrEachOther) {
+  const auto w = MakeWorld({"urban", 'S', 9, ""});
+  ASSERT_TRUE(w.ok());
+  std::vector<SimRobotSpec> specs;
+  for (int i = 0; i < 4; ++i) specs.push_back({"r" + std::to_string(i + 1), w->spawns[i], *LidarPreset("vlp16"), {}, {}});
+  Simulator sim(*w, SimConfig{}, specs);
+  const double radius = sim.nav().params().radius_m;
+  Stream rng(4, 2);
+  // Goals anywhere, straight lines through anything: only the vehicles' own checks keep them out.
+  auto goal = [&](std::size_t i) {
+    const auto& s = sim.vehicle(i).state();
+    sim.SetPath(i, {{s.x, s.y}, {rng.Uniform(w->min.x(), w->max.x()), rng.Uniform(w->min.y(), w->max.y())}}, rng.Next());
+  };
+  for (std::size_t i = 0; i < 4; ++i) goal(i);
+  double driven = 0;
+  for (int k = 0; k < 12000; ++k) {  // 20 minutes of sim time
+    sim.Step(0.1);
+    for (std::size_t i = 0; i < 4; ++i) {
+      const auto& s = sim.vehicle(i).state();
+      if (s.mode != DriveMode::kMoving || rng.Uniform() < 0.002) goal(i);
+      ASSERT_GE(NearestObstacle(*w, sim.nav(), s.x, s.y), radius) << "robot " << i << " at (" << s.x << ", " << s.y << ")";
+      ASSERT_TRUE(sim.nav().Inside(s.x, s.y));
+      for (std::size_t j = 0; j < i; ++j) {
+        const auto& o = sim.vehicle(j).state();
+        ASSERT_GE(std::hypot(s.x - o.x, s.y - o.y), 2 * radius - 1e-6);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < 4; ++i) driven += sim.vehicle(i).state().odometer_m;
+  EXPECT_GT(driven, 500.0) << "the robots must actually have moved";
+}
+
+}  // namespace
+}  // namespace cairn::sim
