@@ -359,9 +359,9 @@ World Industrial(char size, std::uint64_t seed) {
   for (double y = -yard; y + 4.9 <= yard; y += 2.44 * 2 + 6.0) {
     for (double x = w.min.x() + 14; x < w.max.x() - 8; x += 12.19 + 0.4) {
       if (b.rng().Uniform() < 0.12) continue;  // gaps make cross aisles
+      // Two containers side by side, 6 cm apart (the yard is laid out on its own grid).
       for (double dy : {0.0, 2.5}) {
         const int stack = 1 + static_cast<int>(b.rng().Below(3));
-        if (!b.occ().Free(x, y + dy, 12.19, 2.44, 0, 0.05)) continue;
         b.StandingBox(x, y + dy, 12.19, 2.44, 2.59 * stack, 0, Material::kContainer);
       }
     }
@@ -380,56 +380,75 @@ World Industrial(char size, std::uint64_t seed) {
   return w;
 }
 
+// A main road with cul-de-sacs branching off it; houses on hedged lots open to the road, so
+// the roads form a tree: few loops, long dead ends.
 World Suburban(char size, std::uint64_t seed) {
   World w = Base("suburban", size, 0.8, seed);
   Builder b(w, seed);
   b.Spawns(w.min.x() + 5, 0.0, 0.0);
-  const double extent = w.max.x() - w.min.x();
-  const double road = 7.0;
-  // A long main road along x, side streets to the north and south ending in cul-de-sacs.
-  const int streets = std::max(1, static_cast<int>(extent / 70));
-  std::vector<double> street_x;
-  for (int i = 0; i < streets; ++i) street_x.push_back(w.min.x() + (i + 0.5) * extent / streets);
-  auto road_clear = [&](double x, double y, double margin) {
-    if (std::abs(y) < road / 2 + margin) return false;
-    for (double sx : street_x) {
-      if (std::abs(x - sx) < road / 2 + margin) return false;
-    }
-    return true;
+  const double extent = w.max.x() - w.min.x(), half = 0.5 * extent;
+  const double road = 7.0, lot_w = 18.0, lot_d = 22.0, hedge = 0.5, hedge_h = 1.6;
+  struct Street {
+    double x, end_north, end_south;
   };
-  // Houses face the roads, 8-12 m apart, with a tree and sometimes a fence and a car.
-  auto house_at = [&](double x, double y, double yaw) {
-    const double sx = b.rng().Uniform(9, 13), sy = b.rng().Uniform(7, 10);
-    if (!road_clear(x, y, 0.5 * std::max(sx, sy) + 1.5)) return;
-    if (!b.occ().Inside(x, y, 8, w.min, w.max) || !b.occ().Free(x, y, sx, sy, yaw, 2.0)) return;
-    b.House(x, y, sx, sy, b.rng().Uniform(3, 6), b.rng().Uniform(1.5, 3), yaw);
-    b.occ().Mark(x, y, sx, sy, yaw);
-    b.TryTree(x + b.rng().Uniform(-6, 6), y + b.rng().Uniform(-6, 6), 1.0);
-  };
-  for (double x = w.min.x() + 8; x < w.max.x() - 8; x += b.rng().Uniform(16, 22)) {
-    house_at(x, road / 2 + 10, 0);
-    house_at(x, -road / 2 - 10, 0);
-    if (b.rng().Uniform() < 0.3) b.TryCar(x + 4, road / 2 - 1.0, 0);
+  std::vector<Street> streets;
+  const int n = std::max(1, static_cast<int>(extent / 60));
+  for (int i = 0; i < n; ++i) {
+    const double x = w.min.x() + (i + 0.5) * extent / n + b.rng().Uniform(-5, 5);
+    streets.push_back({x, b.rng().Uniform(0.45, 0.9) * half, -b.rng().Uniform(0.45, 0.9) * half});
   }
-  for (double sx : street_x) {
-    for (double y = road; y < w.max.y() - 8; y += b.rng().Uniform(16, 22)) {
-      house_at(sx + road / 2 + 10, y, kPi / 2);
-      house_at(sx - road / 2 - 10, y, kPi / 2);
-      house_at(sx + road / 2 + 10, -y, kPi / 2);
-      house_at(sx - road / 2 - 10, -y, kPi / 2);
+  auto on_road = [&](double x, double y, double margin) {
+    if (std::abs(y) < road / 2 + margin) return true;
+    for (const Street& st : streets) {
+      if (std::abs(x - st.x) < road / 2 + margin && y < st.end_north + margin && y > st.end_south - margin) return true;
     }
+    return false;
+  };
+  // A lot: its front edge on the road at `front` (centre), facing along `normal` away from it.
+  auto lot = [&](double fx, double fy, double nx, double ny) {
+    const double tx = -ny, ty = nx;  // along the road
+    const double cx = fx + nx * lot_d / 2, cy = fy + ny * lot_d / 2;
+    if (!b.occ().Inside(cx, cy, 0, w.min, w.max) || on_road(cx, cy, lot_d / 2 - 1)) return;
+    const double yaw = std::atan2(ny, nx);
+    // The house, set back from the road, with a tree behind it.
+    const double hx = fx + nx * 9, hy = fy + ny * 9;
+    const double sx = b.rng().Uniform(7, 9), sy = b.rng().Uniform(9, 12);
+    if (!b.occ().Free(hx, hy, sx, sy, yaw, 0.5)) return;
+    b.House(hx, hy, sx, sy, b.rng().Uniform(3, 5.5), b.rng().Uniform(1.5, 3), yaw);
+    b.occ().Mark(hx, hy, sx, sy, yaw);
+    b.TryTree(fx + nx * 18 + tx * b.rng().Uniform(-6, 6), fy + ny * 18 + ty * b.rng().Uniform(-6, 6), 0.8);
+    // Hedges: back and sides, not across a road.
+    auto hedge_at = [&](double x, double y, double len, double yaw_h) {
+      if (on_road(x, y, 1.0)) return;
+      b.TryStandingBox(x, y, len, hedge, hedge_h, yaw_h, Material::kFence, 0.05);
+    };
+    hedge_at(fx + nx * lot_d, fy + ny * lot_d, lot_w, yaw + 1.5707963);
+    for (double side : {-0.5, 0.5}) {
+      hedge_at(fx + nx * (lot_d / 2 + 1.5) + tx * side * lot_w, fy + ny * (lot_d / 2 + 1.5) + ty * side * lot_w, lot_d - 3, yaw);
+    }
+    if (b.rng().Uniform() < 0.35) b.TryCar(fx - nx * 1.2 + tx * 4, fy - ny * 1.2 + ty * 4, yaw + 1.5707963);
+  };
+  for (double x = w.min.x() + 14; x < w.max.x() - 10; x += lot_w) {
+    lot(x, road / 2 + 0.5, 0, 1);
+    lot(x, -road / 2 - 0.5, 0, -1);
   }
-  // Fill the rest with trees (few loops: the blocks between streets are closed by gardens).
-  for (int k = 0; k < static_cast<int>(extent * extent / 250); ++k) {
+  for (const Street& st : streets) {
+    for (double y = road / 2 + lot_w / 2 + 1; y < st.end_north - lot_w / 2; y += lot_w) {
+      lot(st.x + road / 2 + 0.5, y, 1, 0);
+      lot(st.x - road / 2 - 0.5, y, -1, 0);
+    }
+    for (double y = -road / 2 - lot_w / 2 - 1; y > st.end_south + lot_w / 2; y -= lot_w) {
+      lot(st.x + road / 2 + 0.5, y, 1, 0);
+      lot(st.x - road / 2 - 0.5, y, -1, 0);
+    }
+    // The dead ends: a hedge across the street's end.
+    b.TryStandingBox(st.x, st.end_north + 1, road + 4, hedge, hedge_h, 0, Material::kFence, 0.05);
+    b.TryStandingBox(st.x, st.end_south - 1, road + 4, hedge, hedge_h, 0, Material::kFence, 0.05);
+  }
+  // Woods beyond the lots.
+  for (int k = 0; k < static_cast<int>(extent * extent / 400); ++k) {
     const double x = b.rng().Uniform(w.min.x(), w.max.x()), y = b.rng().Uniform(w.min.y(), w.max.y());
-    if (road_clear(x, y, 2.5)) b.TryTree(x, y, 1.5);
-  }
-  // Gardens are fenced off from each other: fences perpendicular to the main road.
-  for (double x = w.min.x() + 20; x < w.max.x() - 20; x += 45) {
-    for (double side : {1.0, -1.0}) {
-      const double y = side * (road / 2 + 20);
-      if (b.occ().Free(x, y, 0.2, 25, 0, 0.5)) b.StandingBox(x, y, 0.15, 25, 1.3, 0, Material::kFence);
-    }
+    if (!on_road(x, y, 3)) b.TryTree(x, y, 1.0);
   }
   Perimeter(b, w);
   return w;

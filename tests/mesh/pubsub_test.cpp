@@ -160,3 +160,29 @@ TEST(PubSub, KeyedStateKeepsOneSamplePerInstance) {
 
 }  // namespace
 }  // namespace cairn::mesh
+
+#include "cairn/mesh/graph.hpp"
+
+namespace cairn::mesh {
+namespace {
+
+// Regression: discovery data was read (not taken) in batches of 64, so 64 or more endpoints made
+// the listing loop forever.
+TEST(Graph, ListsManyTopics) {
+  Participant a(TestDomain(), "many");
+  std::vector<std::unique_ptr<Writer<cairn_team_RobotState>>> writers;
+  for (int i = 0; i < 150; ++i) {
+    writers.push_back(std::make_unique<Writer<cairn_team_RobotState>>(a, UniqueName("cairn/many") + "_" + std::to_string(i),
+                                                                     QosProfile::kEvent));
+  }
+  Participant b(TestDomain(), "lister");
+  std::size_t found = 0;
+  for (int attempt = 0; attempt < 10 && found < 150; ++attempt) {
+    found = 0;
+    for (const auto& t : DiscoverTopics(b, 300ms)) found += t.name.rfind(UniqueName("cairn/many"), 0) == 0;
+  }
+  EXPECT_EQ(found, 150u);
+}
+
+}  // namespace
+}  // namespace cairn::mesh
