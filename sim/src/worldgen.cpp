@@ -356,7 +356,7 @@ World Industrial(char size, std::uint64_t seed) {
     for (double y : {wh_y, -wh_y}) b.TryStandingBox(x, y, len, wh_depth, b.rng().Uniform(8, 12), 0, Material::kBuilding, 1.0);
   }
   // Container rows: 2.44 m wide, 12.19 m long, stacked 1-3 high, pairs of rows with 6 m aisles.
-  for (double y = -yard; y + 4.9 <= yard; y += 2.44 * 2 + 6.0) {
+  for (double y = -yard + 1.22; y + 2.5 + 1.22 <= yard; y += 2.44 * 2 + 6.0) {  // rows stay inside the yard
     for (double x = w.min.x() + 14; x < w.max.x() - 8; x += 12.19 + 0.4) {
       if (b.rng().Uniform() < 0.12) continue;  // gaps make cross aisles
       // Two containers side by side, 6 cm apart (the yard is laid out on its own grid).
