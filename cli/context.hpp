@@ -68,5 +68,6 @@ void AddCallCommand(CLI::App& app, Context& ctx);
 void AddTopicsCommands(CLI::App& app, Context& ctx);
 void AddMissionCommands(CLI::App& app, Context& ctx);
 void AddSimCommands(CLI::App& app, Context& ctx);
+void AddLocalizationCommands(CLI::App& app, Context& ctx);
 
 }  // namespace cairn::cli

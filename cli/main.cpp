@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   cairn::cli::AddTopicsCommands(app, ctx);
   cairn::cli::AddMissionCommands(app, ctx);
   cairn::cli::AddSimCommands(app, ctx);
+  cairn::cli::AddLocalizationCommands(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,6 +3,7 @@ include(GoogleTest)
 # Shared test helpers (random samples, isolated meshes, process helpers).
 add_library(cairn_test_support STATIC support/random_sample.cpp support/mesh_env.cpp support/process.cpp)
 target_include_directories(cairn_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(cairn_test_support PUBLIC CAIRN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(cairn_test_support PUBLIC cairn::proto cairn::mesh GTest::gtest)
 cairn_warnings(cairn_test_support)
 
@@ -26,3 +27,5 @@ add_subdirectory(mesh)
 add_subdirectory(orchestration)
 add_subdirectory(service)
 add_subdirectory(sim)
+add_subdirectory(geometry)
+add_subdirectory(pose_graph)

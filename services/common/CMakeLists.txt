@@ -5,3 +5,4 @@ cairn_library(mesh
   DEPS cairn::proto Threads::Threads
   PRIVATE_DEPS spdlog::spdlog)
 target_compile_definitions(cairn_mesh PRIVATE CAIRN_VERSION="${PROJECT_VERSION}")
+add_subdirectory(geometry)

@@ -1,4 +1,3 @@
 cairn_test(radio_model_test SOURCES radio_model_test.cpp DEPS cairn::radio_model LABELS orchestration)
 cairn_test(mission_schema_test SOURCES mission_schema_test.cpp DEPS cairn::orchestration LABELS orchestration)
-target_compile_definitions(mission_schema_test PRIVATE CAIRN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 cairn_test(svg_plot_test SOURCES svg_plot_test.cpp DEPS cairn::report LABELS orchestration)

@@ -9,3 +9,5 @@ add_dependencies(mission_service_test cairn-diag cairn-radio cairn-recorder cair
 add_dependencies(cli_test cairn cairn-diag)
 cairn_test(sim_service_test SOURCES sim_service_test.cpp DEPS cairn::mesh LABELS service TIMEOUT 300)
 add_dependencies(sim_service_test cairn-sim)
+cairn_test(cli_files_test SOURCES cli_files_test.cpp DEPS cairn::pose_graph nlohmann_json::nlohmann_json LABELS cli)
+add_dependencies(cli_files_test cairn)

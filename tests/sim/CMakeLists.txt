@@ -3,4 +3,3 @@ cairn_test(sim_test
   DEPS cairn::sim
   LABELS sim
   TIMEOUT 300)
-target_compile_definitions(sim_test PRIVATE CAIRN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

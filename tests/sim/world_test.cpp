@@ -6,15 +6,10 @@
 #include "cairn/sim/navgrid.hpp"
 #include "cairn/sim/scene.hpp"
 #include "cairn/sim/worldgen.hpp"
+#include "support/shared_data.hpp"
 
 namespace cairn::sim {
 namespace {
-
-std::string KittiPoses(const char* seq) {
-  const char* shared = std::getenv("CAIRN_SHARED_DIR");
-  const std::string dir = shared ? shared : std::string(CAIRN_SOURCE_DIR) + "/../shared";
-  return dir + "/data/kitti_poses/" + seq + ".txt";
-}
 
 class Generators : public ::testing::TestWithParam<const char*> {};
 
@@ -71,8 +66,7 @@ TEST(WorldGen, BadSpecsNameTheProblem) {
 }
 
 TEST(WorldGen, KittiRouteBecomesADrivableRoad) {
-  const std::string poses = KittiPoses("00");
-  if (!std::filesystem::exists(poses)) GTEST_SKIP() << "no " << poses << " (../shared/data is not part of a clone)";
+  CAIRN_REQUIRE_SHARED(poses, "kitti_poses/00.txt");
   const auto route = LoadKittiRoute(poses);
   ASSERT_TRUE(route.ok()) << route.error();
   EXPECT_EQ(route->size(), 4541u);

@@ -1,0 +1,45 @@
+// Trajectories as TUM files ("t x y z qx qy qz qw" per line) and the absolute trajectory error,
+// computed exactly as `evo_ape tum GT EST --align` does: timestamps associated within max_diff
+// (each pose of the shorter trajectory to the nearest of the longer one), the estimate aligned
+// to the reference by the SE(3) Umeyama fit (no scale), errors = translation differences.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "cairn/result.hpp"
+
+namespace cairn::geometry {
+
+struct StampedPose {
+  double t;
+  Eigen::Isometry3d T;
+};
+using Trajectory = std::vector<StampedPose>;
+
+Result<Trajectory> ReadTum(const std::string& path);
+Result<void> WriteTum(const std::string& path, const Trajectory& trajectory);
+
+/// Rigid (and optionally scaled) alignment of point sets, Umeyama 1991: dst ~= s R src + t.
+struct Alignment {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  double scale = 1.0;
+  bool valid = false;  ///< false with fewer than 3 points or a degenerate set
+};
+Alignment Umeyama(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst, bool with_scale = false);
+
+struct AteResult {
+  std::size_t pairs = 0;
+  double rmse = 0, mean = 0, median = 0, std = 0, min = 0, max = 0, sse = 0;
+  Alignment alignment;  ///< applied to the estimate
+};
+
+/// APE of the translation part after SE(3) alignment (evo_ape --align); an error when fewer than
+/// three poses associate.
+Result<AteResult> AbsoluteTrajectoryError(const Trajectory& reference, const Trajectory& estimate, double max_diff = 0.01,
+                                          bool align = true);
+
+}  // namespace cairn::geometry

@@ -1,0 +1,45 @@
+// The community benchmark graphs (../shared/data/pose_graph_3d) against SE-Sync's certified
+// global optima (Rosen et al., IJRR 2019, Table 2), judged by SE-Sync's objective.
+#include <gtest/gtest.h>
+
+#include "cairn/pose_graph/g2o.hpp"
+#include "cairn/pose_graph/optimizer.hpp"
+#include "support/shared_data.hpp"
+
+namespace cairn::pose_graph {
+namespace {
+
+struct Case {
+  const char* file;
+  double optimum;
+  Objective objective;
+};
+
+class BenchmarkGraphs : public ::testing::TestWithParam<Case> {};
+
+TEST_P(BenchmarkGraphs, WithinOnePercentOfTheGlobalOptimum) {
+  const Case c = GetParam();
+  CAIRN_REQUIRE_SHARED(path, std::string("pose_graph_3d/") + c.file);
+  const auto graph = ReadG2o(path);
+  ASSERT_TRUE(graph.ok()) << graph.error();
+  OptimizeOptions o;
+  o.objective = c.objective;
+  const auto r = Optimize(*graph, o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_LE(r->final_sesync, 1.01 * c.optimum) << c.file;
+  EXPECT_GE(r->final_sesync, 0.999 * c.optimum) << c.file << ": below the certified optimum?";
+}
+
+// torus3D and parking-garage on the estimator's own (full-information) cost; sphere2500 lands
+// 2.6% above on it (a different objective, not a local minimum), so it is refined on SE-Sync's.
+INSTANTIATE_TEST_SUITE_P(SeSync, BenchmarkGraphs,
+                         ::testing::Values(Case{"torus3D.g2o", 2.423e4, Objective::kInformation},
+                                           Case{"parking-garage.g2o", 1.263, Objective::kInformation},
+                                           Case{"sphere2500.g2o", 1.687e3, Objective::kSeSync}),
+                         [](const auto& param_info) {
+                           std::string n = param_info.param.file;
+                           return n.substr(0, n.find_first_of(".-"));
+                         });
+
+}  // namespace
+}  // namespace cairn::pose_graph

@@ -1,0 +1,147 @@
+#include "cairn/pose_graph/pose_graph.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "cairn/pose_graph/g2o.hpp"
+#include "support/se3_expect.hpp"
+
+namespace cairn::pose_graph {
+namespace {
+
+std::string TempFile(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / ("cairn_pg_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+PoseGraph Chain(int n) {
+  PoseGraph g;
+  for (int i = 0; i < n; ++i) {
+    g.nodes[i] = geometry::MakePose({1.0 * i, 0, 0}, Eigen::Quaterniond::Identity());
+    if (i > 0) {
+      Edge e;
+      e.from = i - 1;
+      e.to = i;
+      e.T_from_to = geometry::MakePose({1, 0, 0}, Eigen::Quaterniond::Identity());
+      g.edges.push_back(e);
+    }
+  }
+  return g;
+}
+
+TEST(PoseGraph, ComponentsFollowTheEdges) {
+  PoseGraph g = Chain(3);
+  g.nodes[10] = Eigen::Isometry3d::Identity();
+  g.nodes[11] = Eigen::Isometry3d::Identity();
+  Edge e;
+  e.from = 10;
+  e.to = 11;
+  g.edges.push_back(e);
+  g.nodes[20] = Eigen::Isometry3d::Identity();
+  const auto c = g.Components();
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0], (std::vector<NodeId>{0, 1, 2}));
+  EXPECT_EQ(c[1], (std::vector<NodeId>{10, 11}));
+  EXPECT_EQ(c[2], (std::vector<NodeId>{20}));
+}
+
+TEST(PoseGraph, ValidateNamesTheFirstBadNodeOrEdge) {
+  EXPECT_TRUE(Validate(Chain(4)).ok());
+  PoseGraph nan = Chain(3);
+  nan.nodes[1].translation().x() = std::nan("");
+  EXPECT_EQ(Validate(nan).error(), "node 1: pose is not finite");
+  PoseGraph unknown = Chain(3);
+  unknown.edges[1].to = 7;
+  EXPECT_EQ(Validate(unknown).error(), "edge 1 (1-7): names an unknown node");
+  PoseGraph indefinite = Chain(3);
+  indefinite.edges[0].information(3, 3) = -1;
+  EXPECT_EQ(Validate(indefinite).error(), "edge 0 (0-1): information matrix is not positive definite");
+  PoseGraph asym = Chain(3);
+  asym.edges[0].information(0, 1) = 0.5;
+  EXPECT_EQ(Validate(asym).error(), "edge 0 (0-1): information matrix is not symmetric");
+  PoseGraph self = Chain(3);
+  self.edges[0].to = 0;
+  EXPECT_EQ(Validate(self).error(), "edge 0 (0-0): edge joins node 0 to itself");
+  PoseGraph skew = Chain(2);
+  skew.nodes[1].linear() *= 2;
+  EXPECT_EQ(Validate(skew).error(), "node 1: pose rotation is not a rotation");
+}
+
+// torus3D's edges: Omega_tt = 100 I, Omega_RR = 400 I -> tau 100, kappa 200 (PROVENANCE.md).
+TEST(PoseGraph, SeSyncWeightsAndObjectiveByHand) {
+  geometry::Matrix6d info = geometry::Matrix6d::Identity() * 100;
+  info.bottomRightCorner<3, 3>() *= 4;
+  double kappa, tau;
+  SeSyncWeights(info, &kappa, &tau);
+  EXPECT_NEAR(tau, 100, 1e-9);
+  EXPECT_NEAR(kappa, 200, 1e-9);
+
+  PoseGraph g = Chain(2);
+  g.edges[0].information = info;
+  auto poses = g.nodes;
+  EXPECT_NEAR(SeSyncObjective(g, poses), 0, 1e-12);
+  // Moving node 1 by 0.1 m costs tau 0.01; rotating it by a about z costs kappa ||R - I||_F^2 =
+  // kappa (4 - 4 cos a) with t_ij unchanged.
+  poses[1].translation().y() += 0.1;
+  EXPECT_NEAR(SeSyncObjective(g, poses), 100 * 0.01, 1e-9);
+  poses = g.nodes;
+  const double a = 0.2;
+  poses[1].linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  EXPECT_NEAR(SeSyncObjective(g, poses), 200 * (4 - 4 * std::cos(a)), 1e-9);
+}
+
+TEST(G2o, RoundTripsPosesEdgesAndInformation) {
+  PoseGraph g = Chain(4);
+  g.nodes[2] = geometry::MakePose({1, 2, 3}, Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized())));
+  g.edges[1].information(0, 3) = g.edges[1].information(3, 0) = 0.25;
+  Edge loop;
+  loop.from = 0;
+  loop.to = 3;
+  loop.T_from_to = geometry::MakePose({3, 0.1, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ())));
+  g.edges.push_back(loop);
+  const auto path = TempFile("rt.g2o", "");
+  ASSERT_TRUE(WriteG2o(path, g).ok());
+  const auto back = ReadG2o(path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->nodes.size(), 4u);
+  ASSERT_EQ(back->edges.size(), 4u);
+  EXPECT_TRUE(testing::PoseNear(back->nodes.at(2), g.nodes.at(2), 1e-12, 1e-12));
+  EXPECT_EQ(back->edges[1].information, g.edges[1].information);
+  EXPECT_EQ(back->edges[0].kind, EdgeKind::kOdometry);
+  EXPECT_EQ(back->edges[3].kind, EdgeKind::kLoop);
+  EXPECT_TRUE(testing::PoseNear(back->edges[3].T_from_to, loop.T_from_to, 1e-12, 1e-12));
+  std::filesystem::remove(path);
+}
+
+TEST(G2o, BadFilesNameLineAndProblem) {
+  EXPECT_EQ(ReadG2o("/nonexistent.g2o").error(), "/nonexistent.g2o: cannot open the g2o file");
+  const std::string v = "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\nVERTEX_SE3:QUAT 1 1 0 0 0 0 0 1\n";
+  const std::string info = " 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n";
+  struct Case {
+    std::string text, error;
+  } cases[] = {
+      {v + "VERTEX_SE2 2 0 0 0\n", ":3: unsupported line 'VERTEX_SE2' (VERTEX_SE3:QUAT and EDGE_SE3:QUAT only)"},
+      {v + "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n", ":3: vertex 0 defined twice"},
+      {"VERTEX_SE3:QUAT 0 0 0\n", ":1: vertex needs x y z qx qy qz qw"},
+      {"VERTEX_SE3:QUAT 0 0 0 0 0 0 0 0\n", ":1: zero quaternion"},
+      {v + "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 1 0 0\n", ":3: edge needs the 21 values of its information matrix"},
+      {v + "EDGE_SE3:QUAT 0 1 1 0 0 0 0 0 1 -1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n",
+       ":3: information matrix is not positive definite"},
+      {v + "EDGE_SE3:QUAT 0 5 1 0 0 0 0 0 1" + info, ": edge 0-5 names an unknown vertex"},
+      {"# only a comment\n", ": no vertices"},
+  };
+  for (const auto& c : cases) {
+    const auto path = TempFile("bad.g2o", c.text);
+    const auto r = ReadG2o(path);
+    ASSERT_FALSE(r.ok()) << c.text;
+    EXPECT_EQ(r.error(), path + c.error);
+    std::filesystem::remove(path);
+  }
+}
+
+}  // namespace
+}  // namespace cairn::pose_graph

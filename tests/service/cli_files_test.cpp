@@ -1,0 +1,96 @@
+// The `cairn` verbs that work on files (pgo, ate): their output, and bad input as one-line errors.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "cairn/geometry/trajectory.hpp"
+#include "cairn/pose_graph/g2o.hpp"
+#include "cairn/pose_graph/synthetic.hpp"
+#include "support/process.hpp"
+
+namespace cairn {
+namespace {
+
+using nlohmann::json;
+using testing::BinaryPath;
+
+testing::CommandResult Cairn(std::vector<std::string> args) {
+  args.insert(args.begin(), BinaryPath("cairn"));
+  return testing::RunCommand(std::move(args));
+}
+
+std::string Temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("cairn_clif_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+void ExpectUsageError(const testing::CommandResult& r, const std::string& fragment) {
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_EQ(r.err.rfind("cairn: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+}
+
+TEST(CliFiles, PgoOptimizesAndWritesTheGraph) {
+  pose_graph::SyntheticOptions o;
+  o.robots = 2;
+  o.keyframes = 60;
+  o.loops = 20;
+  const auto s = pose_graph::MakeSyntheticGraph(o);
+  const std::string in = Temp("in.g2o"), out = Temp("out.g2o");
+  ASSERT_TRUE(pose_graph::WriteG2o(in, s.graph).ok());
+  const auto r = Cairn({"pgo", in, "-o", out, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["nodes"], 120);
+  EXPECT_LT(j["final_sesync"].get<double>(), 0.01 * j["initial_sesync"].get<double>());
+  EXPECT_LT(j["final_cost"].get<double>(), j["initial_cost"].get<double>());
+  EXPECT_TRUE(j["converged"].get<bool>());
+  const auto written = pose_graph::ReadG2o(out);
+  ASSERT_TRUE(written.ok()) << written.error();
+  EXPECT_NEAR(pose_graph::SeSyncObjective(*written, written->nodes), j["final_sesync"].get<double>(),
+              1e-6 * j["final_sesync"].get<double>());
+  const auto text = Cairn({"pgo", in});
+  ASSERT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("SE-Sync objective"), std::string::npos);
+  std::filesystem::remove(in);
+  std::filesystem::remove(out);
+}
+
+TEST(CliFiles, AtePrintsEvoStatistics) {
+  geometry::Trajectory gt, est;
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(i, 0, 0);
+    gt.push_back({10.0 + i, T});
+    T.translation() += Eigen::Vector3d(0, i == 1 ? 3 : 0, i == 2 ? 4 : 0);
+    est.push_back({10.0 + i, T});
+  }
+  const std::string a = Temp("gt.tum"), b = Temp("est.tum");
+  ASSERT_TRUE(geometry::WriteTum(a, gt).ok());
+  ASSERT_TRUE(geometry::WriteTum(b, est).ok());
+  const auto r = Cairn({"ate", a, b, "--json", "--no-align"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_NEAR(j["rmse"].get<double>(), 2.5, 1e-9);
+  EXPECT_NEAR(j["median"].get<double>(), 1.5, 1e-9);
+  EXPECT_EQ(j["pairs"], 4);
+  const auto text = Cairn({"ate", a, a});
+  ASSERT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("rmse\t0.000000"), std::string::npos) << text.out;
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+TEST(CliFiles, BadFilesAreUsageErrors) {
+  ExpectUsageError(Cairn({"pgo", "/nonexistent.g2o"}), "/nonexistent.g2o: cannot open the g2o file");
+  ExpectUsageError(Cairn({"ate", "/nonexistent.tum", "/nonexistent.tum"}), "cannot open the trajectory");
+  const std::string bad = Temp("bad.g2o");
+  { std::FILE* f = std::fopen(bad.c_str(), "w"); std::fputs("VERTEX_SE3:QUAT 0 1 2\n", f); std::fclose(f); }
+  ExpectUsageError(Cairn({"pgo", bad}), ":1: vertex needs x y z qx qy qz qw");
+  ExpectUsageError(Cairn({"pgo", bad, "--objective", "fast"}), "--objective");
+  std::filesystem::remove(bad);
+}
+
+}  // namespace
+}  // namespace cairn
