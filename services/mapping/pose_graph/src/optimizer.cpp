@@ -16,10 +16,13 @@ namespace {
 
 using Steady = std::chrono::steady_clock;
 
-// The residual of a relative-pose measurement T_ab between poses a and b (Ceres' pose_graph_3d):
-//   r = sqrt(Omega) [ R_a^T (p_b - p_a) - p_ab ; 2 vec(q_ab^meas * (q_a^-1 q_b)^-1) ]
-// translation first, as the information matrix is ordered. Quaternions are Eigen's (x, y, z, w)
-// storage, kept on the unit sphere by EigenQuaternionManifold.
+// The residual of a relative-pose measurement T_ab between poses a and b, in the frame of the
+// measurement's end (g2o's EDGE_SE3:QUAT convention, and the tangent of a right perturbation
+// T_ab Exp(delta) that GICP's Hessian is expressed in):
+//   dT = T_ab^-1 (T_a^-1 T_b),  r = sqrt(Omega) [ t(dT) ; 2 vec(q(dT)) ]
+// translation first, as the information matrix is ordered; 2 vec(q) ~ the rotation vector for
+// small errors. Quaternions are Eigen's (x, y, z, w) storage, kept on the unit sphere by
+// EigenQuaternionManifold.
 struct BetweenCost {
   BetweenCost(const Eigen::Isometry3d& T_ab, const geometry::Matrix6d& information)
       : p_ab(T_ab.translation()), q_ab(T_ab.linear()), sqrt_info(information.llt().matrixL().transpose()) {}
@@ -29,11 +32,11 @@ struct BetweenCost {
     Eigen::Map<const Eigen::Matrix<T, 3, 1>> pa(pa_), pb(pb_);
     Eigen::Map<const Eigen::Quaternion<T>> qa(qa_), qb(qb_);
     const Eigen::Quaternion<T> qa_inv = qa.conjugate();
-    const Eigen::Quaternion<T> q_est = qa_inv * qb;
-    const Eigen::Matrix<T, 3, 1> p_est = qa_inv * (pb - pa);
-    const Eigen::Quaternion<T> dq = q_ab.template cast<T>() * q_est.conjugate();
+    const Eigen::Quaternion<T> q_ab_inv = q_ab.conjugate().template cast<T>();
+    const Eigen::Quaternion<T> dq = q_ab_inv * (qa_inv * qb);
+    const Eigen::Matrix<T, 3, 1> dp = q_ab_inv * (qa_inv * (pb - pa) - p_ab.template cast<T>());
     Eigen::Map<Eigen::Matrix<T, 6, 1>> r(r_);
-    r.template head<3>() = p_est - p_ab.template cast<T>();
+    r.template head<3>() = dp;
     r.template tail<3>() = T(2.0) * dq.vec();
     r.applyOnTheLeft(sqrt_info.template cast<T>());
     return true;
