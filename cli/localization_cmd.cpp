@@ -1,8 +1,15 @@
 // cairn pgo | ate: the localization core on files, without a mission.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
+#include <chrono>
+#include <sstream>
+
+#include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/trajectory.hpp"
+#include "cairn/registration/gicp.hpp"
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
 #include "context.hpp"
@@ -12,7 +19,8 @@ namespace {
 
 void AddPgo(CLI::App& app) {
   static std::string file, out;
-  static bool json = false, no_init = false, robust = false;
+  static bool json = false, no_init = false;
+  static std::string outliers = "none";
   static int iterations = 100, threads = 1;
   static std::string objective = "information";
   auto* cmd = app.add_subcommand("pgo", "optimize a 3-D pose graph (g2o VERTEX_SE3:QUAT / EDGE_SE3:QUAT)");
@@ -20,7 +28,9 @@ void AddPgo(CLI::App& app) {
   cmd->add_option("-o,--out", out, "write the optimized graph here (g2o)");
   cmd->add_flag("--json", json, "one JSON object instead of text");
   cmd->add_flag("--no-init", no_init, "start from the file's poses instead of the chordal initialization");
-  cmd->add_flag("--reject-outliers", robust, "graduated non-convexity (TLS) on the non-odometry edges");
+  cmd->add_option("--outliers", outliers, "loop-closure outlier rejection: none, pcm (pairwise consistency), gnc (graduated non-convexity) or pcm+gnc")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "pcm", "gnc", "pcm+gnc"}));
   cmd->add_option("--objective", objective, "information (full 6x6, the default) or sesync (SE-Sync's chordal objective)")
       ->capture_default_str()
       ->check(CLI::IsMember({"information", "sesync"}));
@@ -33,7 +43,10 @@ void AddPgo(CLI::App& app) {
     o.chordal_initialization = !no_init;
     o.max_iterations = iterations;
     o.threads = threads;
-    o.reject_outliers = robust;
+    o.outliers = outliers == "pcm"   ? pose_graph::OutlierRejection::kPcm
+                 : outliers == "gnc" ? pose_graph::OutlierRejection::kGnc
+                 : outliers == "pcm+gnc" ? pose_graph::OutlierRejection::kPcmGnc
+                                     : pose_graph::OutlierRejection::kNone;
     o.objective = objective == "sesync" ? pose_graph::Objective::kSeSync : pose_graph::Objective::kInformation;
     const auto solved = pose_graph::Optimize(*graph, o);
     if (!solved) throw Failure(file + ": " + solved.error(), 2);
@@ -64,7 +77,7 @@ void AddPgo(CLI::App& app) {
     std::printf("  cost (1/2 sum r'Wr)   %.6g -> %.6g\n", r.initial_cost, r.final_cost);
     std::printf("  SE-Sync objective     %.6g -> %.6g\n", r.initial_sesync, r.final_sesync);
     std::printf("  iterations            %d (%s)\n", r.iterations, r.converged ? "converged" : "not converged");
-    if (robust) std::printf("  rejected edges        %zu\n", r.rejected.size());
+    if (outliers != "none") std::printf("  rejected loops        %zu (%s)\n", r.rejected.size(), outliers.c_str());
     std::printf("  time                  %.3f s (initialization %.3f s)\n", r.seconds, r.init_seconds);
     if (!out.empty()) std::printf("  written               %s\n", out.c_str());
   });
@@ -100,11 +113,77 @@ void AddAte(CLI::App& app) {
   });
 }
 
+registration::Points LoadPoints(const std::string& path, const std::string& role) {
+  auto file = cloud_io::ReadCloud(path);
+  if (!file) throw Failure(role + ": " + file.error(), 2);
+  registration::SanitizeResult clean = registration::Sanitize(file->points);
+  if (clean.points.size() < 100) {
+    throw Failure(role + " " + path + ": only " + std::to_string(clean.points.size()) + " finite points (" +
+                      std::to_string(clean.non_finite) + " NaN/inf dropped)",
+                  2);
+  }
+  return std::move(clean.points);
+}
+
+void AddRegister(CLI::App& app) {
+  static std::string source, target, guess;
+  static bool json = false;
+  static registration::GicpOptions o;
+  auto* cmd = app.add_subcommand("register", "GICP: the transform T_target_source that maps SOURCE points into TARGET's frame");
+  cmd->add_option("SOURCE", source, "point cloud (.pcd, .ply or KITTI .bin)")->required();
+  cmd->add_option("TARGET", target, "point cloud (.pcd, .ply or KITTI .bin)")->required();
+  cmd->add_option("--guess", guess, "initial T_target_source as x,y,z,roll,pitch,yaw [m, deg]");
+  cmd->add_option("--voxel", o.voxel_m, "voxel size [m]")->capture_default_str()->check(CLI::Range(0.01, 10.0));
+  cmd->add_option("--max-correspondence", o.max_correspondence_m, "correspondence distance [m]")->capture_default_str()->check(CLI::Range(0.01, 100.0));
+  cmd->add_option("--coarse-voxel", o.coarse_voxel_m, "voxel of a first coarse pass [m], 0: none")->capture_default_str()->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--iterations", o.max_iterations, "iterations at most per pass")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--threads", o.threads, "worker threads, 0: all cores")->capture_default_str()->check(CLI::Range(0, 256));
+  cmd->add_flag("--json", json, "one JSON object instead of text");
+  cmd->callback([] {
+    Eigen::Isometry3d T_guess = Eigen::Isometry3d::Identity();
+    if (!guess.empty()) {
+      std::vector<double> v;
+      std::stringstream ss(guess);
+      for (std::string tok; std::getline(ss, tok, ',');) {
+        char* end = nullptr;
+        v.push_back(std::strtod(tok.c_str(), &end));
+        if (tok.empty() || *end != '\0' || !std::isfinite(v.back())) throw Failure("--guess '" + guess + "': '" + tok + "' is not a number", 2);
+      }
+      if (v.size() != 6) throw Failure("--guess '" + guess + "': expected x,y,z,roll,pitch,yaw", 2);
+      const double d = M_PI / 180.0;
+      T_guess.linear() = (Eigen::AngleAxisd(v[5] * d, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(v[4] * d, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(v[3] * d, Eigen::Vector3d::UnitX()))
+                             .toRotationMatrix();
+      T_guess.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+    }
+    const registration::Points src = LoadPoints(source, "SOURCE");
+    const registration::Points tgt = LoadPoints(target, "TARGET");
+    const auto t0 = std::chrono::steady_clock::now();
+    const registration::RegistrationResult r = registration::Register(tgt, src, T_guess, o);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const Eigen::Matrix4d M = r.T_target_source.matrix();
+    if (json) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (int i = 0; i < 4; ++i) rows.push_back({M(i, 0), M(i, 1), M(i, 2), M(i, 3)});
+      std::cout << Dump({{"T_target_source", rows}, {"converged", r.converged}, {"iterations", r.iterations},
+                         {"fitness", r.fitness}, {"inliers", r.inliers}, {"inlier_ratio", r.inlier_ratio},
+                         {"source_points", src.size()}, {"target_points", tgt.size()}, {"milliseconds", ms}})
+                << "\n";
+      return;
+    }
+    std::printf("T_target_source =\n");
+    for (int i = 0; i < 4; ++i) std::printf("  %12.8f %12.8f %12.8f %12.8f\n", M(i, 0), M(i, 1), M(i, 2), M(i, 3));
+    std::printf("converged %s after %d iterations; fitness %.6f m^2; inliers %zu (%.1f%%); %.1f ms\n", r.converged ? "yes" : "NO",
+                r.iterations, r.fitness, r.inliers, 100 * r.inlier_ratio, ms);
+  });
+}
+
 }  // namespace
 
 void AddLocalizationCommands(CLI::App& app, Context&) {
   AddPgo(app);
   AddAte(app);
+  AddRegister(app);
 }
 
 }  // namespace cairn::cli

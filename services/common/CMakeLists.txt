@@ -6,3 +6,4 @@ cairn_library(mesh
   PRIVATE_DEPS spdlog::spdlog)
 target_compile_definitions(cairn_mesh PRIVATE CAIRN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(geometry)
+add_subdirectory(cloud_io)

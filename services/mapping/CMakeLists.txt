@@ -1,1 +1,2 @@
 add_subdirectory(pose_graph)
+add_subdirectory(registration)

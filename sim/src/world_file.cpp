@@ -1,5 +1,7 @@
 #include "cairn/sim/world_file.hpp"
 
+#include "cairn/cloud_io/cloud_io.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -92,125 +94,6 @@ Mesh ReadObj(std::istream& in, const std::string& path) {
   return m;
 }
 
-Mesh ReadPly(std::istream& in, const std::string& path) {
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("ply", 0) != 0) Fail(path, "not a PLY file");
-  std::string format;
-  std::size_t nverts = 0, nfaces = 0;
-  std::vector<std::pair<std::string, std::string>> vprops;  // (type, name)
-  std::string face_count_type, face_index_type;
-  std::string element;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line);
-    std::string w;
-    ss >> w;
-    if (w == "format") {
-      ss >> format;
-    } else if (w == "element") {
-      std::size_t count = 0;
-      ss >> element >> count;
-      if (element == "vertex") nverts = count;
-      if (element == "face") nfaces = count;
-    } else if (w == "property") {
-      std::string type;
-      ss >> type;
-      if (type == "list") {
-        ss >> face_count_type >> face_index_type;
-      } else if (element == "vertex") {
-        std::string name;
-        ss >> name;
-        vprops.emplace_back(type, name);
-      }
-    } else if (w == "end_header") {
-      break;
-    }
-  }
-  if (format != "ascii" && format != "binary_little_endian") Fail(path, "PLY format '" + format + "' not supported");
-  if (nverts == 0) Fail(path, "no vertices");
-  if (nverts > 50'000'000 || nfaces > 50'000'000) Fail(path, "too large");
-  auto size_of = [&](const std::string& t) -> std::size_t {
-    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
-    if (t == "double" || t == "float64") return 8;
-    Fail(path, "unknown PLY type '" + t + "'");
-  };
-  auto read_value = [&](const std::string& t, const unsigned char* p) -> double {
-    if (t == "float" || t == "float32") { float v; std::memcpy(&v, p, 4); return v; }
-    if (t == "double" || t == "float64") { double v; std::memcpy(&v, p, 8); return v; }
-    if (t == "uchar" || t == "uint8") return p[0];
-    if (t == "char" || t == "int8") return static_cast<std::int8_t>(p[0]);
-    if (t == "ushort" || t == "uint16") { std::uint16_t v; std::memcpy(&v, p, 2); return v; }
-    if (t == "short" || t == "int16") { std::int16_t v; std::memcpy(&v, p, 2); return v; }
-    if (t == "uint" || t == "uint32") { std::uint32_t v; std::memcpy(&v, p, 4); return v; }
-    std::int32_t v; std::memcpy(&v, p, 4); return v;
-  };
-  int ix = -1, iy = -1, iz = -1;
-  for (std::size_t i = 0; i < vprops.size(); ++i) {
-    if (vprops[i].second == "x") ix = static_cast<int>(i);
-    if (vprops[i].second == "y") iy = static_cast<int>(i);
-    if (vprops[i].second == "z") iz = static_cast<int>(i);
-  }
-  if (ix < 0 || iy < 0 || iz < 0) Fail(path, "vertices need x, y and z properties");
-  Mesh m;
-  m.vertices.reserve(nverts);
-  if (format == "ascii") {
-    for (std::size_t v = 0; v < nverts; ++v) {
-      if (!std::getline(in, line)) Fail(path, "truncated: " + std::to_string(v) + " of " + std::to_string(nverts) + " vertices");
-      std::istringstream ss(line);
-      std::vector<double> vals(vprops.size());
-      for (double& x : vals) {
-        if (!(ss >> x)) Fail(path, "bad vertex line " + std::to_string(v));
-      }
-      m.vertices.emplace_back(static_cast<float>(vals[ix]), static_cast<float>(vals[iy]), static_cast<float>(vals[iz]));
-    }
-    for (std::size_t f = 0; f < nfaces; ++f) {
-      if (!std::getline(in, line)) Fail(path, "truncated: " + std::to_string(f) + " of " + std::to_string(nfaces) + " faces");
-      std::istringstream ss(line);
-      std::size_t k = 0;
-      ss >> k;
-      std::vector<int> idx(k);
-      for (int& i : idx) {
-        if (!(ss >> i)) Fail(path, "bad face line " + std::to_string(f));
-      }
-      for (std::size_t t = 1; t + 1 < k; ++t) m.triangles.emplace_back(idx[0], idx[t], idx[t + 1]);
-    }
-  } else {
-    std::size_t stride = 0;
-    std::vector<std::size_t> offset;
-    for (const auto& [t, name] : vprops) {
-      offset.push_back(stride);
-      stride += size_of(t);
-    }
-    std::vector<unsigned char> buf(stride);
-    for (std::size_t v = 0; v < nverts; ++v) {
-      if (!in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(stride))) {
-        Fail(path, "truncated: " + std::to_string(v) + " of " + std::to_string(nverts) + " vertices");
-      }
-      m.vertices.emplace_back(static_cast<float>(read_value(vprops[ix].first, &buf[offset[ix]])),
-                              static_cast<float>(read_value(vprops[iy].first, &buf[offset[iy]])),
-                              static_cast<float>(read_value(vprops[iz].first, &buf[offset[iz]])));
-    }
-    if (nfaces) {
-      const std::size_t cs = size_of(face_count_type), is = size_of(face_index_type);
-      unsigned char cb[8], ib[8];
-      for (std::size_t f = 0; f < nfaces; ++f) {
-        if (!in.read(reinterpret_cast<char*>(cb), static_cast<std::streamsize>(cs))) Fail(path, "truncated faces");
-        const auto k = static_cast<std::size_t>(read_value(face_count_type, cb));
-        if (k > 64) Fail(path, "face with " + std::to_string(k) + " vertices");
-        std::vector<int> idx(k);
-        for (int& i : idx) {
-          if (!in.read(reinterpret_cast<char*>(ib), static_cast<std::streamsize>(is))) Fail(path, "truncated faces");
-          i = static_cast<int>(read_value(face_index_type, ib));
-        }
-        for (std::size_t t = 1; t + 1 < k; ++t) m.triangles.emplace_back(idx[0], idx[t], idx[t + 1]);
-      }
-    }
-  }
-  return m;
-}
-
 void CheckMesh(const Mesh& m, const std::string& path) {
   for (const auto& v : m.vertices) {
     if (!v.allFinite()) Fail(path, "a vertex is not finite");
@@ -233,7 +116,10 @@ Result<Mesh> LoadMesh(const std::string& path) {
     if (ext == ".obj" || ext == ".OBJ") {
       m = ReadObj(in, path);
     } else if (ext == ".ply" || ext == ".PLY") {
-      m = ReadPly(in, path);
+      auto ply = cloud_io::ReadPly(path);
+      if (!ply) return Error{ply.error()};
+      m.vertices = std::move(ply->points);
+      m.triangles = std::move(ply->triangles);
     } else {
       return Error{path + ": unknown mesh format (use .ply or .obj)"};
     }

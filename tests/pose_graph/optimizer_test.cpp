@@ -83,7 +83,9 @@ TEST(Optimize, RejectsInvalidGraphs) {
 }
 
 // The bar: with 30% false loop closures the ATE stays within 10% of the clean result.
-TEST(Optimize, GncKeepsAteWithTenPercentOfCleanWithThirtyPercentFalseLoops) {
+class Outliers : public ::testing::TestWithParam<OutlierRejection> {};
+
+TEST_P(Outliers, AteWithinTenPercentOfCleanWithThirtyPercentFalseLoops) {
   for (std::uint64_t seed : {7u, 8u, 9u}) {
     const SyntheticGraph clean = MakeSyntheticGraph(Team(3, 0.0, seed));
     const SyntheticGraph dirty = MakeSyntheticGraph(Team(3, 0.3, seed));
@@ -93,11 +95,11 @@ TEST(Optimize, GncKeepsAteWithTenPercentOfCleanWithThirtyPercentFalseLoops) {
     const double ate_clean = Ate(base->poses, clean.truth);
 
     OptimizeOptions gnc;
-    gnc.reject_outliers = true;
+    gnc.outliers = GetParam();  // "gnc": the robust options under test
     const auto robust = Optimize(dirty.graph, gnc);
     ASSERT_TRUE(robust.ok());
     const double ate_robust = Ate(robust->poses, dirty.truth);
-    EXPECT_LE(ate_robust, 1.10 * ate_clean) << "seed " << seed << ": clean " << ate_clean << " m, with GNC " << ate_robust << " m";
+    EXPECT_LE(ate_robust, 1.10 * ate_clean) << "seed " << seed << ": clean " << ate_clean << " m, robust " << ate_robust << " m";
     std::size_t caught = 0;
     for (std::size_t i : dirty.false_loops) caught += std::count(robust->rejected.begin(), robust->rejected.end(), i);
     EXPECT_EQ(caught, dirty.false_loops.size()) << "seed " << seed;
@@ -109,6 +111,11 @@ TEST(Optimize, GncKeepsAteWithTenPercentOfCleanWithThirtyPercentFalseLoops) {
     EXPECT_GT(Ate(naive->poses, dirty.truth), 3 * ate_clean) << "seed " << seed;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Rejection, Outliers, ::testing::Values(OutlierRejection::kPcm, OutlierRejection::kGnc, OutlierRejection::kPcmGnc),
+                         [](const auto& p) {
+                           return std::string(p.param == OutlierRejection::kPcm ? "Pcm" : p.param == OutlierRejection::kGnc ? "Gnc" : "PcmGnc");
+                         });
 
 TEST(Optimize, SeSyncObjectiveRefinementNeverIncreasesIt) {
   const SyntheticGraph s = MakeSyntheticGraph(Team(2));

@@ -1,6 +1,7 @@
-// The `cairn` verbs that work on files (pgo, ate): their output, and bad input as one-line errors.
+// The `cairn` verbs that work on files (pgo, ate, register): their output, and bad input as one-line errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -82,6 +83,28 @@ TEST(CliFiles, AtePrintsEvoStatistics) {
   std::filesystem::remove(b);
 }
 
+// Two simulated scans 1.5 m and 3 degrees apart: register recovers the motion between them.
+TEST(CliFiles, RegisterRecoversTheMotionBetweenTwoSimulatedScans) {
+  const std::string a = Temp("a.pcd"), b = Temp("b.pcd");
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--seed", "3", "--pose", "2,0,0", "-o", a}).exit_code, 0);
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--seed", "3", "--pose", "3.5,0,0.05236", "-o", b}).exit_code, 0);
+  const auto r = Cairn({"register", b, a, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  const auto& M = j["T_target_source"];
+  EXPECT_NEAR(M[0][3].get<double>(), 1.5, 0.05);
+  EXPECT_NEAR(M[1][3].get<double>(), 0.0, 0.05);
+  EXPECT_NEAR(std::atan2(M[1][0].get<double>(), M[0][0].get<double>()), 0.05236, 0.005);
+  EXPECT_TRUE(j["converged"].get<bool>());
+  EXPECT_GT(j["inlier_ratio"].get<double>(), 0.7);
+  const auto text = Cairn({"register", b, a});
+  ASSERT_EQ(text.exit_code, 0);
+  EXPECT_NE(text.out.find("T_target_source ="), std::string::npos);
+  ExpectUsageError(Cairn({"register", b, a, "--guess", "1,2,3"}), "--guess '1,2,3': expected x,y,z,roll,pitch,yaw");
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
 TEST(CliFiles, BadFilesAreUsageErrors) {
   ExpectUsageError(Cairn({"pgo", "/nonexistent.g2o"}), "/nonexistent.g2o: cannot open the g2o file");
   ExpectUsageError(Cairn({"ate", "/nonexistent.tum", "/nonexistent.tum"}), "cannot open the trajectory");
@@ -89,6 +112,8 @@ TEST(CliFiles, BadFilesAreUsageErrors) {
   { std::FILE* f = std::fopen(bad.c_str(), "w"); std::fputs("VERTEX_SE3:QUAT 0 1 2\n", f); std::fclose(f); }
   ExpectUsageError(Cairn({"pgo", bad}), ":1: vertex needs x y z qx qy qz qw");
   ExpectUsageError(Cairn({"pgo", bad, "--objective", "fast"}), "--objective");
+  ExpectUsageError(Cairn({"register", "/nonexistent.ply", bad}), "SOURCE: /nonexistent.ply: cannot open the PLY file");
+  ExpectUsageError(Cairn({"register", bad, bad}), "unknown point cloud format '.g2o'");
   std::filesystem::remove(bad);
 }
 

@@ -190,6 +190,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
   auto huber = [&]() -> ceres::LossFunction* { return options.loop_huber > 0 ? new ceres::HuberLoss(options.loop_huber) : nullptr; };
 
   std::vector<bool> kept(graph.edges.size(), false);
+  const bool gnc = options.outliers == OutlierRejection::kGnc || options.outliers == OutlierRejection::kPcmGnc;
   {
     ceres::Problem::Options po;
     po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -202,7 +203,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       const std::size_t a = slot.at(e.from), b = slot.at(e.to);
       kept[i] = true;
       ceres::LossFunctionWrapper* wrapper = nullptr;
-      if (e.kind == EdgeKind::kLoop && (options.loop_huber > 0 || options.reject_outliers)) {
+      if (e.kind == EdgeKind::kLoop && (options.loop_huber > 0 || gnc)) {
         wrapper = new ceres::LossFunctionWrapper(new ceres::ScaledLoss(huber(), 1.0, ceres::TAKE_OWNERSHIP), ceres::TAKE_OWNERSHIP);
       }
       const ceres::ResidualBlockId block = problem.AddResidualBlock(BetweenCost::Create(e.T_from_to, e.information), wrapper,
@@ -214,7 +215,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
     }
     solve(problem, options.max_iterations);
 
-    if (options.reject_outliers && !loops.empty()) {
+    if (gnc && !loops.empty()) {
       // GNC-TLS: weights w_i in [0, 1] on the loop closures; the surrogate starts convex (mu
       // small) and becomes the truncated quadratic as mu grows (Yang et al., Eq. 14 and Prop. 5).
       const double c2 = options.outlier_chi2;
@@ -287,6 +288,25 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
     }
   }
   return stats;
+}
+
+// PCM on the graph's loops when asked: drops the inconsistent ones from `edge_ids`, returns them.
+std::vector<std::size_t> PcmFilter(const PoseGraph& graph, const OptimizeOptions& options, std::vector<std::size_t>& edge_ids) {
+  if (options.outliers != OutlierRejection::kPcm && options.outliers != OutlierRejection::kPcmGnc) return {};
+  const ConsistencyResult c = ConsistentLoops(graph, options.pcm);
+  std::vector<std::size_t> dropped;
+  std::vector<std::size_t> kept_ids;
+  for (std::size_t i : edge_ids) {
+    (std::binary_search(c.rejected.begin(), c.rejected.end(), i) ? dropped : kept_ids).push_back(i);
+  }
+  edge_ids = std::move(kept_ids);
+  return dropped;
+}
+
+std::vector<std::size_t> Merge(std::vector<std::size_t> a, const std::vector<std::size_t>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  std::sort(a.begin(), a.end());
+  return a;
 }
 
 }  // namespace
@@ -395,19 +415,29 @@ Result<OptimizeResult> Optimize(const PoseGraph& graph, const OptimizeOptions& o
   const auto t0 = Steady::now();
   result.initial_sesync = SeSyncObjective(graph, graph.nodes);
   result.initial_cost = GraphCost(graph, graph.nodes);
-  result.poses = options.chordal_initialization ? ChordalInitialization(graph) : graph.nodes;
-  result.init_seconds = std::chrono::duration<double>(Steady::now() - t0).count();
-
   std::vector<std::size_t> edge_ids;
   for (std::size_t i = 0; i < graph.edges.size(); ++i) {
     if (graph.edges[i].kind != EdgeKind::kPrior) edge_ids.push_back(i);
   }
-  const SolveStats stats = Solve(graph, edge_ids, GaugeNodes(graph), options, result.poses);
+  const std::vector<std::size_t> pcm_rejected = PcmFilter(graph, options, edge_ids);
+  // Initialization and gauge on the edges that survived PCM (a dropped loop may have been the
+  // only link between two robots).
+  PoseGraph kept = graph;
+  if (!pcm_rejected.empty()) {
+    kept.edges.clear();
+    for (std::size_t i = 0; i < graph.edges.size(); ++i) {
+      if (!std::binary_search(pcm_rejected.begin(), pcm_rejected.end(), i)) kept.edges.push_back(graph.edges[i]);
+    }
+  }
+  result.poses = options.chordal_initialization ? ChordalInitialization(kept) : graph.nodes;
+  result.init_seconds = std::chrono::duration<double>(Steady::now() - t0).count();
+
+  const SolveStats stats = Solve(graph, edge_ids, GaugeNodes(kept), options, result.poses);
   result.final_cost = stats.final_cost;
   result.iterations = stats.iterations;
   result.converged = stats.converged;
   result.solved_nodes = stats.free_nodes;
-  result.rejected = stats.rejected;
+  result.rejected = Merge(pcm_rejected, stats.rejected);
   result.final_sesync = SeSyncObjective(graph, result.poses);
   result.seconds = std::chrono::duration<double>(Steady::now() - t0).count();
   return result;
@@ -502,13 +532,14 @@ OptimizeResult IncrementalOptimizer::Optimize() {
     const Edge& e = graph_.edges[i];
     result.initial_cost += EdgeCost(e, graph_.nodes.at(e.from), graph_.nodes.at(e.to));
   }
+  std::vector<std::size_t> pcm_rejected = PcmFilter(graph_, options_, edge_ids);
   const SolveStats stats = Solve(graph_, edge_ids, fixed, options_, graph_.nodes);
   result.final_cost = stats.final_cost;
   result.iterations = stats.iterations;
   result.converged = stats.converged;
   result.solved_nodes = stats.free_nodes;
-  result.rejected = stats.rejected;
-  rejected_.insert(stats.rejected.begin(), stats.rejected.end());
+  result.rejected = Merge(pcm_rejected, stats.rejected);
+  rejected_.insert(result.rejected.begin(), result.rejected.end());
   dirty_.clear();
   result.poses = graph_.nodes;
   result.seconds = std::chrono::duration<double>(Steady::now() - t0).count();

@@ -12,6 +12,7 @@
 #include <set>
 #include <vector>
 
+#include "cairn/pose_graph/consistency.hpp"
 #include "cairn/pose_graph/pose_graph.hpp"
 #include "cairn/result.hpp"
 
@@ -22,14 +23,23 @@ enum class Objective {
   kSeSync,       ///< then refined on SE-Sync's isotropic chordal objective (to compare with its optima)
 };
 
+/// How loop closures that disagree with the rest are found and dropped.
+enum class OutlierRejection {
+  kNone,
+  kPcm,     ///< pairwise consistency maximization before the solve (no extra solves; the default)
+  kGnc,     ///< graduated non-convexity with TLS during the solve (many solves)
+  kPcmGnc,  ///< both
+};
+
 struct OptimizeOptions {
   Objective objective = Objective::kInformation;
   bool chordal_initialization = true;  ///< one-shot only: else start from the graph's own poses
   int max_iterations = 100;            ///< Levenberg-Marquardt iterations per solve
-  double function_tolerance = 1e-10;   ///< relative cost decrease that ends a solve
+  double function_tolerance = 1e-8;    ///< relative cost decrease that ends a solve
   double loop_huber = 0;               ///< Huber on loop closures at this whitened residual norm; 0 = none
-  bool reject_outliers = false;        ///< GNC-TLS on loop closures
-  double outlier_chi2 = 16.81;         ///< TLS threshold on |r|^2: chi-square(6 dof) at 0.99
+  OutlierRejection outliers = OutlierRejection::kNone;
+  ConsistencyOptions pcm;              ///< for kPcm, kPcmGnc
+  double outlier_chi2 = 16.81;         ///< GNC's TLS threshold on |r|^2: chi-square(6 dof) at 0.99
   int threads = 1;
 };
 
@@ -44,7 +54,7 @@ struct OptimizeResult {
   double seconds = 0;
   double init_seconds = 0;
   std::size_t solved_nodes = 0;       ///< nodes whose poses were free in this solve
-  std::vector<std::size_t> rejected;  ///< indices of loop edges GNC found to be outliers
+  std::vector<std::size_t> rejected;  ///< indices of loop edges found to be outliers, ascending
 };
 
 /// Initial rotations and translations from the chordal relaxation (the gauge as above).

@@ -1,0 +1,148 @@
+#include "cairn/cloud_io/cloud_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "support/shared_data.hpp"
+
+namespace cairn::cloud_io {
+namespace {
+
+std::string Temp(const std::string& name, const std::string& bytes) {
+  const auto path = std::filesystem::temp_directory_path() / ("cairn_cio_" + std::to_string(::getpid()) + "_" + name);
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path.string();
+}
+
+std::string Floats(std::initializer_list<float> v) {
+  std::string s(v.size() * 4, '\0');
+  std::memcpy(s.data(), std::data(v), s.size());
+  return s;
+}
+
+const std::string kPcdHeader = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n";
+
+TEST(Pcd, AsciiBinaryAndCompressedReadTheSamePoints) {
+  const auto ascii = Temp("a.pcd", kPcdHeader + "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3 7\nnan nan nan 0\n");
+  const auto binary = Temp("b.pcd", kPcdHeader + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n" + Floats({1, 2, 3, 7, NAN, NAN, NAN, 0}));
+  // binary_compressed stores the fields one after another (x x y y z z i i), LZF-packed: here one
+  // literal run of 32 bytes ("31" + the bytes).
+  const std::string fields = Floats({1, NAN, 2, NAN, 3, NAN, 7, 0});
+  std::uint32_t sizes[2] = {33, 32};
+  std::string packed(reinterpret_cast<const char*>(sizes), 8);
+  packed += static_cast<char>(31);
+  packed += fields;
+  const auto compressed = Temp("c.pcd", kPcdHeader + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary_compressed\n" + packed);
+  for (const auto& path : {ascii, binary, compressed}) {
+    const auto c = ReadCloud(path);
+    ASSERT_TRUE(c.ok()) << c.error();
+    ASSERT_EQ(c->points.size(), 2u) << path;
+    EXPECT_EQ(c->points[0], Eigen::Vector3f(1, 2, 3)) << path;
+    EXPECT_TRUE(std::isnan(c->points[1].x())) << path;
+    ASSERT_EQ(c->intensity.size(), 2u);
+    EXPECT_EQ(c->intensity[0], 7.0f);
+    EXPECT_EQ(c->width, 2);
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(Pcd, LzfBackReferencesDecode) {
+  // x field of 4 points = 1, 1, 1, 1 (16 bytes): literal of the first 4 bytes, then a back
+  // reference of 12 bytes at distance 4 ("LLL" = 7 with extension 3, 12 = 7 + 3 + 2).
+  const std::string one = Floats({1});
+  std::string lzf;
+  lzf += static_cast<char>(3);
+  lzf += one;
+  lzf += static_cast<char>((7 << 5) | 0);  // length 7+ext, offset high bits 0
+  lzf += static_cast<char>(3);             // extension: 7 + 3 + 2 = 12 bytes
+  lzf += static_cast<char>(3);             // offset low: distance 3 + 1 = 4
+  std::string y_z;  // y and z fields as literals: 32 bytes in one run
+  y_z += static_cast<char>(31);
+  y_z += Floats({2, 2, 2, 2, 3, 3, 3, 3});
+  const std::string body = lzf + y_z;
+  std::uint32_t sizes[2] = {static_cast<std::uint32_t>(body.size()), 48};
+  const std::string header = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 4\nHEIGHT 1\nPOINTS 4\nDATA binary_compressed\n";
+  const auto path = Temp("lzf.pcd", header + std::string(reinterpret_cast<const char*>(sizes), 8) + body);
+  const auto c = ReadPcd(path);
+  ASSERT_TRUE(c.ok()) << c.error();
+  ASSERT_EQ(c->points.size(), 4u);
+  for (const auto& p : c->points) EXPECT_EQ(p, Eigen::Vector3f(1, 2, 3));
+  std::filesystem::remove(path);
+}
+
+TEST(Pcd, BadFilesNameTheProblem) {
+  struct Case {
+    std::string text, error;
+  } cases[] = {
+      {kPcdHeader + "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n" + Floats({1, 2, 3}), "truncated: the header promises 2 points of 16 bytes"},
+      {kPcdHeader + "WIDTH 2\nHEIGHT 2\nPOINTS 2\nDATA ascii\n", "POINTS 2 != WIDTH x HEIGHT"},
+      {"FIELDS a b\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2\n", "FIELDS need x, y and z"},
+      {"FIELDS x y z\nSIZE 4 4\n", "SIZE lists 2 values for 3 fields"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\n", "TYPE 'Q' (expected F, U or I)"},
+      {kPcdHeader + "WIDTH 1\nPOINTS 1\nDATA ascii\n1 2 x 4\n", "bad point line 0"},
+      {kPcdHeader + "WIDTH 99999999999\nPOINTS 99999999999\nDATA binary\n", "too many points"},
+      {kPcdHeader + "WIDTH 1\nPOINTS 1\nDATA lzma\n", "DATA 'lzma' (expected ascii, binary or binary_compressed)"},
+      {"hello\n", "bad header line 'hello'"},
+  };
+  for (const auto& c : cases) {
+    const auto path = Temp("bad.pcd", c.text);
+    const auto r = ReadPcd(path);
+    ASSERT_FALSE(r.ok()) << c.error;
+    EXPECT_EQ(r.error(), path + ": " + c.error);
+    std::filesystem::remove(path);
+  }
+  EXPECT_EQ(ReadCloud("/nonexistent.pcd").error(), "/nonexistent.pcd: cannot open the PCD file");
+  EXPECT_EQ(ReadCloud("scan.xyz").error(), "scan.xyz: unknown point cloud format '.xyz' (use .pcd, .ply or KITTI .bin)");
+}
+
+TEST(Ply, WriteThenReadAndAsciiWithFaces) {
+  const std::vector<Eigen::Vector3f> pts = {{1, 2, 3}, {-4, 5.5f, 6}};
+  const auto path = Temp("w.ply", "");
+  ASSERT_TRUE(WritePly(path, pts).ok());
+  const auto back = ReadCloud(path);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->points, pts);
+  const auto ascii = Temp("a.ply",
+                          "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                          "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+  const auto quad = ReadPly(ascii);
+  ASSERT_TRUE(quad.ok()) << quad.error();
+  EXPECT_EQ(quad->triangles.size(), 2u);
+  const auto bad = Temp("b.ply", "ply\nformat binary_big_endian 1.0\nelement vertex 1\nproperty float x\nend_header\n");
+  EXPECT_EQ(ReadPly(bad).error(), bad + ": PLY format 'binary_big_endian' not supported");
+  const auto noxyz = Temp("c.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
+  EXPECT_EQ(ReadPly(noxyz).error(), noxyz + ": vertices need x, y and z properties");
+  const auto face_oob = Temp("d.ply",
+                             "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n3 0 1 7\n");
+  EXPECT_EQ(ReadPly(face_oob).error(), face_oob + ": face index 7 out of range");
+  for (const auto& p : {path, ascii, bad, noxyz, face_oob}) std::filesystem::remove(p);
+}
+
+TEST(Ply, RealScanPairHasItsPointsAndIntensity) {
+  CAIRN_REQUIRE_SHARED(path, "scan_pairs/source.ply");
+  const auto c = ReadCloud(path);
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->points.size(), 69792u);
+  EXPECT_EQ(c->intensity.size(), 69792u);
+}
+
+TEST(KittiBin, ReadsFloatQuadruplesAndRejectsRaggedFiles) {
+  const auto path = Temp("k.bin", Floats({1, 2, 3, 0.5f, 4, 5, 6, 0.25f}));
+  const auto c = ReadCloud(path);
+  ASSERT_TRUE(c.ok()) << c.error();
+  ASSERT_EQ(c->points.size(), 2u);
+  EXPECT_EQ(c->points[1], Eigen::Vector3f(4, 5, 6));
+  EXPECT_EQ(c->intensity[1], 0.25f);
+  const auto ragged = Temp("r.bin", Floats({1, 2, 3}));
+  EXPECT_EQ(ReadKittiBin(ragged).error(), ragged + ": 12 bytes is not a whole number of KITTI points (16 bytes each)");
+  std::filesystem::remove(path);
+  std::filesystem::remove(ragged);
+}
+
+}  // namespace
+}  // namespace cairn::cloud_io
