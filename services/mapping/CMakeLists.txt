@@ -1,2 +1,3 @@
 add_subdirectory(pose_graph)
 add_subdirectory(registration)
+add_subdirectory(place_recognition)

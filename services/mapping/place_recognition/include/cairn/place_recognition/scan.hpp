@@ -1,0 +1,32 @@
+// An organized LiDAR scan: rows are elevation (row 0 the highest beam), columns azimuth, and a
+// point or a hole (NaN, range 0) in every cell. The range image of the paper (Sec. III-A) is
+// its `range` array. Unorganized clouds are projected into one.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cairn/result.hpp"
+
+namespace cairn::place_recognition {
+
+struct OrganizedScan {
+  int rows = 0, cols = 0;
+  std::vector<Eigen::Vector3f> xyz;  ///< sensor frame (x forward, y left, z up); NaN where nothing returned
+  std::vector<float> range;          ///< |xyz|; 0 where nothing returned
+
+  float Range(int row, int col) const { return range[static_cast<std::size_t>(row) * cols + col]; }
+  std::size_t returns() const;
+};
+
+/// Checks shape and values: rows x cols cells, ranges finite and >= 0, a point where range > 0.
+Result<void> Validate(const OrganizedScan& scan);
+
+/// Bins an unorganized cloud into rows x cols by elevation (fov_up_deg .. fov_down_deg) and
+/// azimuth (column c looks along pi - 2 pi (c + 0.5) / cols, as a spinning LiDAR sweeps), keeping
+/// the nearest point per cell. Non-finite points are dropped.
+OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double fov_up_deg,
+                                  double fov_down_deg);
+
+}  // namespace cairn::place_recognition
