@@ -3,10 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
-#include <fstream>
 #include <random>
 
-#include "cairn/cloud_io/cloud_io.hpp"
+#include "fixtures.hpp"
 #include "support/se3_expect.hpp"
 #include "support/shared_data.hpp"
 
@@ -14,33 +13,6 @@ namespace cairn::registration {
 namespace {
 
 using testing::SharedData;
-
-Points Load(const std::string& path) {
-  auto f = cloud_io::ReadCloud(path);
-  EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error());
-  return f.ok() ? Sanitize(f->points).points : Points{};
-}
-
-Eigen::Isometry3d ReadMatrix(const std::string& path) {
-  std::ifstream in(path);
-  Eigen::Matrix4d M;
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) in >> M(i, j);
-  }
-  Eigen::Isometry3d T;
-  T.matrix() = M;
-  return T;
-}
-
-Eigen::Isometry3d Perturbation(double dx, double dy, double dz, double roll_deg, double pitch_deg, double yaw_deg) {
-  const double d = M_PI / 180;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(yaw_deg * d, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_deg * d, Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(roll_deg * d, Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = Eigen::Vector3d(dx, dy, dz);
-  return T;
-}
 
 // A room-like scene: floor, walls and boxes sampled as points (structure in all directions).
 Points Room(std::uint64_t seed, std::size_t per_face = 1500) {

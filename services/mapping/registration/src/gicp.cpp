@@ -185,25 +185,33 @@ RegistrationResult Align(const PreparedCloud& target, const PreparedCloud& sourc
   return result;
 }
 
-RegistrationResult Register(const Points& target, const Points& source, const Eigen::Isometry3d& T_guess, const GicpOptions& o) {
+PreparedScan::PreparedScan(const Points& points, const GicpOptions& o)
+    : fine_(points, o.voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads) {
+  if (o.coarse_voxel_m > o.voxel_m) {
+    coarse_ = std::make_unique<PreparedCloud>(points, o.coarse_voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads);
+  }
+}
+
+RegistrationResult Align(const PreparedScan& target, const PreparedScan& source, const Eigen::Isometry3d& T_guess,
+                         const GicpOptions& o) {
   Eigen::Isometry3d guess = T_guess;
   int coarse_iterations = 0;
-  if (o.coarse_voxel_m > o.voxel_m) {
-    const PreparedCloud t(target, o.coarse_voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads);
-    const PreparedCloud s(source, o.coarse_voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads);
+  if (target.coarse() && source.coarse()) {
     GicpOptions coarse = o;
     coarse.max_correspondence_m = o.coarse_correspondence_m;
     coarse.translation_epsilon_m = 1e-3;
     coarse.rotation_epsilon_rad = 1e-3;
-    const RegistrationResult r = Align(t, s, guess, coarse);
+    const RegistrationResult r = Align(*target.coarse(), *source.coarse(), guess, coarse);
     coarse_iterations = r.iterations;
     if (r.inliers > 0) guess = r.T_target_source;
   }
-  const PreparedCloud t(target, o.voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads);
-  const PreparedCloud s(source, o.voxel_m, o.covariance_neighbours, o.plane_epsilon, o.threads);
-  RegistrationResult r = Align(t, s, guess, o);
+  RegistrationResult r = Align(target.fine(), source.fine(), guess, o);
   r.iterations += coarse_iterations;
   return r;
+}
+
+RegistrationResult Register(const Points& target, const Points& source, const Eigen::Isometry3d& T_guess, const GicpOptions& o) {
+  return Align(PreparedScan(target, o), PreparedScan(source, o), T_guess, o);
 }
 
 }  // namespace cairn::registration

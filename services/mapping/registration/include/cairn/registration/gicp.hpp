@@ -59,7 +59,24 @@ struct RegistrationResult {
 RegistrationResult Align(const PreparedCloud& target, const PreparedCloud& source, const Eigen::Isometry3d& T_guess,
                          const GicpOptions& options = {});
 
-/// The whole pipeline on raw points: prepares coarse and fine clouds, aligns coarse then fine.
+/// One scan prepared at the fine voxel and, when options.coarse_voxel_m > voxel_m, at the coarse
+/// one: what a keyframe keeps to be registered against many others.
+class PreparedScan {
+ public:
+  PreparedScan(const Points& points, const GicpOptions& options);
+  const PreparedCloud& fine() const { return fine_; }
+  const PreparedCloud* coarse() const { return coarse_.get(); }
+
+ private:
+  PreparedCloud fine_;
+  std::unique_ptr<PreparedCloud> coarse_;
+};
+
+/// Coarse (when both scans have it) then fine alignment; iterations count both passes.
+RegistrationResult Align(const PreparedScan& target, const PreparedScan& source, const Eigen::Isometry3d& T_guess,
+                         const GicpOptions& options = {});
+
+/// The whole pipeline on raw points: prepares both scans, aligns coarse then fine.
 RegistrationResult Register(const Points& target, const Points& source, const Eigen::Isometry3d& T_guess,
                             const GicpOptions& options = {});
 
