@@ -1,6 +1,8 @@
 // cairn-bench-localization: the localization core's speed, each figure beside its anchor.
 //   gicp  our GICP per pair at 0.25 and 0.5 m voxels, PCL's GICP on the same clouds beside it
 //   pgo   a 3- and a 6-robot team graph (GNC on), and torus3D: ours vs the plain Ceres recipe
+//   descriptor  SGA, SC++ and Iris describe time on simulated VLP-16 (16 x 1800) and HDL-64 scans
+//   retrieval   SGA database of 1k and 10k keyframes: incremental add, KD-tree query + re-rank
 #include <CLI/CLI.hpp>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
@@ -17,7 +19,14 @@
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
 #include "cairn/pose_graph/synthetic.hpp"
+#include "cairn/place_recognition/database.hpp"
+#include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/gicp.hpp"
+#include "cairn/sim/lidar.hpp"
+#include "cairn/sim/navgrid.hpp"
+#include "cairn/sim/rng.hpp"
+#include "cairn/sim/scene.hpp"
+#include "cairn/sim/worldgen.hpp"
 
 namespace {
 
@@ -175,16 +184,111 @@ void BenchPgo(const std::string& data, bool plain, nlohmann::json& out) {
   std::printf("\n");
 }
 
+// Scans at random drivable poses of a generated world (deterministic), one thread per scan.
+std::vector<place_recognition::OrganizedScan> RandomScans(const std::string& world_name, char size, const std::string& lidar,
+                                                          std::size_t n, std::uint64_t seed) {
+  const sim::World world = *sim::MakeWorld({world_name, size, seed, ""});
+  const sim::Scene scene(world);
+  sim::NavParams np;
+  np.cell_m = 0.5;
+  const sim::NavGrid nav(world, scene, np);
+  const sim::LidarModel model = *sim::LidarPreset(lidar);
+  sim::Stream rng(seed, 77);
+  std::vector<place_recognition::OrganizedScan> out;
+  for (std::size_t attempt = 0; out.size() < n && attempt < 100 * n; ++attempt) {
+    const double x = rng.Uniform(world.min.x(), world.max.x()), y = rng.Uniform(world.min.y(), world.max.y());
+    if (!nav.Drivable(x, y) || nav.Clearance(x, y) < 1.0) continue;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(rng.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(x, y, world.terrain.Height(x, y) + 0.75);
+    const sim::Scan s = sim::CastScan(scene, model, T, -1, out.size() + 1);
+    place_recognition::OrganizedScan o;
+    o.rows = s.rows;
+    o.cols = s.cols;
+    o.xyz = s.xyz;
+    o.range = s.range;
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
+void BenchDescriptor(int repeats, nlohmann::json& out) {
+  std::printf("describe time per scan, one core (urban-M, 40 scans, best of %d)\n", repeats);
+  for (const std::string lidar : {"vlp16", "hdl64"}) {
+    const auto scans = RandomScans("urban", 'M', lidar, 40, 1);
+    if (scans.empty()) continue;
+    for (const auto& name : place_recognition::DescriptorNames()) {
+      const auto method = place_recognition::MakeDescriptor(name);
+      const double ms = BestOf(repeats, [&] {
+                          for (const auto& s : scans) (void)method->Describe(s);
+                        }) /
+                        static_cast<double>(scans.size());
+      std::printf("  %-6s %2d x %4d  %-5s %7.2f ms  %6zu B on the wire%s\n", lidar.c_str(), scans[0].rows, scans[0].cols, name.c_str(), ms,
+                  method->WireBytes(), name == "sga" && lidar == "vlp16" ? "   (goal <= 2 ms)" : "");
+      out["descriptor"].push_back({{"lidar", lidar}, {"rows", scans[0].rows}, {"cols", scans[0].cols}, {"method", name},
+                                   {"describe_ms", ms}, {"wire_bytes", method->WireBytes()}});
+    }
+  }
+}
+
+void BenchRetrieval(nlohmann::json& out) {
+  // Real descriptors of 10k simulated places (urban-L, VLP-16), then databases of 1k and 10k.
+  const std::size_t n_max = 10000, n_queries = 500;
+  std::printf("retrieval: casting and describing %zu scans of urban-L ...\n", n_max + n_queries);
+  const place_recognition::SgaDescriptor sga;
+  std::vector<place_recognition::Descriptor> all;
+  {
+    const auto t0 = Steady::now();
+    const auto scans = RandomScans("urban", 'L', "vlp16", n_max + n_queries, 2);
+    all.reserve(scans.size());
+    for (const auto& s : scans) all.push_back(sga.Describe(s));
+    std::printf("  (%.1f s)\n", Ms(t0) / 1000);
+  }
+  if (all.size() < n_max + n_queries) {
+    std::printf("retrieval: only %zu drivable places found; skipped\n", all.size());
+    return;
+  }
+  for (const std::size_t n : {std::size_t{1000}, n_max}) {
+    place_recognition::PlaceDatabase db(sga);
+    auto t0 = Steady::now();
+    for (std::size_t i = 0; i < n; ++i) (void)db.Add(all[i], {0, i, static_cast<double>(i)});
+    const double add_us = Ms(t0) * 1000 / static_cast<double>(n);
+    // Queries: the held-out places; each also brute-forced to count how often the KD-tree's
+    // candidates contain the true nearest descriptor.
+    std::size_t agree = 0;
+    double query_ms = 0;
+    for (std::size_t q = 0; q < n_queries; ++q) {
+      const auto& d = all[n_max + q];
+      t0 = Steady::now();
+      const auto m = db.Query(d, 1);
+      query_ms += Ms(t0);
+      double best = 1e300;
+      std::size_t best_i = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double dist = sga.Distance(d, db.descriptor(i));
+        if (dist < best) best = dist, best_i = i;
+      }
+      agree += !m.empty() && (m[0].entry == best_i || m[0].distance <= best);
+    }
+    query_ms /= static_cast<double>(n_queries);
+    std::printf("  %5zu keyframes: add %6.1f us/keyframe, query %6.3f ms (goal <= 0.2 ms), top-1 equals brute force in %.1f%%\n", n,
+                add_us, query_ms, 100.0 * static_cast<double>(agree) / n_queries);
+    out["retrieval"].push_back({{"keyframes", n}, {"add_us", add_us}, {"query_ms", query_ms},
+                                {"brute_force_agreement", static_cast<double>(agree) / n_queries}});
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cairn-bench-localization: descriptor, retrieval, GICP and pose-graph speed"};
-  std::vector<std::string> sections = {"gicp", "pgo"};
+  std::vector<std::string> sections = {"descriptor", "retrieval", "gicp", "pgo"};
   std::string data = "../shared/data";
   std::string json_path;
   int repeats = 3;
   bool plain = true;
-  app.add_option("sections", sections, "gicp, pgo")->check(CLI::IsMember({"gicp", "pgo"}));
+  app.add_option("sections", sections, "descriptor, retrieval, gicp, pgo (default all)")
+      ->check(CLI::IsMember({"descriptor", "retrieval", "gicp", "pgo"}));
   app.add_option("--data", data, "the benchmark data folder")->capture_default_str();
   app.add_option("--repeats", repeats, "best of this many runs")->capture_default_str()->check(CLI::Range(1, 100));
   app.add_flag("!--no-plain", plain, "skip the plain Ceres recipe on torus3D (about 40 s)");
@@ -193,6 +297,8 @@ int main(int argc, char** argv) {
   if (!std::filesystem::exists(data)) std::printf("note: %s not found; the sections that need it are skipped\n", data.c_str());
   nlohmann::json out;
   for (const auto& s : sections) {
+    if (s == "descriptor") BenchDescriptor(repeats, out);
+    if (s == "retrieval") BenchRetrieval(out);
     if (s == "gicp") BenchGicp(data, repeats, out);
     if (s == "pgo") BenchPgo(data, plain, out);
   }

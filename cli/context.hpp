@@ -69,5 +69,6 @@ void AddTopicsCommands(CLI::App& app, Context& ctx);
 void AddMissionCommands(CLI::App& app, Context& ctx);
 void AddSimCommands(CLI::App& app, Context& ctx);
 void AddLocalizationCommands(CLI::App& app, Context& ctx);
+void AddBenchCommands(CLI::App& app, Context& ctx);
 
 }  // namespace cairn::cli

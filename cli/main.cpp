@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   cairn::cli::AddMissionCommands(app, ctx);
   cairn::cli::AddSimCommands(app, ctx);
   cairn::cli::AddLocalizationCommands(app, ctx);
+  cairn::cli::AddBenchCommands(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

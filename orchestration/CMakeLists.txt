@@ -24,3 +24,11 @@ target_include_directories(cairn_orchestration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(cairn_orchestration PUBLIC cairn::radio_model cairn::mesh nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp spdlog::spdlog)
 cairn_warnings(cairn_orchestration)
+
+# The paper's evaluations on the simulator (cairn bench ...): descriptor recall.
+find_package(TBB CONFIG REQUIRED)
+add_library(cairn_evaluation evaluation/recall.cpp)
+add_library(cairn::evaluation ALIAS cairn_evaluation)
+target_include_directories(cairn_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cairn_evaluation PUBLIC cairn::proto PRIVATE cairn::sim cairn::place_recognition cairn::report TBB::tbb)
+cairn_warnings(cairn_evaluation)

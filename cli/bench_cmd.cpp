@@ -1,0 +1,61 @@
+// cairn bench recall: the descriptor recall benchmark (the paper's Table I on our simulator).
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "context.hpp"
+#include "evaluation/recall.hpp"
+
+namespace cairn::cli {
+
+void AddBenchCommands(CLI::App& app, Context&) {
+  auto* bench = app.add_subcommand("bench", "the paper's evaluations on the simulator");
+  bench->require_subcommand(1);
+
+  static recall::RecallOptions o;
+  static std::string json_path, svg_path;
+  static bool quiet = false;
+  auto* rc = bench->add_subcommand("recall", "AR@1 / AR@1% of SGA, Scan Context++ and LiDAR-Iris per scenario (Table I)");
+  rc->add_option("--scenario", o.scenarios, "kitti00, kitti05, lateral, reverse, crossing, occlusion (repeatable; default all)")
+      ->check(CLI::IsMember(recall::ScenarioNames()));
+  rc->add_option("--method", o.methods, "sga, sc++, iris or an SGA variant: sga-range, sga-mixed, sga-single (repeatable)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single"}));
+  rc->add_option("--lidar", o.lidars, "vlp16, hdl32, hdl64 (repeatable)")->capture_default_str()->check(CLI::IsMember({"vlp16", "hdl32", "hdl64"}));
+  rc->add_option("--kitti-dir", o.kitti_dir, "folder with the KITTI poses 00.txt, 00_times.txt, 05.txt")->capture_default_str();
+  rc->add_option("--radius", o.revisit_radius_m, "revisit radius [m]")->capture_default_str()->check(CLI::Range(0.5, 100.0));
+  rc->add_option("--spacing", o.keyframe_spacing_m, "keyframe spacing [m]")->capture_default_str()->check(CLI::Range(0.2, 50.0));
+  rc->add_option("--segment", o.segment_m, "route length of the cross-robot scenarios [m]")->capture_default_str()->check(CLI::Range(50.0, 1e5));
+  rc->add_option("--max-keyframes", o.max_keyframes, "cap per route, 0: none")->capture_default_str();
+  rc->add_option("--seed", o.seed, "worlds and noise")->capture_default_str();
+  rc->add_option("--json", json_path, "also write every row as JSON");
+  rc->add_option("--svg", svg_path, "also write an AR@1 chart (SVG)");
+  rc->add_flag("-q,--quiet", quiet, "no progress lines");
+  rc->callback([] {
+    if (!quiet) o.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    auto report = recall::RunRecall(o);
+    if (!report) throw Failure(report.error(), 2);
+    std::printf("%s", recall::FormatTable(*report).c_str());
+    std::printf("\npaper (KITTI / MulRan, their data), mean AR@1 / AR@1%%: ours 89.9 / 95.5, OverlapTransformer 80.7 / 92.7, "
+                "Iris 84.6 / 91.0, SC++ 72.4 / 82.4\n");
+    const double sga = recall::MeanRecall(*report, "sga", true);
+    double best_baseline = 0;
+    for (const char* b : {"sc++", "iris"}) best_baseline = std::max(best_baseline, recall::MeanRecall(*report, b, true));
+    if (sga > 0 && best_baseline > 0) {
+      std::printf("goal (SGA ahead of both baselines by >= 5 points AR@1 on the mean): %+.1f points -> %s\n", 100 * (sga - best_baseline),
+                  sga - best_baseline >= 0.05 ? "met" : "NOT met");
+    }
+    if (!json_path.empty()) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const auto& r : report->rows) {
+        rows.push_back({{"scenario", r.scenario}, {"lidar", r.lidar}, {"method", r.method}, {"database", r.database},
+                        {"queries", r.queries}, {"ar1", r.ar1}, {"ar1pct", r.ar1pct}, {"describe_ms", r.describe_ms},
+                        {"query_ms", r.query_ms}, {"wire_bytes", r.wire_bytes}, {"ambiguous", r.ambiguous}});
+      }
+      std::ofstream(json_path) << Dump({{"rows", rows}, {"revisit_radius_m", o.revisit_radius_m}}) << "\n";
+    }
+    if (!svg_path.empty()) std::ofstream(svg_path) << recall::RecallChart(*report);
+  });
+}
+
+}  // namespace cairn::cli
