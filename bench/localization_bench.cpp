@@ -2,7 +2,8 @@
 //   gicp  our GICP per pair at 0.25 and 0.5 m voxels, PCL's GICP on the same clouds beside it
 //   pgo   a 3- and a 6-robot team graph (GNC on), and torus3D: ours vs the plain Ceres recipe
 //   descriptor  SGA, SC++ and Iris describe time on simulated VLP-16 (16 x 1800) and HDL-64 scans
-//   retrieval   SGA database of 1k and 10k keyframes: incremental add, KD-tree query + re-rank
+//   retrieval   SGA database of 1k and 10k keyframes: incremental add, KD-tree query + re-rank,
+//               with the full descriptor and with the ring key as the KD-tree's key
 #include <CLI/CLI.hpp>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
@@ -232,49 +233,46 @@ void BenchDescriptor(int repeats, nlohmann::json& out) {
 }
 
 void BenchRetrieval(nlohmann::json& out) {
-  // Real descriptors of 10k simulated places (urban-L, VLP-16), then databases of 1k and 10k.
+  // Real descriptors of 10k simulated places (urban-L, VLP-16), then databases of 1k and 10k,
+  // indexed by the full 256-d descriptor (the default) and by the 32-d ring key.
   const std::size_t n_max = 10000, n_queries = 500;
-  std::printf("retrieval: casting and describing %zu scans of urban-L ...\n", n_max + n_queries);
-  const place_recognition::SgaDescriptor sga;
-  std::vector<place_recognition::Descriptor> all;
-  {
-    const auto t0 = Steady::now();
-    const auto scans = RandomScans("urban", 'L', "vlp16", n_max + n_queries, 2);
-    all.reserve(scans.size());
-    for (const auto& s : scans) all.push_back(sga.Describe(s));
-    std::printf("  (%.1f s)\n", Ms(t0) / 1000);
-  }
-  if (all.size() < n_max + n_queries) {
-    std::printf("retrieval: only %zu drivable places found; skipped\n", all.size());
+  std::printf("retrieval: casting %zu scans of urban-L ...\n", n_max + n_queries);
+  const auto t0 = Steady::now();
+  const auto scans = RandomScans("urban", 'L', "vlp16", n_max + n_queries, 2);
+  std::printf("  (%.1f s)\n", Ms(t0) / 1000);
+  if (scans.size() < n_max + n_queries) {
+    std::printf("retrieval: only %zu drivable places found; skipped\n", scans.size());
     return;
   }
-  for (const std::size_t n : {std::size_t{1000}, n_max}) {
-    place_recognition::PlaceDatabase db(sga);
-    auto t0 = Steady::now();
-    for (std::size_t i = 0; i < n; ++i) (void)db.Add(all[i], {0, i, static_cast<double>(i)});
-    const double add_us = Ms(t0) * 1000 / static_cast<double>(n);
-    // Queries: the held-out places; each also brute-forced to count how often the KD-tree's
-    // candidates contain the true nearest descriptor.
-    std::size_t agree = 0;
-    double query_ms = 0;
-    for (std::size_t q = 0; q < n_queries; ++q) {
-      const auto& d = all[n_max + q];
-      t0 = Steady::now();
-      const auto m = db.Query(d, 1);
-      query_ms += Ms(t0);
-      double best = 1e300;
-      std::size_t best_i = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const double dist = sga.Distance(d, db.descriptor(i));
-        if (dist < best) best = dist, best_i = i;
+  for (const char* variant : {"sga", "sga-ringkey"}) {
+    const auto method = place_recognition::MakeDescriptor(variant);
+    std::vector<place_recognition::Descriptor> all;
+    all.reserve(scans.size());
+    for (const auto& s : scans) all.push_back(method->Describe(s));
+    for (const std::size_t n : {std::size_t{1000}, n_max}) {
+      place_recognition::PlaceDatabase db(*method);
+      auto t1 = Steady::now();
+      for (std::size_t i = 0; i < n; ++i) (void)db.Add(all[i], {0, i, static_cast<double>(i)});
+      const double add_us = Ms(t1) * 1000 / static_cast<double>(n);
+      // Queries: the held-out places; each also brute-forced by the full distance, counting how
+      // often retrieval returns its best entry.
+      std::size_t agree = 0;
+      double query_ms = 0;
+      for (std::size_t q = 0; q < n_queries; ++q) {
+        const auto& d = all[n_max + q];
+        t1 = Steady::now();
+        const auto m = db.Query(d, 1);
+        query_ms += Ms(t1);
+        double best = 1e300;
+        for (std::size_t i = 0; i < n; ++i) best = std::min(best, method->Distance(d, db.descriptor(i)));
+        agree += !m.empty() && m[0].distance <= best;
       }
-      agree += !m.empty() && (m[0].entry == best_i || m[0].distance <= best);
+      query_ms /= static_cast<double>(n_queries);
+      std::printf("  %-11s %5zu keyframes (key %3zu-d): add %5.1f us, query %6.3f ms, top-1 = brute force in %5.1f%%\n", variant, n,
+                  method->key_size(), add_us, query_ms, 100.0 * static_cast<double>(agree) / n_queries);
+      out["retrieval"].push_back({{"method", variant}, {"keyframes", n}, {"key_dims", method->key_size()}, {"add_us", add_us},
+                                  {"query_ms", query_ms}, {"brute_force_agreement", static_cast<double>(agree) / n_queries}});
     }
-    query_ms /= static_cast<double>(n_queries);
-    std::printf("  %5zu keyframes: add %6.1f us/keyframe, query %6.3f ms (goal <= 0.2 ms), top-1 equals brute force in %.1f%%\n", n,
-                add_us, query_ms, 100.0 * static_cast<double>(agree) / n_queries);
-    out["retrieval"].push_back({{"keyframes", n}, {"add_us", add_us}, {"query_ms", query_ms},
-                                {"brute_force_agreement", static_cast<double>(agree) / n_queries}});
   }
 }
 

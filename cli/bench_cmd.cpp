@@ -18,9 +18,9 @@ void AddBenchCommands(CLI::App& app, Context&) {
   auto* rc = bench->add_subcommand("recall", "AR@1 / AR@1% of SGA, Scan Context++ and LiDAR-Iris per scenario (Table I)");
   rc->add_option("--scenario", o.scenarios, "kitti00, kitti05, lateral, reverse, crossing, occlusion (repeatable; default all)")
       ->check(CLI::IsMember(recall::ScenarioNames()));
-  rc->add_option("--method", o.methods, "sga, sc++, iris or an SGA variant: sga-range, sga-mixed, sga-single (repeatable)")
+  rc->add_option("--method", o.methods, "sga, sc++, iris or an SGA variant: sga-range, sga-mixed, sga-single, sga-ringkey (repeatable)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single"}));
+      ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single", "sga-ringkey"}));
   rc->add_option("--lidar", o.lidars, "vlp16, hdl32, hdl64 (repeatable)")->capture_default_str()->check(CLI::IsMember({"vlp16", "hdl32", "hdl64"}));
   rc->add_option("--kitti-dir", o.kitti_dir, "folder with the KITTI poses 00.txt, 00_times.txt, 05.txt")->capture_default_str();
   rc->add_option("--radius", o.revisit_radius_m, "revisit radius [m]")->capture_default_str()->check(CLI::Range(0.5, 100.0));

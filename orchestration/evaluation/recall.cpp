@@ -273,9 +273,9 @@ RecallRow Evaluate(const Scenario& s, const std::string& lidar, const std::strin
   const std::size_t described = db_desc.size() + (s.single_session ? 0 : q_desc.size());
   row.describe_ms = described ? describe_ms / static_cast<double>(described) : 0;
   std::size_t ambiguous = 0;
-  for (const auto& d : db_desc) ambiguous += !d.alternates.empty() && d.store_alternates;
+  for (const auto& d : db_desc) ambiguous += !d.alternate_data.empty();
   if (!s.single_session) {
-    for (const auto& d : q_desc) ambiguous += !d.alternates.empty() && d.store_alternates;
+    for (const auto& d : q_desc) ambiguous += !d.alternate_data.empty();
   }
   row.ambiguous = described ? static_cast<double>(ambiguous) / static_cast<double>(described) : 0;
 
@@ -331,7 +331,7 @@ Result<RecallReport> RunRecall(const RecallOptions& o) {
     }
   }
   for (const auto& m : o.methods) {
-    if (!pr::MakeDescriptor(m)) return Error{"unknown descriptor '" + m + "' (sga, sc++, iris; SGA variants sga-range, sga-mixed, sga-single)"};
+    if (!pr::MakeDescriptor(m)) return Error{"unknown descriptor '" + m + "' (sga, sc++, iris; SGA variants sga-range, sga-mixed, sga-single, sga-ringkey)"};
   }
   std::vector<sim::LidarModel> models;
   for (const auto& l : o.lidars) {
@@ -343,6 +343,7 @@ Result<RecallReport> RunRecall(const RecallOptions& o) {
     if (o.progress) o.progress(line);
   };
   RecallReport report;
+  report.revisit_radius_m = o.revisit_radius_m;
   for (const auto& name : names) {
     const auto t0 = Steady::now();
     auto s = Build(name, o);
@@ -443,30 +444,26 @@ std::string FormatTable(const RecallReport& r) {
 }
 
 std::string RecallChart(const RecallReport& r) {
-  // One line per method across the scenario/LiDAR cases (x = case index), AR@1 in percent.
-  std::vector<std::pair<std::string, std::string>> keys;
+  // One group of bars per scenario and LiDAR, one bar per method: AR@1 in percent.
+  std::vector<std::string> cases, methods;
   for (const auto& row : r.rows) {
-    const auto k = std::make_pair(row.scenario, row.lidar);
-    if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+    const std::string c = row.scenario + "/" + row.lidar;
+    if (std::find(cases.begin(), cases.end(), c) == cases.end()) cases.push_back(c);
+    if (std::find(methods.begin(), methods.end(), row.method) == methods.end()) methods.push_back(row.method);
   }
-  std::map<std::string, report::Series> series;
+  std::vector<report::BarSeries> series;
+  for (const auto& m : methods) series.push_back({m, std::vector<double>(cases.size(), std::nan(""))});
   for (const auto& row : r.rows) {
-    const auto k = std::make_pair(row.scenario, row.lidar);
-    const double x = static_cast<double>(std::find(keys.begin(), keys.end(), k) - keys.begin()) + 1;
-    auto& s = series[row.method];
-    s.name = row.method;
-    s.points.emplace_back(x, 100 * row.ar1);
+    const auto c = std::find(cases.begin(), cases.end(), row.scenario + "/" + row.lidar) - cases.begin();
+    const auto m = std::find(methods.begin(), methods.end(), row.method) - methods.begin();
+    series[static_cast<std::size_t>(m)].values[static_cast<std::size_t>(c)] = 100 * row.ar1;
   }
-  std::vector<report::Series> list;
-  for (auto& [name, s] : series) list.push_back(s);
   report::ChartOptions c;
-  c.title = "AR@1 per case";
-  std::string xl = "case:";
-  for (std::size_t i = 0; i < keys.size(); ++i) xl += " " + std::to_string(i + 1) + "=" + keys[i].first + "/" + keys[i].second;
-  c.x_label = xl;
+  c.title = "AR@1 per scenario and LiDAR (revisit radius " + std::to_string(static_cast<int>(std::lround(r.revisit_radius_m))) + " m)";
+  c.x_label = "scenario / LiDAR";
   c.y_label = "AR@1 [%]";
-  c.width = 1000;
-  return report::LineChart(list, c);
+  c.width = 160 + 90 * static_cast<int>(std::max<std::size_t>(cases.size(), 4));
+  return report::BarChart(cases, series, c);
 }
 
 }  // namespace cairn::recall

@@ -43,6 +43,7 @@ struct RecallRow {
 
 struct RecallReport {
   std::vector<RecallRow> rows;
+  double revisit_radius_m = 0;  ///< of the options that produced it
 };
 
 std::vector<std::string> ScenarioNames();
@@ -52,7 +53,7 @@ Result<RecallReport> RunRecall(const RecallOptions& options);
 std::string FormatTable(const RecallReport& report);
 /// Mean AR@1 (or AR@1%) of a method over the report's rows.
 double MeanRecall(const RecallReport& report, const std::string& method, bool top1);
-/// A grouped bar chart of AR@1 per scenario and method (SVG).
+/// A grouped bar chart of AR@1 per scenario and LiDAR, a bar per method (SVG).
 std::string RecallChart(const RecallReport& report);
 
 }  // namespace cairn::recall

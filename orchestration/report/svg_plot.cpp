@@ -116,4 +116,54 @@ std::string LineChart(const std::vector<Series>& series, const ChartOptions& o) 
   return svg.str();
 }
 
+std::string BarChart(const std::vector<std::string>& categories, const std::vector<BarSeries>& series, const ChartOptions& o) {
+  const double left = 80, right = 170, top = 40, bottom = 75;
+  const double pw = o.width - left - right, ph = o.height - top - bottom;
+  double y1 = 0;
+  for (const auto& s : series) {
+    for (double v : s.values) {
+      if (std::isfinite(v)) y1 = std::max(y1, v);
+    }
+  }
+  if (y1 <= 0) y1 = 1;
+  const auto yt = NiceTicks(0, y1);
+  y1 = std::max(y1, yt.back());
+  auto Y = [&](double y) { return top + ph - y / y1 * ph; };
+  const double group = categories.empty() ? pw : pw / static_cast<double>(categories.size());
+  const double bar = series.empty() ? 0 : 0.8 * group / static_cast<double>(series.size());
+
+  std::ostringstream svg;
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << o.width << "\" height=\"" << o.height
+      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  svg << "<text x=\"" << o.width / 2 << "\" y=\"24\" text-anchor=\"middle\" font-size=\"16\">" << Escape(o.title) << "</text>\n";
+  for (double t : yt) {
+    svg << "<line x1=\"" << left << "\" y1=\"" << Y(t) << "\" x2=\"" << left + pw << "\" y2=\"" << Y(t)
+        << "\" stroke=\"#e5e5e5\"/>\n<text x=\"" << left - 8 << "\" y=\"" << Y(t) + 4 << "\" text-anchor=\"end\">"
+        << Format(t) << "</text>\n";
+  }
+  for (std::size_t c = 0; c < categories.size(); ++c) {
+    const double gx = left + group * static_cast<double>(c);
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      if (c >= series[i].values.size() || !std::isfinite(series[i].values[c])) continue;
+      const double v = std::max(0.0, series[i].values[c]);
+      svg << "<rect x=\"" << Format(gx + 0.1 * group + bar * static_cast<double>(i)) << "\" y=\"" << Format(Y(v)) << "\" width=\""
+          << Format(bar) << "\" height=\"" << Format(top + ph - Y(v)) << "\" fill=\"" << kColors[i % 8] << "\"><title>"
+          << Escape(series[i].name + " " + categories[c] + ": " + Format(v)) << "</title></rect>\n";
+    }
+    svg << "<text x=\"" << Format(gx + group / 2) << "\" y=\"" << top + ph + 16 << "\" text-anchor=\"middle\" font-size=\"11\">"
+        << Escape(categories[c]) << "</text>\n";
+  }
+  svg << "<rect x=\"" << left << "\" y=\"" << top << "\" width=\"" << pw << "\" height=\"" << ph
+      << "\" fill=\"none\" stroke=\"#333\"/>\n";
+  svg << "<text x=\"" << left + pw / 2 << "\" y=\"" << o.height - 12 << "\" text-anchor=\"middle\">" << Escape(o.x_label) << "</text>\n";
+  svg << "<text transform=\"translate(18," << top + ph / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << Escape(o.y_label) << "</text>\n";
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const double ly = top + 14 + 20.0 * static_cast<double>(i);
+    svg << "<rect x=\"" << left + pw + 15 << "\" y=\"" << ly - 6 << "\" width=\"25\" height=\"12\" fill=\"" << kColors[i % 8]
+        << "\"/>\n<text x=\"" << left + pw + 46 << "\" y=\"" << ly + 4 << "\">" << Escape(series[i].name) << "</text>\n";
+  }
+  svg << "</svg>\n";
+  return svg.str();
+}
+
 }  // namespace cairn::report

@@ -23,6 +23,14 @@ struct ChartOptions {
 /// A line chart with axes, grid, ticks and a legend; series get distinct colours.
 std::string LineChart(const std::vector<Series>& series, const ChartOptions& options);
 
+/// Grouped bars: one group per category (labelled under the axis), one bar per series in each,
+/// values[series][category]; non-finite values leave a gap. The y axis starts at 0.
+struct BarSeries {
+  std::string name;
+  std::vector<double> values;
+};
+std::string BarChart(const std::vector<std::string>& categories, const std::vector<BarSeries>& series, const ChartOptions& options);
+
 /// "Nice" axis ticks covering [lo, hi] (1, 2, 5 x 10^k steps).
 std::vector<double> NiceTicks(double lo, double hi, int target = 6);
 

@@ -14,7 +14,7 @@ TEST(Recall, BadOptionsAreNamed) {
   EXPECT_EQ(RunRecall(o).error(), "unknown scenario 'moon' (kitti00, kitti05, lateral, reverse, crossing, occlusion)");
   o.scenarios = {"crossing"};
   o.methods = {"netvlad"};
-  EXPECT_EQ(RunRecall(o).error(), "unknown descriptor 'netvlad' (sga, sc++, iris; SGA variants sga-range, sga-mixed, sga-single)");
+  EXPECT_EQ(RunRecall(o).error(), "unknown descriptor 'netvlad' (sga, sc++, iris; SGA variants sga-range, sga-mixed, sga-single, sga-ringkey)");
   o.methods = {"sga"};
   o.lidars = {"sonar"};
   EXPECT_NE(RunRecall(o).error().find("sonar"), std::string::npos);

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "report/svg_plot.hpp"
 
 namespace cairn::report {
@@ -23,6 +25,17 @@ TEST(SvgPlot, ChartHasSeriesLegendAndEscapedText) {
   size_t lines = 0;
   for (size_t p = svg.find("<polyline"); p != std::string::npos; p = svg.find("<polyline", p + 1)) ++lines;
   EXPECT_EQ(lines, 2u);
+}
+
+TEST(SvgPlot, BarChartHasOneBarPerFiniteValueAndCategoryLabels) {
+  const std::string svg =
+      BarChart({"kitti00/vlp16", "lateral <8 m>"}, {{"sga", {96.2, 89.6}}, {"sc++", {93.9, std::nan("")}}}, {"AR@1", "case", "%"});
+  std::size_t bars = 0;
+  for (std::size_t p = svg.find("<rect x="); p != std::string::npos; p = svg.find("<rect x=", p + 1)) ++bars;
+  EXPECT_EQ(bars, 3u + 1u + 2u);  // three bars, the frame, two legend swatches
+  EXPECT_NE(svg.find("lateral &lt;8 m&gt;"), std::string::npos);
+  EXPECT_NE(svg.find("<title>sga kitti00/vlp16: 96.2</title>"), std::string::npos);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
 }
 
 }  // namespace

@@ -82,7 +82,7 @@ TEST(Sga, TurningTheSensorLeavesTheDescriptorUnchanged) {
   const SgaDescriptor sga;
   const OrganizedScan s = urban.At(2, 3, 0.3);
   const Descriptor d = sga.Describe(s);
-  ASSERT_EQ(d.key.size(), 256u);
+  ASSERT_EQ(d.data.size(), 256u);
   for (int k : {1, 450, 901, 1799}) {  // whole columns: the canonical shift absorbs any yaw
     const Descriptor r = sga.Describe(testing::RotateColumns(s, k));
     EXPECT_NEAR(sga.Distance(d, r), 0.0, 1e-6) << k;
@@ -95,13 +95,13 @@ TEST(Sga, QuantizedUnitVector) {
   const Descriptor d = sga.Describe(urban.At(-4, 1, 1.0));
   // int8 levels of the largest component, renormalized: every component a multiple of one step.
   double norm = 0, largest = 0;
-  for (float v : d.key) {
+  for (float v : d.data) {
     norm += v * v;
     largest = std::max(largest, std::abs(static_cast<double>(v)));
   }
   EXPECT_NEAR(norm, 1.0, 1e-5);
   const double step = largest / 127;
-  for (float v : d.key) EXPECT_NEAR(v / step, std::round(v / step), 1e-3);
+  for (float v : d.data) EXPECT_NEAR(v / step, std::round(v / step), 1e-3);
   EXPECT_EQ(sga.WireBytes(), 256u);
 }
 
@@ -122,6 +122,7 @@ TEST(Sga, TwoEqualPeaksKeepASecondAlignment) {
   const SgaDescriptor sga(o);
   const Descriptor d = sga.Describe(s);
   EXPECT_EQ(d.alternates.size(), 1u);
+  EXPECT_EQ(d.alternate_data.size(), 1u);
   EXPECT_TRUE(d.store_alternates);
   for (int y = 0; y < 16; ++y) {
     for (int c = 40; c < 50; ++c) s.range[y * 360 + c] = y % 2 ? 90.0f : 30.0f;  // far and striped: both cues peak
@@ -137,6 +138,34 @@ TEST(Sga, NearbyPlacesAreCloserThanDistantOnes) {
   const Descriptor near = sga.Describe(urban.At(1.0, 0.5, 2.0, 2));
   const Descriptor far = sga.Describe(urban.At(-20, 18, 0.0, 3));
   EXPECT_LT(sga.Distance(a, near), sga.Distance(a, far));
+}
+
+// The ring key: 2 values per ring, equal for every rotation of the sensor and for either
+// alignment of an ambiguous scan, so the tree holds one row per scan.
+TEST(Sga, RingKeyIsRotationInvariantAndOneRowPerScan) {
+  const testing::UrbanScans urban;
+  SgaOptions o;
+  o.key = SgaKey::kRings;
+  const SgaDescriptor sga(o);
+  EXPECT_EQ(sga.key_size(), 32u);
+  EXPECT_EQ(sga.WireBytes(), 256u);
+  const OrganizedScan s = urban.At(-3, 2, 0.7);
+  const Descriptor d = sga.Describe(s);
+  ASSERT_EQ(d.key.size(), 32u);
+  EXPECT_TRUE(d.alternates.empty());
+  EXPECT_FALSE(d.store_alternates);
+  for (int k : {7, 600, 1333}) {
+    const Descriptor r = sga.Describe(testing::RotateColumns(s, k));
+    for (std::size_t i = 0; i < d.key.size(); ++i) EXPECT_NEAR(r.key[i], d.key[i], 1e-5) << k << " " << i;
+  }
+  // Mean and RMS of the ring's sectors (the mean scaled by sqrt(sectors)).
+  double sum = 0, sq = 0;
+  for (int c = 0; c < 16; ++c) {
+    sum += d.data[5 * 16 + c];
+    sq += d.data[5 * 16 + c] * d.data[5 * 16 + c];
+  }
+  EXPECT_NEAR(d.key[10], sum / 4, 1e-5);
+  EXPECT_NEAR(d.key[11], std::sqrt(sq), 1e-5);
 }
 
 }  // namespace

@@ -2,7 +2,9 @@
 
 #include <nanoflann.hpp>
 
+#include <Eigen/Core>
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <unordered_set>
 
@@ -15,7 +17,7 @@ namespace cairn::place_recognition {
 std::unique_ptr<PlaceDescriptor> MakeDescriptor(const std::string& name) {
   if (name == "sga") return std::make_unique<SgaDescriptor>();
   // Measured variants of SGA (see sga.hpp).
-  if (name == "sga-range" || name == "sga-mixed" || name == "sga-single") {
+  if (name == "sga-range" || name == "sga-mixed" || name == "sga-single" || name == "sga-ringkey") {
     SgaOptions o;
     if (name == "sga-range") {
       o.encoder = SgaEncoder::kRangeBands;
@@ -24,6 +26,10 @@ std::unique_ptr<PlaceDescriptor> MakeDescriptor(const std::string& name) {
     }
     if (name == "sga-mixed") o.encoder = SgaEncoder::kMixed;
     if (name == "sga-single") o.ambiguity_ratio = 2;
+    if (name == "sga-ringkey") {
+      o.key = SgaKey::kRings;
+      o.candidates = 50;
+    }
     return std::make_unique<SgaDescriptor>(o);
   }
   if (name == "sc++") return std::make_unique<ScanContextPlusPlus>();
@@ -33,8 +39,12 @@ std::unique_ptr<PlaceDescriptor> MakeDescriptor(const std::string& name) {
 
 std::vector<std::string> DescriptorNames() { return {"sga", "sc++", "iris"}; }
 
-// Keys stored flat; each tree row names its entry (alternates add rows for the same entry).
+// Keys stored flat; each row names its entry (alternates add rows for the same entry). Keys of
+// up to kTreeMaxDims values go into a nanoflann KD-tree; longer ones are searched by an exact
+// linear scan (one matrix-vector product), because a KD-tree in hundreds of dimensions prunes
+// almost nothing and only adds its overhead (measured: cairn-bench-localization retrieval).
 struct PlaceDatabase::Index {
+  static constexpr std::size_t kTreeMaxDims = 64;
   struct Adaptor {
     const Index* self;
     std::size_t kdtree_get_point_count() const { return self->owner.size(); }
@@ -46,13 +56,16 @@ struct PlaceDatabase::Index {
   };
   using Tree = nanoflann::KDTreeSingleIndexDynamicAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>, Adaptor, -1, std::uint32_t>;
 
-  explicit Index(std::size_t d) : dims(d), adaptor{this}, tree(static_cast<int>(d), adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+  explicit Index(std::size_t d) : dims(d), adaptor{this} {
+    if (dims <= kTreeMaxDims) tree = std::make_unique<Tree>(static_cast<int>(d), adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  }
 
   std::size_t dims;
   std::vector<float> keys;
-  std::vector<std::size_t> owner;  ///< tree row -> entry
+  std::vector<float> squared_norms;  ///< per row, for the linear scan
+  std::vector<std::size_t> owner;    ///< row -> entry
   Adaptor adaptor;
-  Tree tree;
+  std::unique_ptr<Tree> tree;
 };
 
 namespace {
@@ -105,9 +118,10 @@ Result<std::size_t> PlaceDatabase::Add(Descriptor d, const PlaceEntry& e) {
   const std::size_t id = entries_.size();
   auto add_row = [&](const std::vector<float>& key) {
     index_->keys.insert(index_->keys.end(), key.begin(), key.end());
+    index_->squared_norms.push_back(Eigen::Map<const Eigen::VectorXf>(key.data(), static_cast<Eigen::Index>(key.size())).squaredNorm());
     index_->owner.push_back(id);
     const auto row = static_cast<std::uint32_t>(index_->owner.size() - 1);
-    index_->tree.addPoints(row, row);
+    if (index_->tree) index_->tree->addPoints(row, row);
   };
   add_row(d.key);
   if (d.store_alternates) {
@@ -127,16 +141,47 @@ std::vector<PlaceMatch> PlaceDatabase::Query(const Descriptor& q, std::size_t to
   } else if (q.key.size() == index_->dims && !entries_.empty()) {
     const std::size_t k = std::max(method_.candidates(), top_k);
     std::unordered_set<std::size_t> seen;
+    // Linear scan: per entry, the smallest squared L2 distance of any of its rows to any query key.
+    auto scan = [&] {
+      const auto rows = static_cast<Eigen::Index>(index_->owner.size()), dims = static_cast<Eigen::Index>(index_->dims);
+      const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> K(index_->keys.data(), rows, dims);
+      std::vector<float> best(entries_.size(), std::numeric_limits<float>::infinity());
+      auto one = [&](const std::vector<float>& key) {
+        const Eigen::Map<const Eigen::VectorXf> v(key.data(), dims);
+        const Eigen::VectorXf dots = K * v;
+        const float vv = v.squaredNorm();
+        for (Eigen::Index r = 0; r < rows; ++r) {
+          float& b = best[index_->owner[static_cast<std::size_t>(r)]];
+          b = std::min(b, index_->squared_norms[static_cast<std::size_t>(r)] - 2 * dots[r] + vv);
+        }
+      };
+      one(q.key);
+      for (const auto& a : q.alternates) {
+        if (a.size() == index_->dims) one(a);
+      }
+      std::vector<std::pair<float, std::size_t>> ranked;
+      ranked.reserve(entries_.size());
+      for (std::size_t e = 0; e < entries_.size(); ++e) {
+        if (!accept || accept(entries_[e])) ranked.emplace_back(best[e], e);
+      }
+      const std::size_t n = std::min(k, ranked.size());
+      std::partial_sort(ranked.begin(), ranked.begin() + static_cast<std::ptrdiff_t>(n), ranked.end());
+      for (std::size_t i = 0; i < n; ++i) pool.push_back(ranked[i].second);
+    };
     auto search = [&](const std::vector<float>& key) {
       FilteredKnn result(k, [&](std::uint32_t row) { return !accept || accept(entries_[index_->owner[row]]); });
-      index_->tree.findNeighbors(result, key.data(), nanoflann::SearchParams());
+      index_->tree->findNeighbors(result, key.data(), nanoflann::SearchParams());
       for (const auto& [dist, row] : result.best()) {
         if (seen.insert(index_->owner[row]).second) pool.push_back(index_->owner[row]);
       }
     };
-    search(q.key);
-    for (const auto& a : q.alternates) {
-      if (a.size() == index_->dims) search(a);
+    if (!index_->tree) {
+      scan();
+    } else {
+      search(q.key);
+      for (const auto& a : q.alternates) {
+        if (a.size() == index_->dims) search(a);
+      }
     }
   }
   std::vector<PlaceMatch> out;

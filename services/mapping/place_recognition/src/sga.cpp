@@ -114,17 +114,14 @@ void RangeBands(const OrganizedScan& scan, int start, int B, int S, double max_r
 }
 
 // Highest point (z above the lowest return, normalized by 10 m) per log-spaced ring x sector.
-void HeightRings(const OrganizedScan& scan, int start, int R, int S, double max_range, double ground_offset, double* out) {
+void HeightRings(const OrganizedScan& scan, int start, int R, int S, double max_range, double ring_scale, double* out) {
   for (int i = 0; i < R * S; ++i) out[i] = 0;
   float zmin = 0;
-  if (ground_offset > 0) {
-    zmin = -static_cast<float>(ground_offset);
-  } else {
-    for (std::size_t i = 0; i < scan.range.size(); ++i) {
-      if (scan.range[i] > 0) zmin = std::min(zmin, scan.xyz[i].z());
-    }
+  for (std::size_t i = 0; i < scan.range.size(); ++i) {
+    if (scan.range[i] > 0) zmin = std::min(zmin, scan.xyz[i].z());
   }
-  const double log_max = std::log1p(max_range);
+  const double scale = std::max(ring_scale, 1e-3);
+  const double log_max = std::log1p(max_range / scale);
   for (int y = 0; y < scan.rows; ++y) {
     for (int c = 0; c < scan.cols; ++c) {
       const std::size_t i = static_cast<std::size_t>(y) * scan.cols + (c + start) % scan.cols;
@@ -132,7 +129,7 @@ void HeightRings(const OrganizedScan& scan, int start, int R, int S, double max_
       const Eigen::Vector3f& p = scan.xyz[i];
       const double d = std::hypot(p.x(), p.y());
       if (d >= max_range) continue;
-      const int ring = std::min(R - 1, static_cast<int>(std::log1p(d) / log_max * R));
+      const int ring = std::min(R - 1, static_cast<int>(std::log1p(d / scale) / log_max * R));
       const int s = std::min(S - 1, c * S / scan.cols);
       out[ring * S + s] = std::max(out[ring * S + s], std::min(1.0, (p.z() - zmin) / 10.0));
     }
@@ -149,11 +146,11 @@ std::vector<float> SgaDescriptor::Encode(const OrganizedScan& scan, int start) c
       RangeBands(scan, start, B, S, options_.max_range_m, cell.data());
       break;
     case SgaEncoder::kHeightRings:
-      HeightRings(scan, start, B, S, options_.max_range_m, options_.ground_offset_m, cell.data());
+      HeightRings(scan, start, B, S, options_.max_range_m, options_.ring_scale_m, cell.data());
       break;
     case SgaEncoder::kMixed:
       RangeBands(scan, start, B / 2, S, options_.max_range_m, cell.data());
-      HeightRings(scan, start, B - B / 2, S, options_.max_range_m, options_.ground_offset_m, cell.data() + (B / 2) * S);
+      HeightRings(scan, start, B - B / 2, S, options_.max_range_m, options_.ring_scale_m, cell.data() + (B / 2) * S);
       break;
   }
   // Circular [1 2 1] / 4 smoothing along azimuth.
@@ -187,15 +184,46 @@ std::vector<float> SgaDescriptor::Encode(const OrganizedScan& scan, int start) c
   return out;
 }
 
+std::size_t SgaDescriptor::key_size() const {
+  const auto cells = static_cast<std::size_t>(options_.bands * options_.sectors);
+  return options_.key == SgaKey::kFull ? cells : 2 * static_cast<std::size_t>(options_.bands);
+}
+
+namespace {
+
+// Per ring (row of the descriptor), the mean and the RMS over its sectors: the same for any
+// circular shift of the sectors, so for either alignment of the scan.
+std::vector<float> RingKey(const std::vector<float>& data, int rings, int sectors) {
+  std::vector<float> key(2 * static_cast<std::size_t>(rings));
+  for (int r = 0; r < rings; ++r) {
+    double sum = 0, sq = 0;
+    for (int s = 0; s < sectors; ++s) {
+      const double v = data[static_cast<std::size_t>(r) * sectors + s];
+      sum += v;
+      sq += v * v;
+    }
+    key[2 * r] = static_cast<float>(sum / std::sqrt(static_cast<double>(sectors)));
+    key[2 * r + 1] = static_cast<float>(std::sqrt(sq));
+  }
+  return key;
+}
+
+}  // namespace
+
 Descriptor SgaDescriptor::Describe(const OrganizedScan& scan) const {
   const SaliencyResult s = Saliency(scan, options_);
   Descriptor d;
-  d.key = Encode(scan, s.peak);
-  d.data = d.key;
-  if (s.second_peak >= 0 && s.ratio >= options_.ambiguity_ratio) {
-    d.alternates.push_back(Encode(scan, s.second_peak));
-    d.alternate_data.push_back(d.alternates.back());
-    d.store_alternates = true;  // either alignment of the stored scan may be the one a query finds
+  d.data = Encode(scan, s.peak);
+  const bool ambiguous = s.second_peak >= 0 && s.ratio >= options_.ambiguity_ratio;
+  if (ambiguous) d.alternate_data.push_back(Encode(scan, s.second_peak));
+  if (options_.key == SgaKey::kFull) {
+    d.key = d.data;
+    if (ambiguous) {
+      d.alternates.push_back(d.alternate_data.back());
+      d.store_alternates = true;  // either alignment of the stored scan may be the one a query finds
+    }
+  } else {
+    d.key = RingKey(d.data, options_.bands, options_.sectors);  // one key for both alignments
   }
   return d;
 }
@@ -204,20 +232,25 @@ double SgaDescriptor::Distance(const Descriptor& q, const Descriptor& c) const {
   // Best cosine over small sector shifts, over every pairing of the two sides' alignments.
   const int B = options_.bands, S = options_.sectors;
   auto cosine = [&](const std::vector<float>& a, const std::vector<float>& b) {
+    double na = 0, nb = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      na += static_cast<double>(a[i]) * a[i];
+      nb += static_cast<double>(b[i]) * b[i];
+    }
+    if (!(na > 0 && nb > 0)) return -1.0;
     double best = -2;
     for (int shift = -options_.shift_search; shift <= options_.shift_search; ++shift) {
-      double dot = 0, na = 0, nb = 0;
+      const int k = ((shift % S) + S) % S;  // a's sector s meets b's sector s + k
+      double dot = 0;
       for (int band = 0; band < B; ++band) {
-        for (int s = 0; s < S; ++s) {
-          const double x = a[band * S + s], y = b[band * S + ((s + shift) % S + S) % S];
-          dot += x * y;
-          na += x * x;
-          nb += y * y;
-        }
+        const float* x = a.data() + band * S;
+        const float* y = b.data() + band * S;
+        for (int s = 0; s < S - k; ++s) dot += static_cast<double>(x[s]) * y[s + k];
+        for (int s = S - k; s < S; ++s) dot += static_cast<double>(x[s]) * y[s + k - S];
       }
-      if (na > 0 && nb > 0) best = std::max(best, dot / std::sqrt(na * nb));
+      best = std::max(best, dot);
     }
-    return best;
+    return best / std::sqrt(na * nb);
   };
   double best = cosine(q.data, c.data);
   for (const auto& a : q.alternate_data) best = std::max(best, cosine(a, c.data));
@@ -225,7 +258,7 @@ double SgaDescriptor::Distance(const Descriptor& q, const Descriptor& c) const {
     best = std::max(best, cosine(q.data, b));
     for (const auto& a : q.alternate_data) best = std::max(best, cosine(a, b));
   }
-  return 1.0 - best;
+  return std::clamp(1.0 - best, 0.0, 2.0);
 }
 
 }  // namespace cairn::place_recognition

@@ -30,8 +30,7 @@ class PlaceDescriptor {
   virtual std::size_t key_size() const = 0;
   /// The descriptor of a scan (assumed valid: see Validate in scan.hpp).
   virtual Descriptor Describe(const OrganizedScan& scan) const = 0;
-  /// Dissimilarity of two descriptors for re-ranking, >= 0 (0: identical); `shift` gets the
-  /// azimuth offset found, in columns of the method's own grid, when the method searches one.
+  /// Dissimilarity of two descriptors for re-ranking, >= 0 (0: identical).
   virtual double Distance(const Descriptor& query, const Descriptor& candidate) const = 0;
   /// Bytes of a descriptor on the wire as the method would send it.
   virtual std::size_t WireBytes() const = 0;
@@ -40,7 +39,7 @@ class PlaceDescriptor {
 };
 
 /// "sga", "sc++" or "iris" with default parameters, or a measured SGA variant ("sga-range",
-/// "sga-mixed", "sga-single"); nullptr for an unknown name.
+/// "sga-mixed", "sga-single", "sga-ringkey"; see sga.hpp); nullptr for an unknown name.
 std::unique_ptr<PlaceDescriptor> MakeDescriptor(const std::string& name);
 std::vector<std::string> DescriptorNames();
 
