@@ -1,15 +1,20 @@
-// cairn pgo | ate: the localization core on files, without a mission.
+// cairn pgo | ate | register | describe: the localization core on files, without a mission.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 
 #include <chrono>
+#include <optional>
 #include <sstream>
 
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/trajectory.hpp"
+#include "cairn/place_recognition/database.hpp"
+#include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/gicp.hpp"
+#include "cairn/registration/verify.hpp"
+#include "cairn/sim/lidar.hpp"
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
 #include "context.hpp"
@@ -127,8 +132,9 @@ registration::Points LoadPoints(const std::string& path, const std::string& role
 
 void AddRegister(CLI::App& app) {
   static std::string source, target, guess;
-  static bool json = false;
+  static bool json = false, verify = false;
   static registration::GicpOptions o;
+  static registration::VerificationOptions vo;
   auto* cmd = app.add_subcommand("register", "GICP: the transform T_target_source that maps SOURCE points into TARGET's frame");
   cmd->add_option("SOURCE", source, "point cloud (.pcd, .ply or KITTI .bin)")->required();
   cmd->add_option("TARGET", target, "point cloud (.pcd, .ply or KITTI .bin)")->required();
@@ -138,6 +144,9 @@ void AddRegister(CLI::App& app) {
   cmd->add_option("--coarse-voxel", o.coarse_voxel_m, "voxel of a first coarse pass [m], 0: none")->capture_default_str()->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--iterations", o.max_iterations, "iterations at most per pass")->capture_default_str()->check(CLI::Range(1, 1000));
   cmd->add_option("--threads", o.threads, "worker threads, 0: all cores")->capture_default_str()->check(CLI::Range(0, 256));
+  cmd->add_flag("--verify", verify, "also run the loop-closure gates (inliers, fitness, bidirectional agreement)");
+  cmd->add_option("--min-inlier-ratio", vo.min_inlier_ratio, "--verify: inlier ratio gate")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--max-fitness", vo.max_fitness_m2, "--verify: fitness gate [m^2]")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   cmd->add_flag("--json", json, "one JSON object instead of text");
   cmd->callback([] {
     Eigen::Isometry3d T_guess = Eigen::Isometry3d::Identity();
@@ -159,22 +168,123 @@ void AddRegister(CLI::App& app) {
     const registration::Points src = LoadPoints(source, "SOURCE");
     const registration::Points tgt = LoadPoints(target, "TARGET");
     const auto t0 = std::chrono::steady_clock::now();
-    const registration::RegistrationResult r = registration::Register(tgt, src, T_guess, o);
+    registration::RegistrationResult r;
+    std::optional<registration::LoopVerdict> verdict;
+    if (verify) {
+      const registration::PreparedScan t(tgt, o), s(src, o);
+      registration::LoopCandidate c;  // no descriptor here: its gate passes at distance 0
+      c.T_guess = T_guess;
+      verdict = registration::VerifyLoop(t, s, c, o, vo);
+      r = verdict->forward;
+    } else {
+      r = registration::Register(tgt, src, T_guess, o);
+    }
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const Eigen::Matrix4d M = r.T_target_source.matrix();
     if (json) {
       nlohmann::json rows = nlohmann::json::array();
       for (int i = 0; i < 4; ++i) rows.push_back({M(i, 0), M(i, 1), M(i, 2), M(i, 3)});
-      std::cout << Dump({{"T_target_source", rows}, {"converged", r.converged}, {"iterations", r.iterations},
-                         {"fitness", r.fitness}, {"inliers", r.inliers}, {"inlier_ratio", r.inlier_ratio},
-                         {"source_points", src.size()}, {"target_points", tgt.size()}, {"milliseconds", ms}})
-                << "\n";
+      nlohmann::json j = {{"T_target_source", rows}, {"converged", r.converged}, {"iterations", r.iterations},
+                          {"fitness", r.fitness}, {"inliers", r.inliers}, {"inlier_ratio", r.inlier_ratio},
+                          {"source_points", src.size()}, {"target_points", tgt.size()}, {"milliseconds", ms}};
+      if (verdict) {
+        j["verification"] = {{"accepted", verdict->accepted}, {"failed_gate", registration::GateName(verdict->failed)},
+                             {"reason", verdict->reason}, {"disagreement_m", verdict->disagreement_m},
+                             {"disagreement_deg", verdict->disagreement_deg}};
+      }
+      std::cout << Dump(j) << "\n";
       return;
     }
     std::printf("T_target_source =\n");
     for (int i = 0; i < 4; ++i) std::printf("  %12.8f %12.8f %12.8f %12.8f\n", M(i, 0), M(i, 1), M(i, 2), M(i, 3));
     std::printf("converged %s after %d iterations; fitness %.6f m^2; inliers %zu (%.1f%%); %.1f ms\n", r.converged ? "yes" : "NO",
                 r.iterations, r.fitness, r.inliers, 100 * r.inlier_ratio, ms);
+    if (verdict) {
+      if (verdict->accepted) {
+        std::printf("loop accepted: forward and backward agree within %.3f m, %.2f deg\n", verdict->disagreement_m, verdict->disagreement_deg);
+      } else {
+        std::printf("loop refused at the %s gate: %s\n", registration::GateName(verdict->failed), verdict->reason.c_str());
+      }
+    }
+  });
+}
+
+// A scan file as an organized scan: organized PCDs as they are (rows x columns, NaN holes),
+// anything else projected into the LiDAR model's range image.
+place_recognition::OrganizedScan LoadScan(const std::string& path, const sim::LidarModel& lidar) {
+  auto file = cloud_io::ReadCloud(path);
+  if (!file) throw Failure(file.error(), 2);
+  place_recognition::OrganizedScan s;
+  if (file->height > 1 && static_cast<std::size_t>(file->width) * file->height == file->points.size()) {
+    s.rows = file->height;
+    s.cols = file->width;
+    s.xyz = file->points;
+    s.range.resize(s.xyz.size());
+    for (std::size_t i = 0; i < s.xyz.size(); ++i) s.range[i] = s.xyz[i].allFinite() ? s.xyz[i].norm() : 0.0f;
+  } else {
+    const double up = lidar.elevation_deg.front(), down = lidar.elevation_deg.back();
+    const double half = 0.5 * (up - down) / std::max(1, lidar.rows() - 1);
+    s = place_recognition::ProjectToRangeImage(file->points, lidar.rows(), lidar.columns, up + half, down - half);
+  }
+  if (auto ok = place_recognition::Validate(s); !ok) throw Failure(path + ": " + ok.error(), 2);
+  return s;
+}
+
+void AddDescribe(CLI::App& app) {
+  static std::string scan, other, method = "sga", lidar = "vlp16";
+  static bool json = false;
+  auto* cmd = app.add_subcommand("describe", "a scan's place descriptor (and its distance to a second scan's)");
+  cmd->add_option("SCAN", scan, "organized PCD (cairn sim scan), or any cloud (.pcd, .ply, KITTI .bin) projected per --lidar")->required();
+  cmd->add_option("OTHER", other, "a second scan: print the distance between the two");
+  cmd->add_option("--method", method, "sga, sc++, iris or an SGA variant")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single", "sga-ringkey"}));
+  cmd->add_option("--lidar", lidar, "range-image geometry for unorganized clouds: vlp16, hdl32, hdl64")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"vlp16", "hdl32", "hdl64"}));
+  cmd->add_flag("--json", json, "one JSON object instead of text");
+  cmd->callback([] {
+    const sim::LidarModel model = *sim::LidarPreset(lidar);
+    const auto m = place_recognition::MakeDescriptor(method);
+    nlohmann::json j = {{"method", method}, {"wire_bytes", m->WireBytes()}};
+    auto describe = [&](const std::string& path, const char* role) {
+      const place_recognition::OrganizedScan s = LoadScan(path, model);
+      const auto t0 = std::chrono::steady_clock::now();
+      place_recognition::Descriptor d = m->Describe(s);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      nlohmann::json e = {{"file", path}, {"rows", s.rows}, {"cols", s.cols}, {"returns", s.returns()}, {"milliseconds", ms},
+                          {"key", d.key}};
+      if (method.rfind("sga", 0) == 0) {
+        const auto& sga = static_cast<const place_recognition::SgaDescriptor&>(*m);
+        const place_recognition::SaliencyResult sr = place_recognition::Saliency(s, sga.options());
+        e["peak_column"] = sr.peak;
+        e["second_peak_column"] = sr.second_peak;
+        e["peak_ratio"] = sr.ratio;
+        e["second_alignment"] = !d.alternate_data.empty();
+      }
+      j[role] = e;
+      return d;
+    };
+    const place_recognition::Descriptor a = describe(scan, "scan");
+    std::optional<double> distance;
+    if (!other.empty()) distance = m->Distance(a, describe(other, "other"));
+    if (distance) j["distance"] = *distance;
+    if (json) {
+      std::cout << Dump(j) << "\n";
+      return;
+    }
+    for (const char* role : {"scan", "other"}) {
+      if (!j.contains(role)) continue;
+      const auto& e = j[role];
+      std::printf("%s: %d x %d, %zu returns; %s in %.2f ms, %zu B on the wire\n", e["file"].get<std::string>().c_str(), e["rows"].get<int>(),
+                  e["cols"].get<int>(), e["returns"].get<std::size_t>(), method.c_str(), e["milliseconds"].get<double>(), m->WireBytes());
+      if (e.contains("peak_column")) {
+        std::printf("  saliency peak at column %d; runner-up %d at %.2f of the peak -> %s\n", e["peak_column"].get<int>(),
+                    e["second_peak_column"].get<int>(), e["peak_ratio"].get<double>(),
+                    e["second_alignment"].get<bool>() ? "a second alignment is kept" : "one alignment");
+      }
+    }
+    if (distance) std::printf("distance %.4f (0: identical)\n", *distance);
   });
 }
 
@@ -184,6 +294,7 @@ void AddLocalizationCommands(CLI::App& app, Context&) {
   AddPgo(app);
   AddAte(app);
   AddRegister(app);
+  AddDescribe(app);
 }
 
 }  // namespace cairn::cli

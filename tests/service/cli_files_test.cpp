@@ -1,8 +1,9 @@
-// The `cairn` verbs that work on files (pgo, ate, register): their output, and bad input as one-line errors.
+// The `cairn` verbs that work on files (pgo, ate, register, describe): their output, and bad input as one-line errors.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cairn/geometry/trajectory.hpp"
@@ -101,8 +102,60 @@ TEST(CliFiles, RegisterRecoversTheMotionBetweenTwoSimulatedScans) {
   ASSERT_EQ(text.exit_code, 0);
   EXPECT_NE(text.out.find("T_target_source ="), std::string::npos);
   ExpectUsageError(Cairn({"register", b, a, "--guess", "1,2,3"}), "--guess '1,2,3': expected x,y,z,roll,pitch,yaw");
+  // The loop-closure gates: accepted from the identity guess, refused far from it.
+  const auto ok = Cairn({"register", b, a, "--verify", "--json"});
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const json v = json::parse(ok.out)["verification"];
+  EXPECT_TRUE(v["accepted"].get<bool>()) << v.dump();
+  EXPECT_LT(v["disagreement_m"].get<double>(), 0.05);
+  const auto bad = Cairn({"register", b, a, "--verify", "--guess", "12,-9,0,0,0,150"});
+  ASSERT_EQ(bad.exit_code, 0) << bad.err;
+  EXPECT_NE(bad.out.find("loop refused at the "), std::string::npos) << bad.out;
   std::filesystem::remove(a);
   std::filesystem::remove(b);
+}
+
+// Descriptors of organized scans from the simulator: the same place is near, another far.
+TEST(CliFiles, DescribePrintsTheDescriptorAndTheDistance) {
+  const std::string a = Temp("da.pcd"), b = Temp("db.pcd"), c = Temp("dc.pcd");
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--seed", "3", "--pose", "2,0,0", "-o", a}).exit_code, 0);
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--seed", "3", "--pose", "2.5,0.3,2.0", "-o", b}).exit_code, 0);
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--seed", "3", "--pose", "-30,25,0", "-o", c}).exit_code, 0);
+  const auto near = Cairn({"describe", a, b, "--json"});
+  ASSERT_EQ(near.exit_code, 0) << near.err;
+  const json j = json::parse(near.out);
+  EXPECT_EQ(j["scan"]["rows"].get<int>(), 16);
+  EXPECT_EQ(j["scan"]["cols"].get<int>(), 1800);
+  EXPECT_EQ(j["scan"]["key"].size(), 256u);
+  EXPECT_EQ(j["wire_bytes"].get<int>(), 256);
+  const auto far = Cairn({"describe", a, c, "--json"});
+  ASSERT_EQ(far.exit_code, 0) << far.err;
+  EXPECT_LT(j["distance"].get<double>(), json::parse(far.out)["distance"].get<double>());
+  for (const char* method : {"sc++", "iris"}) {
+    const auto r = Cairn({"describe", a, b, "--method", method});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("distance "), std::string::npos) << r.out;
+  }
+  ExpectUsageError(Cairn({"describe", a, "--method", "netvlad"}), "--method");
+  ExpectUsageError(Cairn({"describe", "/nonexistent.pcd"}), "/nonexistent.pcd");
+  for (const auto& f : {a, b, c}) std::filesystem::remove(f);
+}
+
+TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {
+  const std::string out = Temp("recall.json"), svg = Temp("recall.svg");
+  const auto r = Cairn({"bench", "recall", "--scenario", "crossing", "--lidar", "vlp16", "--max-keyframes", "40", "-q", "--json", out,
+                        "--svg", svg});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("crossing   vlp16"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("goal (SGA ahead of both baselines"), std::string::npos) << r.out;
+  std::ifstream in(out);
+  const json j = json::parse(in);
+  ASSERT_EQ(j["rows"].size(), 3u);
+  EXPECT_EQ(j["rows"][0]["method"], "sga");
+  EXPECT_TRUE(std::filesystem::exists(svg));
+  ExpectUsageError(Cairn({"bench", "recall", "--scenario", "moon"}), "--scenario");
+  std::filesystem::remove(out);
+  std::filesystem::remove(svg);
 }
 
 TEST(CliFiles, BadFilesAreUsageErrors) {
