@@ -17,6 +17,7 @@
 
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/se3.hpp"
+#include "cairn/geometry/trajectory.hpp"
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
 #include "cairn/pose_graph/synthetic.hpp"
@@ -47,28 +48,19 @@ double BestOf(int repeats, F&& f) {
   return best;
 }
 
-Eigen::Isometry3d ReadMatrix(const std::string& path) {
-  std::ifstream in(path);
-  Eigen::Matrix4d M;
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) in >> M(i, j);
-  }
-  Eigen::Isometry3d T;
-  T.matrix() = M;
-  return T;
-}
 
 void BenchGicp(const std::string& data, int repeats, nlohmann::json& out) {
   const std::string dir = data + "/scan_pairs/";
   auto src_file = cloud_io::ReadCloud(dir + "source.ply");
   auto tgt_file = cloud_io::ReadCloud(dir + "target.ply");
-  if (!src_file || !tgt_file) {
-    std::printf("gicp: skipped (%s)\n", (!src_file ? src_file.error() : tgt_file.error()).c_str());
+  auto truth_file = geometry::ReadTransform(dir + "T_target_source.txt");
+  if (!src_file || !tgt_file || !truth_file) {
+    std::printf("gicp: skipped (%s)\n", (!src_file ? src_file.error() : !tgt_file ? tgt_file.error() : truth_file.error()).c_str());
     return;
   }
   const registration::Points src = registration::Sanitize(src_file->points).points;
   const registration::Points tgt = registration::Sanitize(tgt_file->points).points;
-  const Eigen::Isometry3d truth = ReadMatrix(dir + "T_target_source.txt");
+  const Eigen::Isometry3d truth = *truth_file;
   auto to_pcl = [](const registration::Points& pts) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr c(new pcl::PointCloud<pcl::PointXYZ>);
     for (const auto& p : pts) c->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));

@@ -137,5 +137,23 @@ TEST(Tum, RoundTripsAndRejectsBadFiles) {
   for (const auto& p : {path, short_line, nan_line, bad_q, back_in_time}) std::filesystem::remove(p);
 }
 
+TEST(Transform, ReadsAFourByFourMatrixAndRejectsWhatIsNotRigid) {
+  const auto ok = TempFile("T.txt", " 0 -1 0 1.5\n 1 0 0 -2\n 0 0 1 0.25\n 0 0 0 1\n");
+  const auto T = ReadTransform(ok);
+  ASSERT_TRUE(T.ok()) << T.error();
+  EXPECT_NEAR(T->translation().x(), 1.5, 1e-12);
+  EXPECT_NEAR((T->linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-12);
+  EXPECT_EQ(ReadTransform("/nonexistent/T.txt").error(), "/nonexistent/T.txt: cannot open the transform");
+  const auto short_file = TempFile("short.txt", "1 0 0 0\n0 1 0 0\n");
+  EXPECT_EQ(ReadTransform(short_file).error(), short_file + ": expected 16 numbers (a 4 x 4 matrix), value 9 is missing or not a number");
+  const auto scaled = TempFile("scaled.txt", "2 0 0 0\n0 2 0 0\n0 0 2 0\n0 0 0 1\n");
+  EXPECT_EQ(ReadTransform(scaled).error(), scaled + ": the rotation part is not a rotation");
+  const auto projective = TempFile("proj.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n");
+  EXPECT_EQ(ReadTransform(projective).error(), projective + ": the last row is not 0 0 0 1");
+  const auto nan_file = TempFile("nan.txt", "1 0 0 nan\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  EXPECT_EQ(ReadTransform(nan_file).error(), nan_file + ": a value is not finite");
+  for (const auto& p : {ok, short_file, scaled, projective, nan_file}) std::filesystem::remove(p);
+}
+
 }  // namespace
 }  // namespace cairn::geometry

@@ -2,12 +2,12 @@
 #pragma once
 
 #include <Eigen/Geometry>
-#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "cairn/cloud_io/cloud_io.hpp"
+#include "cairn/geometry/trajectory.hpp"
 #include "cairn/registration/cloud.hpp"
 
 namespace cairn::registration {
@@ -19,14 +19,9 @@ inline Points Load(const std::string& path) {
 }
 
 inline Eigen::Isometry3d ReadMatrix(const std::string& path) {
-  std::ifstream in(path);
-  Eigen::Matrix4d M;
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) in >> M(i, j);
-  }
-  Eigen::Isometry3d T;
-  T.matrix() = M;
-  return T;
+  auto T = geometry::ReadTransform(path);
+  EXPECT_TRUE(T.ok()) << (T.ok() ? "" : T.error());
+  return T.ok() ? *T : Eigen::Isometry3d::Identity();
 }
 
 inline Eigen::Isometry3d Perturbation(double dx, double dy, double dz, double roll_deg, double pitch_deg, double yaw_deg) {

@@ -12,6 +12,30 @@
 
 namespace cairn::geometry {
 
+Result<Eigen::Isometry3d> ReadTransform(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open the transform"};
+  Eigen::Matrix4d M;
+  std::string token;
+  for (int k = 0; k < 16; ++k) {
+    char* end = nullptr;
+    if (!(in >> token) || (M(k / 4, k % 4) = std::strtod(token.c_str(), &end), *end != '\0')) {
+      return Error{path + ": expected 16 numbers (a 4 x 4 matrix), value " + std::to_string(k + 1) + " is missing or not a number"};
+    }
+  }
+  if (in >> token) return Error{path + ": more than 16 numbers"};
+  if (!M.allFinite()) return Error{path + ": a value is not finite"};
+  if ((M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) return Error{path + ": the last row is not 0 0 0 1"};
+  const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0) {
+    return Error{path + ": the rotation part is not a rotation"};
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+  T.translation() = M.topRightCorner<3, 1>();
+  return T;
+}
+
 Result<Trajectory> ReadTum(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open the trajectory"};

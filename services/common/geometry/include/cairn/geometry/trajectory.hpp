@@ -22,6 +22,11 @@ using Trajectory = std::vector<StampedPose>;
 Result<Trajectory> ReadTum(const std::string& path);
 Result<void> WriteTum(const std::string& path, const Trajectory& trajectory);
 
+/// A rigid transform written as a 4 x 4 matrix of 16 numbers (rows; whitespace-separated, as in
+/// the scan pairs' T_target_source.txt); refused when not finite, not rigid or the last row is
+/// not 0 0 0 1.
+Result<Eigen::Isometry3d> ReadTransform(const std::string& path);
+
 /// Rigid (and optionally scaled) alignment of point sets, Umeyama 1991: dst ~= s R src + t.
 struct Alignment {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
