@@ -14,3 +14,7 @@ target_include_directories(cairn-bench-localization SYSTEM PRIVATE ${PCL_INCLUDE
 cairn_warnings(cairn-bench-localization)
 target_compile_options(cairn-bench-localization PRIVATE -Wno-array-bounds)  # inside PCL/Eigen SSE headers
 
+
+add_executable(cairn-bench-planning planning_bench.cpp)
+target_link_libraries(cairn-bench-planning PRIVATE cairn::tsp CLI11::CLI11 nlohmann_json::nlohmann_json)
+cairn_warnings(cairn-bench-planning)

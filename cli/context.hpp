@@ -70,5 +70,6 @@ void AddMissionCommands(CLI::App& app, Context& ctx);
 void AddSimCommands(CLI::App& app, Context& ctx);
 void AddLocalizationCommands(CLI::App& app, Context& ctx);
 void AddBenchCommands(CLI::App& app, Context& ctx);
+void AddPlanCommands(CLI::App& app, Context& ctx);
 
 }  // namespace cairn::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   cairn::cli::AddSimCommands(app, ctx);
   cairn::cli::AddLocalizationCommands(app, ctx);
   cairn::cli::AddBenchCommands(app, ctx);
+  cairn::cli::AddPlanCommands(app, ctx);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

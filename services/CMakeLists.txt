@@ -1,3 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(diag)
+add_subdirectory(tsp_refiner)
 add_subdirectory(mapping)

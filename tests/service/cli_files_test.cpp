@@ -158,6 +158,31 @@ TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {
   std::filesystem::remove(svg);
 }
 
+TEST(CliFiles, PlanTspPrintsTheTourWithTheFilesIds) {
+  const std::string f = Temp("square.tsp");
+  {
+    std::ofstream out(f);
+    out << "NAME : square\nTYPE : TSP\nDIMENSION : 5\nEDGE_WEIGHT_TYPE : EUC_2D\nNODE_COORD_SECTION\n"
+           "1 0 0\n2 10 10\n3 10 0\n4 0 10\n5 5 -1\nEOF\n";
+  }
+  const auto r = Cairn({"plan", "tsp", f, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["length"].get<double>(), 40.0);  // 1-5-3-2-4: nint(5.099) twice, then three sides of 10
+  EXPECT_EQ(j["tour"][0].get<int>(), 1);
+  EXPECT_EQ(j["tour"].size(), 5u);
+  EXPECT_TRUE(j["exact"].get<bool>());
+  const auto path = Cairn({"plan", "tsp", f, "--start", "2", "--end", "4", "--json"});
+  ASSERT_EQ(path.exit_code, 0) << path.err;
+  const json p = json::parse(path.out);
+  EXPECT_EQ(p["tour"].front().get<int>(), 2);
+  EXPECT_EQ(p["tour"].back().get<int>(), 4);
+  ExpectUsageError(Cairn({"plan", "tsp", f, "--end", "3"}), "--end needs --start");
+  ExpectUsageError(Cairn({"plan", "tsp", f, "--start", "9"}), "the file has nodes 1..5");
+  ExpectUsageError(Cairn({"plan", "tsp", "/nonexistent.tsp"}), "/nonexistent.tsp: cannot open the TSPLIB file");
+  std::filesystem::remove(f);
+}
+
 TEST(CliFiles, BadFilesAreUsageErrors) {
   ExpectUsageError(Cairn({"pgo", "/nonexistent.g2o"}), "/nonexistent.g2o: cannot open the g2o file");
   ExpectUsageError(Cairn({"ate", "/nonexistent.tum", "/nonexistent.tum"}), "cannot open the trajectory");
