@@ -1,4 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(diag)
 add_subdirectory(tsp_refiner)
+add_subdirectory(loop_selector)
 add_subdirectory(mapping)
