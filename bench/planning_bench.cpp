@@ -1,13 +1,20 @@
 // cairn-bench-planning: the planning cores against published optima, each figure beside its goal.
-//   tsp   TSPLIB eil51, berlin52, kroA100, ch150 at a 5 ms budget, ten seeds: gap to the optimum
+//   tsp          TSPLIB eil51, berlin52, kroA100, ch150 at a 5 ms budget, ten seeds: gap to the optimum
+//   mtsp         min-max mTSP mtsp51 / mtsp100 with 3, 5, 10 salesmen at 1 s: gap to LKH-3's best known
+//   mdvrp        Cordeau p01-p05 (closed, capacitated, lambda 0) at 2 s: gap to BKS.json
+//   exploration  6 robots, 200 viewpoints, open routes, lambda 1: 50 ms against 100x the budget
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <random>
+#include <tuple>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "cairn/mdvrp/cordeau.hpp"
+#include "cairn/mdvrp/mdvrp.hpp"
 #include "cairn/tsp/solver.hpp"
 #include "cairn/tsp/tsplib.hpp"
 
@@ -46,15 +53,101 @@ void BenchTsp(const std::string& data, double budget_ms, int seeds, nlohmann::js
   }
 }
 
+void BenchMtsp(const std::string& data, nlohmann::json& out) {
+  std::printf("mtsp: min-max, closed tours from node 1, exact Euclidean, 1 s, seeds 1..3; goal within 2%% of the best known in <= 1 s\n");
+  std::printf("  instance   m   best known     mean max   worst gap\n");
+  const std::vector<std::tuple<std::string, int, double>> cases = {{"mtsp51", 3, 159.573},   {"mtsp51", 5, 118.135},   {"mtsp51", 10, 112.072},
+                                                                  {"mtsp100", 3, 8509.165}, {"mtsp100", 5, 6765.734}, {"mtsp100", 10, 6358.486}};
+  for (const auto& [name, m, best] : cases) {
+    auto t = tsp::ReadTsplib(data + "/planning/mtsp/" + name + ".tsp", true);
+    if (!t) {
+      std::printf("  %s: skipped (%s)\n", name.c_str(), t.error().c_str());
+      continue;
+    }
+    mdvrp::Problem p;
+    p.costs = t->costs;
+    p.closed = true;
+    p.vehicles.assign(static_cast<std::size_t>(m), mdvrp::Vehicle{});
+    for (int i = 1; i < static_cast<int>(p.costs.size()); ++i) p.tasks.push_back(i);
+    p.sum_weight = 1e-6;
+    p.max_weight = 1;
+    double sum = 0, worst = 0;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      mdvrp::Options o;
+      o.budget_ms = 1000;
+      o.seed = seed;
+      const auto s = mdvrp::Solve(p, o);
+      sum += s->max;
+      worst = std::max(worst, 100 * (s->max - best) / best);
+    }
+    std::printf("  %-8s %3d   %10.3f   %10.3f    %6.2f%%\n", name.c_str(), m, best, sum / 3, worst);
+    out["mtsp"].push_back({{"instance", name}, {"m", m}, {"best_known", best}, {"mean_max", sum / 3}, {"worst_gap_percent", worst}});
+  }
+}
+
+void BenchMdvrp(const std::string& data, nlohmann::json& out) {
+  std::ifstream bks_file(data + "/planning/cordeau/BKS.json");
+  if (!bks_file) {
+    std::printf("mdvrp: skipped (no %s/planning/cordeau/BKS.json)\n", data.c_str());
+    return;
+  }
+  const nlohmann::json bks = nlohmann::json::parse(bks_file);
+  std::printf("mdvrp: Cordeau p01-p05, closed routes, capacity, lambda 0, 2 s; goal <= 3%% above BKS in <= 2 s\n");
+  std::printf("  instance  customers  vehicles       BKS      ours     gap\n");
+  for (const char* name : {"p01", "p02", "p03", "p04", "p05"}) {
+    auto p = mdvrp::ReadCordeau(data + "/planning/cordeau/" + name + ".txt");
+    if (!p) {
+      std::printf("  %s: skipped (%s)\n", name, p.error().c_str());
+      continue;
+    }
+    mdvrp::Options o;
+    o.budget_ms = 2000;
+    const auto s = mdvrp::Solve(*p, o);
+    const double best = bks[name]["best_known_cost"].get<double>();
+    std::printf("  %-8s %9zu %9zu  %8.2f  %8.2f  %5.2f%%%s\n", name, p->tasks.size(), p->vehicles.size(), best, s->sum, 100 * (s->sum - best) / best,
+                s->unassigned.empty() ? "" : "  (tasks left unassigned)");
+    out["mdvrp"].push_back({{"instance", name}, {"bks", best}, {"cost", s->sum}, {"gap_percent", 100 * (s->sum - best) / best}});
+  }
+}
+
+void BenchExploration(nlohmann::json& out) {
+  // Six robots near each other, 200 viewpoints over a 150 m site, open routes, lambda 1.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> site(0, 150), start(0, 10);
+  std::vector<std::pair<double, double>> xy;
+  for (int k = 0; k < 6; ++k) xy.emplace_back(start(rng), start(rng));
+  for (int i = 0; i < 200; ++i) xy.emplace_back(site(rng), site(rng));
+  mdvrp::Problem p;
+  p.costs = tsp::CostMatrix::Euclidean(xy, false);
+  for (int k = 0; k < 6; ++k) p.vehicles.push_back({k});
+  for (int i = 0; i < 200; ++i) p.tasks.push_back(6 + i);
+  p.max_weight = 1;
+  mdvrp::Options reference;
+  reference.budget_ms = 5000;
+  const auto ref = mdvrp::Solve(p, reference);
+  std::printf("exploration: 6 robots, 200 viewpoints, open routes, lambda 1; goal <= 50 ms and within 1%% of 100x the budget\n");
+  std::printf("  5 s reference: objective %.1f (sum %.1f, L_max %.1f)\n", ref->objective, ref->sum, ref->max);
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    mdvrp::Options o;
+    o.budget_ms = 50;
+    o.seed = seed;
+    const auto s = mdvrp::Solve(p, o);
+    const double gap = 100 * (s->objective - ref->objective) / ref->objective;
+    std::printf("  50 ms, seed %llu: objective %.1f (%+.2f%%), %.1f ms, %llu rounds\n", static_cast<unsigned long long>(seed), s->objective, gap,
+                s->milliseconds, static_cast<unsigned long long>(s->iterations));
+    out["exploration"].push_back({{"seed", seed}, {"objective", s->objective}, {"gap_percent", gap}, {"ms", s->milliseconds}});
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"cairn-bench-planning: TSP (and later mTSP, MDVRP) against published optima"};
-  std::vector<std::string> sections = {"tsp"};
+  CLI::App app{"cairn-bench-planning: TSP, mTSP and MDVRP against published optima"};
+  std::vector<std::string> sections = {"tsp", "mtsp", "mdvrp", "exploration"};
   std::string data = "../shared/data", json_path;
   double budget_ms = 5;
   int seeds = 10;
-  app.add_option("sections", sections, "tsp")->check(CLI::IsMember({"tsp"}));
+  app.add_option("sections", sections, "tsp, mtsp, mdvrp, exploration (default all)")->check(CLI::IsMember({"tsp", "mtsp", "mdvrp", "exploration"}));
   app.add_option("--data", data, "the benchmark data folder")->capture_default_str();
   app.add_option("--budget-ms", budget_ms, "solver budget per run [ms]")->capture_default_str()->check(CLI::Range(0.1, 1e5));
   app.add_option("--seeds", seeds, "runs per instance")->capture_default_str()->check(CLI::Range(1, 1000));
@@ -64,6 +157,9 @@ int main(int argc, char** argv) {
   nlohmann::json out;
   for (const auto& s : sections) {
     if (s == "tsp") BenchTsp(data, budget_ms, seeds, out);
+    if (s == "mtsp") BenchMtsp(data, out);
+    if (s == "mdvrp") BenchMdvrp(data, out);
+    if (s == "exploration") BenchExploration(out);
   }
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
   return 0;

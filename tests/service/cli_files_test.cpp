@@ -183,6 +183,38 @@ TEST(CliFiles, PlanTspPrintsTheTourWithTheFilesIds) {
   std::filesystem::remove(f);
 }
 
+TEST(CliFiles, PlanMtspAndMdvrpPrintRoutesWithTheFilesIds) {
+  const std::string tsp = Temp("six.tsp"), cordeau = Temp("c.txt");
+  {
+    std::ofstream out(tsp);
+    out << "NAME : six\nTYPE : TSP\nDIMENSION : 7\nEDGE_WEIGHT_TYPE : EUC_2D\nNODE_COORD_SECTION\n"
+           "1 0 0\n2 10 0\n3 11 1\n4 -10 0\n5 -11 -1\n6 0 10\n7 1 11\nEOF\n";
+  }
+  const auto r = Cairn({"plan", "mtsp", tsp, "--robots", "3", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["routes"].size(), 3u);
+  for (const auto& route : j["routes"]) {  // one pair of nearby nodes per salesman, closed at node 1
+    EXPECT_EQ(route["nodes"].size(), 4u) << route.dump();
+    EXPECT_EQ(route["nodes"].front().get<int>(), 1);
+    EXPECT_EQ(route["nodes"].back().get<int>(), 1);
+  }
+  EXPECT_TRUE(j["exact"].get<bool>());
+  {
+    std::ofstream out(cordeau);  // 2 depots with 1 vehicle each (capacity 10), 4 customers of demand 5
+    out << "2 1 4 2\n0 10\n0 10\n 1 10 0 0 5\n 2 11 0 0 5\n 3 -10 0 0 5\n 4 -11 0 0 5\n 5 9 0 0 0\n 6 -9 0 0 0\n";
+  }
+  const auto m = Cairn({"plan", "mdvrp", cordeau, "--json"});
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const json k = json::parse(m.out);
+  EXPECT_NEAR(k["sum"].get<double>(), 2 * (1 + 1 + 2), 1e-9);  // each depot serves its side
+  EXPECT_TRUE(k["unassigned"].empty());
+  ExpectUsageError(Cairn({"plan", "mtsp", tsp, "--objective", "fastest"}), "--objective");
+  ExpectUsageError(Cairn({"plan", "mdvrp", "/nonexistent.txt"}), "/nonexistent.txt: cannot open the Cordeau file");
+  std::filesystem::remove(tsp);
+  std::filesystem::remove(cordeau);
+}
+
 TEST(CliFiles, BadFilesAreUsageErrors) {
   ExpectUsageError(Cairn({"pgo", "/nonexistent.g2o"}), "/nonexistent.g2o: cannot open the g2o file");
   ExpectUsageError(Cairn({"ate", "/nonexistent.tum", "/nonexistent.tum"}), "cannot open the trajectory");
