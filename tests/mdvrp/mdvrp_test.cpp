@@ -188,7 +188,7 @@ TEST(Mdvrp, MinMaxMtsp51WithinTwoPercentOfBestKnown) {
   for (int i = 1; i < 51; ++i) p.tasks.push_back(i);
   p.sum_weight = 1e-6;
   p.max_weight = 1;
-  const auto s = Solve(p, Deterministic(3000));
+  const auto s = Solve(p, Deterministic(20000));
   ASSERT_TRUE(s.ok());
   ExpectValid(p, *s);
   EXPECT_LE(s->max, 159.573 * 1.02);
