@@ -56,6 +56,8 @@ const std::vector<CatalogEntry>& Catalog() {
       {"radio", "cairn-radio", false, false, true, "simulated inter-robot radio (range, loss, bandwidth, delay)"},
       {"recorder", "cairn-recorder", false, false, false, "writes metrics.json, trajectories and plots"},
       {"diag", "cairn-diag", true, true, false, "mesh diagnostics responder (echo)"},
+      {"allocator", "cairn-allocator", true, true, false, "global task allocation: MDVRP / mTSP (stateless)"},
+      {"loop_selector", "cairn-loop-selector", true, true, false, "cross-robot loop-closure selection (stateless)"},
   };
   return catalog;
 }

@@ -158,6 +158,20 @@ TEST(Selector, CooldownSuppressesARecentlyClosedPair) {
   EXPECT_EQ(SelectLoops(predicted, {near}, region, recent, 110.0)->gated, 1u);
 }
 
+TEST(Selector, BoundaryIntersectionsOfThePathWithTheRegion) {
+  Region region;
+  region.centre = Eigen::Vector2d(0, 0);
+  region.half_size_m = 10;
+  // From inside out through x = 10, back in through y = 10, out through the corner (-10, -10).
+  const std::vector<Eigen::Vector3d> path = {{0, 0, 0}, {20, 0, 2}, {5, 20, 2}, {5, 5, 2}, {-15, -15, 2}};
+  const auto x = BoundaryIntersections(path, region);
+  ASSERT_EQ(x.size(), 3u);
+  EXPECT_NEAR((x[0] - Eigen::Vector3d(10, 0, 1)).norm(), 0, 1e-12);
+  EXPECT_NEAR((x[1] - Eigen::Vector3d(5, 10, 2)).norm(), 0, 1e-12);
+  EXPECT_NEAR((x[2] - Eigen::Vector3d(-10, -10, 2)).norm(), 0, 1e-12);
+  EXPECT_TRUE(BoundaryIntersections({{1, 1, 0}, {2, 2, 0}}, region).empty());
+}
+
 TEST(Selector, BadInputIsNamed) {
   auto predicted = StraightSegment(3);
   PeerKeyframe m;

@@ -35,6 +35,32 @@ double LogDet(const Matrix6d& A) {
 
 }  // namespace
 
+std::vector<Eigen::Vector3d> BoundaryIntersections(const std::vector<Eigen::Vector3d>& path, const Region& region) {
+  std::vector<Eigen::Vector3d> out;
+  const double h = region.half_size_m;
+  const double lo[2] = {region.centre.x() - h, region.centre.y() - h}, hi[2] = {region.centre.x() + h, region.centre.y() + h};
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector3d& a = path[i];
+    const Eigen::Vector3d d = path[i + 1] - a;
+    std::vector<double> ts;
+    for (int axis = 0; axis < 2; ++axis) {
+      if (d[axis] == 0) continue;
+      for (double wall : {lo[axis], hi[axis]}) {
+        const double t = (wall - a[axis]) / d[axis];
+        if (t < 0 || t >= 1) continue;  // a crossing at a vertex belongs to the segment that starts there
+        const double other = a[1 - axis] + t * d[1 - axis];
+        if (other >= lo[1 - axis] - 1e-12 && other <= hi[1 - axis] + 1e-12) ts.push_back(t);
+      }
+    }
+    std::sort(ts.begin(), ts.end());
+    for (std::size_t k = 0; k < ts.size(); ++k) {
+      if (k > 0 && ts[k] - ts[k - 1] < 1e-12) continue;  // a corner: both walls at once
+      out.push_back(a + ts[k] * d);
+    }
+  }
+  return out;
+}
+
 Matrix6d InnovationCovariance(const PredictedPose& l, const PeerKeyframe& m, const Matrix6d& R, Eigen::Matrix<double, 6, 12>* H_out) {
   const Eigen::Isometry3d T = m.T_world_body.inverse() * l.T_world_body;
   const Matrix6d Jr_inv = geometry::RightJacobian(geometry::Log(T)).inverse();

@@ -65,6 +65,10 @@ struct Selection {
   std::size_t gated = 0;                ///< of those, dropped by the cooldown gate
 };
 
+/// Where the global path leaves or enters R_p (Algorithm 2's first step): the crossings of the
+/// polyline with the square's boundary in the x-y plane, in path order (z interpolated).
+std::vector<Eigen::Vector3d> BoundaryIntersections(const std::vector<Eigen::Vector3d>& path, const Region& region);
+
 /// S of Eq. 19 for one pair, and optionally H (6 x 12, columns xi_l then xi_m).
 geometry::Matrix6d InnovationCovariance(const PredictedPose& l, const PeerKeyframe& m, const geometry::Matrix6d& R,
                                         Eigen::Matrix<double, 6, 12>* H = nullptr);
