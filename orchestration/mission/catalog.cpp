@@ -58,6 +58,7 @@ const std::vector<CatalogEntry>& Catalog() {
       {"diag", "cairn-diag", true, true, false, "mesh diagnostics responder (echo)"},
       {"allocator", "cairn-allocator", true, true, false, "global task allocation: MDVRP / mTSP (stateless)"},
       {"loop_selector", "cairn-loop-selector", true, true, false, "cross-robot loop-closure selection (stateless)"},
+      {"tsp_refiner", "cairn-tsp-refiner", true, true, false, "loop-aware local path: TSP, FCL checks, OMPL smoothing (stateless)"},
   };
   return catalog;
 }

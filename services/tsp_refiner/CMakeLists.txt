@@ -1,1 +1,3 @@
 add_subdirectory(tsp)
+add_subdirectory(refiner)
+add_subdirectory(service)

@@ -19,7 +19,8 @@ class PlanningServices : public ::testing::Test {
   static void SetUpTestSuite() {
     allocator_ = new testing::ChildProcess({BinaryPath("cairn-allocator"), "--robot", "r1"});
     selector_ = new testing::ChildProcess({BinaryPath("cairn-loop-selector"), "--robot", "r1"});
-    for (const char* s : {"r1/allocator", "r1/loop_selector"}) {
+    refiner_ = new testing::ChildProcess({BinaryPath("cairn-tsp-refiner"), "--robot", "r1"});
+    for (const char* s : {"r1/allocator", "r1/loop_selector", "r1/tsp_refiner"}) {
       for (int i = 0; i < 100; ++i) {
         if (Cairn({"call", s, "Health", "--timeout-ms", "500"}).exit_code == 0) break;
       }
@@ -28,6 +29,7 @@ class PlanningServices : public ::testing::Test {
   static void TearDownTestSuite() {
     delete allocator_;
     delete selector_;
+    delete refiner_;
   }
   static testing::CommandResult Cairn(std::vector<std::string> args) {
     args.insert(args.begin(), BinaryPath("cairn"));
@@ -35,9 +37,11 @@ class PlanningServices : public ::testing::Test {
   }
   static testing::ChildProcess* allocator_;
   static testing::ChildProcess* selector_;
+  static testing::ChildProcess* refiner_;
 };
 testing::ChildProcess* PlanningServices::allocator_ = nullptr;
 testing::ChildProcess* PlanningServices::selector_ = nullptr;
+testing::ChildProcess* PlanningServices::refiner_ = nullptr;
 
 // Two robots at x = 0 and x = 100, four viewpoints two near each: each robot takes its own pair.
 json TwoRobots() {
@@ -158,6 +162,57 @@ TEST_F(PlanningServices, SelectLoopsRefusesBadRequestsByField) {
   q["peers"][0]["robot"] = "r1";
   r = Cairn({"call", "r1/loop_selector", "SelectLoops", "--json", q.dump()});
   EXPECT_NE(r.err.find("peers[0].robot: 'r1' is the requesting robot itself"), std::string::npos) << r.err;
+}
+
+// A 5 x 5 lattice 1 m apart, free 0.2 m voxels around it (30 x 30 x 1, all zero bits).
+json Lattice() {
+  json vertices = json::array(), edges = json::array();
+  for (int y = 0; y < 5; ++y) {
+    for (int x = 0; x < 5; ++x) vertices.push_back({{"x", x}, {"y", y}, {"z", 0}});
+  }
+  for (int y = 0; y < 5; ++y) {
+    for (int x = 0; x < 5; ++x) {
+      if (x < 4) edges.push_back({{"a", y * 5 + x}, {"b", y * 5 + x + 1}, {"cost", 1}});
+      if (y < 4) edges.push_back({{"a", y * 5 + x}, {"b", y * 5 + x + 5}, {"cost", 1}});
+    }
+  }
+  auto pt = [](double x, double y) { return json{{"x", x}, {"y", y}, {"z", 0}}; };
+  return {{"robot", "r1"},
+          {"start", {{"position", pt(0, 0)}, {"orientation", {{"w", 1}}}}},
+          {"boundary_intersections", {pt(0, 4)}},
+          {"exit_intersection", 0},
+          {"frontier_viewpoints", {pt(4, 4), pt(4, 0)}},
+          {"loop_waypoints", {pt(2, 2)}},
+          {"graph_vertices", vertices},
+          {"graph_edges", edges},
+          {"occupancy", {{"origin", {{"x", -1}, {"y", -1}, {"z", -0.2}}}, {"resolution_m", 0.2}, {"size_x", 30}, {"size_y", 30}, {"size_z", 1},
+                         {"occupied", std::string(151, 'A') + "="}}},
+          {"robot_radius_m", 0.3},
+          {"robot_height_m", 0.8},
+          {"budget_ms", 50},
+          {"seed", 1}};
+}
+
+TEST_F(PlanningServices, RefineOrdersTheWaypointsAndEndsAtTheExit) {
+  const auto r = Cairn({"call", "r1/tsp_refiner", "Refine", "--json", Lattice().dump()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["order"].size(), 5u);
+  EXPECT_EQ(j["order"][0]["kind"], "START");
+  EXPECT_EQ(j["order"][4]["kind"], "INTERSECTION");
+  EXPECT_TRUE(j["blocked"].empty());
+  EXPECT_TRUE(j["unreachable"].empty());
+  EXPECT_NEAR(j["path"].back()["position"]["y"].get<double>(), 4.0, 1e-6);
+  EXPECT_LE(j["path_length_m"].get<double>(), j["tour_cost"].get<double>() + 1e-6);
+  json bad = Lattice();
+  bad["exit_intersection"] = 3;
+  const auto e = Cairn({"call", "r1/tsp_refiner", "Refine", "--json", bad.dump()});
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("INVALID_ARGUMENT: exit_intersection 3 is not -1 or an index into 1 intersections"), std::string::npos) << e.err;
+  bad = Lattice();
+  bad["occupancy"]["size_x"] = 31;
+  const auto o = Cairn({"call", "r1/tsp_refiner", "Refine", "--json", bad.dump()});
+  EXPECT_NE(o.err.find("INVALID_ARGUMENT: occupancy.occupied has 113 bytes, expected 117"), std::string::npos) << o.err;
 }
 
 }  // namespace

@@ -1,0 +1,79 @@
+// Loop-aware local planning (the paper's Sec. IV-C): V_info = boundary intersections I_p +
+// frontier viewpoints + loop waypoints inside R_p (Eq. 21-22), each projected onto its nearest
+// vertex of the local topological graph; edge costs by Dijkstra on the graph; a symmetric TSP
+// from the robot to its exit intersection (or ending anywhere) over them (cairn_tsp); then the
+// path: the graph's shortest paths joined, every segment checked with FCL against the occupancy,
+// shortcut and smoothed with OMPL (PathSimplifier) under the same checker, and checked again.
+//
+// A segment that is in collision (the graph is older than the occupancy) is re-planned with
+// OMPL's RRT-Connect for repair_ms; if that fails the segment is reported in `blocked` and the
+// path ends before it. A path never passes through an occupied voxel.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cairn/refiner/collision.hpp"
+#include "cairn/result.hpp"
+#include "cairn/tsp/solver.hpp"
+
+namespace cairn::refiner {
+
+struct GraphEdge {
+  int a = 0, b = 0;
+  double cost = 0;  ///< [m], >= 0
+};
+
+struct LocalGraph {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<GraphEdge> edges;
+};
+
+struct RefineProblem {
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> intersections;  ///< I_p
+  int exit = -1;                               ///< index into intersections; -1: the tour ends anywhere
+  std::vector<Eigen::Vector3d> frontiers;      ///< V_frontier in R_p
+  std::vector<Eigen::Vector3d> loops;          ///< V_loop (Eq. 21)
+  LocalGraph graph;
+  Occupancy occupancy;
+  RobotShape robot;
+};
+
+struct RefineOptions {
+  tsp::TspOptions tsp;          ///< budget, kicks, seed of the ordering
+  double smooth_ms = 20;        ///< OMPL shortcutting budget
+  double repair_ms = 20;        ///< RRT-Connect budget per blocked segment
+  bool smooth = true;
+  std::uint64_t seed = 1;       ///< OMPL's random generator
+};
+
+enum class WaypointKind { kStart, kIntersection, kFrontier, kLoop };
+
+struct Waypoint {
+  WaypointKind kind = WaypointKind::kStart;
+  int index = 0;                ///< within its input list
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  int vertex = -1;              ///< the graph vertex it was projected to
+};
+
+struct BlockedSegment {
+  Eigen::Vector3d from, to;
+  std::string reason;
+};
+
+struct RefineResult {
+  std::vector<Waypoint> order;        ///< visiting order over V_info, the start first
+  std::vector<Waypoint> unreachable;  ///< waypoints the graph does not connect to the start
+  std::vector<Eigen::Vector3d> path;  ///< collision-free polyline
+  double tour_cost = 0;               ///< graph cost of `order`
+  double path_length_m = 0;
+  std::vector<BlockedSegment> blocked;
+  double milliseconds = 0;
+};
+
+/// Errors name the bad input: an empty graph, an edge with an unknown vertex or a negative cost,
+/// a non-finite point, exit out of range, occupancy whose sizes disagree.
+Result<RefineResult> Refine(const RefineProblem& problem, const RefineOptions& options = {});
+
+}  // namespace cairn::refiner
