@@ -177,7 +177,7 @@ TEST(Selector, BadInputIsNamed) {
   PeerKeyframe m;
   SelectorOptions o;
   o.gamma_d = 0;
-  EXPECT_EQ(SelectLoops(predicted, {m}, {}, {}, 0, o).error(), "gamma_d must be > 0");
+  EXPECT_EQ(SelectLoops(predicted, {m}, {}, {}, 0, o).error(), "gamma_d must be finite and > 0");
   o = {};
   o.top_k = 0;
   EXPECT_EQ(SelectLoops(predicted, {m}, {}, {}, 0, o).error(), "top_k must be at least 1");

@@ -124,6 +124,18 @@ TEST(Mdvrp, CapacityLengthLimitsAndUnservableTasks) {
   ExpectValid(q, *l);  // checks max_length of every route
 }
 
+// Enumeration leaves out only what fits no vehicle even alone, and stays exact for the rest.
+TEST(Mdvrp, TinyInstancesWithAnUnservableTaskStayExact) {
+  Problem p = RandomProblem(2, 4, 3);
+  p.demand = {1, 10, 1, 1};
+  p.vehicles[0].capacity = p.vehicles[1].capacity = 5;
+  const auto s = Solve(p);
+  ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_TRUE(s->exact);
+  EXPECT_EQ(s->unassigned, std::vector<int>{p.tasks[1]});
+  ExpectValid(p, *s);
+}
+
 TEST(Mdvrp, WarmStartIsRepairedAndKept) {
   Problem p = RandomProblem(2, 40, 6);
   const auto first = Solve(p, Deterministic(200));

@@ -186,7 +186,13 @@ TEST(Refiner, BadInputIsNamed) {
   EXPECT_EQ(Refine(p).error(), "graph.edges[3].cost must be finite and >= 0");
   p = Open();
   p.frontiers[1].x() = std::nan("");
-  EXPECT_EQ(Refine(p).error(), "frontier_viewpoints[1] is not finite");
+  EXPECT_EQ(Refine(p).error(), "frontier_viewpoints[1] is not finite or beyond 1e6 m");
+  p = Open();
+  p.start.x() = 2e154;  // would overflow the nearest-vertex search
+  EXPECT_EQ(Refine(p).error(), "start is not finite or beyond 1e6 m");
+  p = Open();
+  p.frontiers.assign(2500, Eigen::Vector3d(1, 1, 0));
+  EXPECT_EQ(Refine(p).error(), "2504 waypoints exceed 2000");
   p = Open();
   p.exit = 5;
   EXPECT_EQ(Refine(p).error(), "exit_intersection 5 is not -1 or an index into 2 intersections");

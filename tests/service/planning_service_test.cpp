@@ -153,7 +153,7 @@ TEST_F(PlanningServices, SelectLoopsRefusesBadRequestsByField) {
   q["gamma_d"] = 0;
   auto r = Cairn({"call", "r1/loop_selector", "SelectLoops", "--json", q.dump()});
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("INVALID_ARGUMENT: gamma_d must be > 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("INVALID_ARGUMENT: gamma_d must be finite and > 0"), std::string::npos) << r.err;
   q = Straight();
   q["peers"][1]["pose"]["orientation"]["w"] = 2;
   r = Cairn({"call", "r1/loop_selector", "SelectLoops", "--json", q.dump()});

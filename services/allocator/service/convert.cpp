@@ -16,6 +16,7 @@ Result<Call> FromRequest(const cairn_planning_AllocateRequest& q) {
   Call c;
   const auto robots = wire::Elements(q.robots);
   if (robots.empty()) return Error{"robots: at least one robot"};
+  if (robots.size() > kMaxRobots) return Error{"robots: " + N(robots.size()) + " exceed " + N(kMaxRobots)};
   c.robots = static_cast<std::uint32_t>(robots.size());
   const std::size_t n = robots.size() + q.task_count;
   if (n > kMaxNodes) return Error{"task_count: " + N(q.task_count) + " tasks and " + N(robots.size()) + " robots exceed " + N(kMaxNodes) + " nodes"};
@@ -23,6 +24,9 @@ Result<Call> FromRequest(const cairn_planning_AllocateRequest& q) {
   if (!cost.empty() && !coords.empty()) return Error{"cost and coordinates: give one of them"};
   if (!cost.empty()) {
     if (cost.size() != n * n) return Error{"cost: " + N(cost.size()) + " values, expected " + N(n) + " x " + N(n) + " (robots + tasks)"};
+    for (std::size_t i = 0; i < cost.size(); ++i) {
+      if (cost[i] > kMaxCost) return Error{"cost[" + N(i / n) + "][" + N(i % n) + "] is beyond 1e9"};
+    }
     auto m = tsp::CostMatrix::FromFlat(n, std::vector<double>(cost.begin(), cost.end()));
     if (!m) return Error{"cost: " + m.error()};
     c.problem.costs = std::move(*m);
@@ -33,7 +37,9 @@ Result<Call> FromRequest(const cairn_planning_AllocateRequest& q) {
     std::vector<double> flat(n * n, 0.0);
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t k = 0; k < d; ++k) {
-        if (!std::isfinite(coords[i * d + k])) return Error{"coordinates[" + N(i * d + k) + "] is not finite"};
+        if (!std::isfinite(coords[i * d + k]) || std::abs(coords[i * d + k]) > kMaxCoordinate) {
+          return Error{"coordinates[" + N(i * d + k) + "] is not finite or beyond 1e7"};
+        }
       }
       for (std::size_t j = 0; j < i; ++j) {
         double s = 0;
@@ -41,7 +47,9 @@ Result<Call> FromRequest(const cairn_planning_AllocateRequest& q) {
         flat[i * n + j] = flat[j * n + i] = std::sqrt(s);
       }
     }
-    c.problem.costs = *tsp::CostMatrix::FromFlat(n, std::move(flat));
+    auto m = tsp::CostMatrix::FromFlat(n, std::move(flat));
+    if (!m) return Error{"coordinates: " + m.error()};
+    c.problem.costs = std::move(*m);
   } else {
     return Error{"cost or coordinates: one of them is required"};
   }

@@ -9,7 +9,9 @@
 namespace cairn::allocator {
 
 constexpr std::uint32_t kMaxBudgetMs = 10000;
-constexpr std::uint32_t kMaxNodes = 5000;
+constexpr std::uint32_t kMaxNodes = 2000;  ///< robots + tasks (construction is quadratic in the tasks)
+constexpr std::uint32_t kMaxRobots = 64;
+constexpr double kMaxCoordinate = 1e7, kMaxCost = 1e9;
 
 struct Call {
   mdvrp::Problem problem;

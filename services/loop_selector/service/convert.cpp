@@ -1,6 +1,7 @@
 #include "convert.hpp"
 
 #include <cmath>
+#include <unordered_map>
 
 #include "cairn/wire/sample.hpp"
 
@@ -56,12 +57,11 @@ Result<Call> FromRequest(const cairn_planning_SelectLoopsRequest& q) {
   c.predicted = loop_selector::Propagate(start, omega, noise);
   const auto peers = wire::Elements(q.peers);
   if (peers.size() > kMaxPeers) return Error{"peers: " + N(peers.size()) + " exceed " + N(kMaxPeers)};
+  std::unordered_map<std::string, std::uint32_t> index_of;
   auto robot_index = [&](const std::string& name) {
-    for (std::size_t i = 0; i < c.robot_names.size(); ++i) {
-      if (c.robot_names[i] == name) return static_cast<std::uint32_t>(i);
-    }
-    c.robot_names.push_back(name);
-    return static_cast<std::uint32_t>(c.robot_names.size() - 1);
+    const auto [it, added] = index_of.try_emplace(name, static_cast<std::uint32_t>(c.robot_names.size()));
+    if (added) c.robot_names.push_back(name);
+    return it->second;
   };
   for (std::size_t i = 0; i < peers.size(); ++i) {
     const std::string field = "peers[" + N(i) + "]";
@@ -79,15 +79,17 @@ Result<Call> FromRequest(const cairn_planning_SelectLoopsRequest& q) {
     m.covariance = *C;
     c.peers.push_back(m);
   }
+  std::unordered_map<std::uint64_t, Eigen::Vector3d> position_of;  // (robot, keyframe) -> position
+  auto key = [](std::uint32_t robot, std::uint64_t keyframe) { return (static_cast<std::uint64_t>(robot) << 40) ^ keyframe; };
+  for (const auto& m : c.peers) position_of[key(m.robot, m.keyframe)] = m.T_world_body.translation();
+  if (wire::Elements(q.cooldown).size() > kMaxPeers) return Error{"cooldown: more than " + N(kMaxPeers) + " entries"};
   for (const auto& e : wire::Elements(q.cooldown)) {
     loop_selector::RecentLoop r;
     r.robot = robot_index(std::string(wire::View(e.robot)));
     r.keyframe = e.keyframe;
     r.stamp = static_cast<double>(e.closed_ns) * 1e-9;
     r.position = Eigen::Vector3d::Constant(std::nan(""));  // identity gate, and the radius gate when the keyframe is known
-    for (const auto& m : c.peers) {
-      if (m.robot == r.robot && m.keyframe == r.keyframe) r.position = m.T_world_body.translation();
-    }
+    if (const auto it = position_of.find(key(r.robot, r.keyframe)); it != position_of.end()) r.position = it->second;
     c.recent.push_back(r);
   }
   for (const auto& p : wire::Elements(q.global_path)) {

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <random>
 #include <string>
+#include <tuple>
 
 namespace cairn::mdvrp {
 namespace {
@@ -231,11 +232,29 @@ std::vector<int> RegretInsert(State& s, std::vector<int> pending, double detour_
       failed.insert(failed.end(), pending.begin(), pending.end());
       break;
     }
-    s.Insert(pick_k, pick_pos, pending[pick]);
+    const int inserted = pending[pick];
+    s.Insert(pick_k, pick_pos, inserted);
     pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(pick));
     cache.erase(cache.begin() + static_cast<std::ptrdiff_t>(pick));
     factor.erase(factor.begin() + static_cast<std::ptrdiff_t>(pick));
-    for (std::size_t u = 0; u < pending.size(); ++u) cache[u][static_cast<std::size_t>(pick_k)] = BestInsertion(s, pick_k, pending[u]);
+    // Only route pick_k changed: its edge (a, b) became (a, inserted) and (inserted, b). A cached
+    // best elsewhere on the route stays the best of the old edges (shifted by one position) and
+    // only the two new edges need a look, unless it was the split edge or a limit now binds.
+    const int a = s.At(pick_k, pick_pos - 1), b = s.At(pick_k, pick_pos + 1);
+    for (std::size_t u = 0; u < pending.size(); ++u) {
+      auto& [raw, pos] = cache[u][static_cast<std::size_t>(pick_k)];
+      const int node = pending[u];
+      if (pos < 0 || pos == pick_pos || s.Size(pick_k) == 1 || s.Load(pick_k) + s.Demand(node) > s.Capacity(pick_k) + kEps ||
+          s.Len(pick_k) + raw > s.MaxLength(pick_k) + kEps) {
+        cache[u][static_cast<std::size_t>(pick_k)] = BestInsertion(s, pick_k, node);
+        continue;
+      }
+      if (pos > pick_pos) ++pos;
+      for (const auto& [x, y, at] : {std::tuple{a, inserted, pick_pos}, std::tuple{inserted, b, pick_pos + 1}}) {
+        const double d = s.C(x, node) + s.C(node, y) - s.C(x, y) + s.Service(node);
+        if (d < raw && s.Len(pick_k) + d <= s.MaxLength(pick_k) + kEps) raw = d, pos = at;
+      }
+    }
   }
   return failed;
 }
@@ -306,7 +325,7 @@ class LocalSearch {
         // Within the route: the edges (px, x), (x, nx) and (a, b) are distinct, so O(1).
         const int a = s_.At(r1, pos - 1), b = s_.At(r1, pos);
         const double len = s_.Len(r1) + s_.C(px, nx) - s_.C(px, x) - s_.C(x, nx) + s_.C(a, x) + s_.C(x, b) - s_.C(a, b);
-        if (len > s_.MaxLength(r1) + kEps || s_.Delta(r1, len, -1, 0) >= -kEps) return false;
+        if (len > s_.MaxLength(r1) + kEps || !(s_.Delta(r1, len, -1, 0) < -kEps)) return false;
         std::vector<int> r = s_.Route(r1);
         r.erase(r.begin() + p1);
         r.insert(r.begin() + (pos > p1 ? pos - 1 : pos), x);
@@ -318,8 +337,9 @@ class LocalSearch {
       const int a = s_.At(r2, pos - 1), b = s_.At(r2, pos);
       const double d2 = s_.Size(r2) == 0 ? s_.C(a, x) + s_.C(x, s_.End(r2)) + s_.Service(x)
                                           : s_.C(a, x) + s_.C(x, b) - s_.C(a, b) + s_.Service(x);
-      const double len2 = s_.Len(r2) + d2;
-      if (len2 > s_.MaxLength(r2) + kEps || s_.Delta(r1, s_.Len(r1) + d1, r2, len2) >= -kEps) return false;
+      const double len2 = s_.Len(r2) + d2, len1 = s_.Len(r1) + d1;
+      // The donor's limit too: with costs that break the triangle inequality a removal can lengthen a route.
+      if (len2 > s_.MaxLength(r2) + kEps || len1 > s_.MaxLength(r1) + kEps || !(s_.Delta(r1, len1, r2, len2) < -kEps)) return false;
       s_.Remove(x);
       s_.Insert(r2, pos, x);
       touched_.push_back(px), touched_.push_back(nx), touched_.push_back(a), touched_.push_back(b);
@@ -353,7 +373,7 @@ class LocalSearch {
         const double fwd = s_.C(a, s0) + s_.C(sl, b) - base, rev = s_.C(a, sl) + s_.C(s0, b) - base;
         const bool reversed = rev < fwd;
         const double len2 = s_.Len(r2) + inner + std::min(fwd, rev);
-        if (len2 > s_.MaxLength(r2) + kEps || s_.Delta(r1, len1, r2, len2) >= -kEps) return false;
+        if (len2 > s_.MaxLength(r2) + kEps || len1 > s_.MaxLength(r1) + kEps || !(s_.Delta(r1, len1, r2, len2) < -kEps)) return false;
         std::vector<int> seg(s_.Route(r1).begin() + p1, s_.Route(r1).begin() + p1 + L), n1 = s_.Route(r1), n2 = s_.Route(r2);
         if (reversed) std::reverse(seg.begin(), seg.end());
         n1.erase(n1.begin() + p1, n1.begin() + p1 + L);
@@ -389,7 +409,7 @@ class LocalSearch {
       if (l1 > s_.Capacity(r1) + kEps || l2 > s_.Capacity(r2) + kEps) continue;
       const double len1 = s_.Len(r1) + s_.C(px, y) + s_.C(y, nx) - s_.C(px, x) - s_.C(x, nx) + s_.Service(y) - s_.Service(x);
       const double len2 = s_.Len(r2) + s_.C(py, x) + s_.C(x, ny) - s_.C(py, y) - s_.C(y, ny) + s_.Service(x) - s_.Service(y);
-      if (len1 > s_.MaxLength(r1) + kEps || len2 > s_.MaxLength(r2) + kEps || s_.Delta(r1, len1, r2, len2) >= -kEps) continue;
+      if (len1 > s_.MaxLength(r1) + kEps || len2 > s_.MaxLength(r2) + kEps || !(s_.Delta(r1, len1, r2, len2) < -kEps)) continue;
       std::vector<int> a = s_.Route(r1), b = s_.Route(r2);
       a[static_cast<std::size_t>(p1)] = y;
       b[static_cast<std::size_t>(p2)] = x;
@@ -423,7 +443,7 @@ class LocalSearch {
         len2 = s_.Reach(r2, p2 - 1) + s_.C(c_last, s_.End(r2));
       }
       const double load2 = s_.LoadTo(r2, p2 - 1) + s_.Load(r1) - s_.LoadTo(r1, p1);
-      if (!s_.Fits(r1, len1, load1) || !s_.Fits(r2, len2, load2) || s_.Delta(r1, len1, r2, len2) >= -kEps) continue;
+      if (!s_.Fits(r1, len1, load1) || !s_.Fits(r2, len2, load2) || !(s_.Delta(r1, len1, r2, len2) < -kEps)) continue;
       const auto& A = s_.Route(r1);
       const auto& Cr = s_.Route(r2);
       std::vector<int> n1(A.begin(), A.begin() + p1 + 1), n2(Cr.begin(), Cr.begin() + p2);
@@ -459,7 +479,7 @@ class LocalSearch {
         len2 = s_.C(s_.Depot(r2), b0) + s_.Service(b0) + (s_.Reach(r1, m1 - 1) - s_.Reach(r1, p1 + 1)) + s_.C(s_.At(r1, m1 - 1), s_.End(r2));
       }
       const double load1 = s_.LoadTo(r1, p1) + s_.Load(r2), load2 = s_.Load(r1) - s_.LoadTo(r1, p1);
-      if (!s_.Fits(r1, len1, load1) || !s_.Fits(r2, len2, load2) || s_.Delta(r1, len1, r2, len2) >= -kEps) continue;
+      if (!s_.Fits(r1, len1, load1) || !s_.Fits(r2, len2, load2) || !(s_.Delta(r1, len1, r2, len2) < -kEps)) continue;
       const auto& A = s_.Route(r1);
       std::vector<int> n1(A.begin(), A.begin() + p1 + 1), n2(A.begin() + p1 + 1, A.end());
       n1.insert(n1.end(), s_.Route(r2).begin(), s_.Route(r2).end());
@@ -482,7 +502,7 @@ class LocalSearch {
       if (b < a) std::swap(a, b);  // reverse (a+1 .. b): edges (n_a, n_b), (n_{a+1}, n_{b+1})
       const int na = s_.At(k, a), na1 = s_.At(k, a + 1), nb = s_.At(k, b), nb1 = s_.At(k, b + 1);
       const double len = s_.Len(k) + s_.C(na, nb) + s_.C(na1, nb1) - s_.C(na, na1) - s_.C(nb, nb1);
-      if (len > s_.MaxLength(k) + kEps || s_.Delta(k, len, -1, 0) >= -kEps) continue;
+      if (len > s_.MaxLength(k) + kEps || !(s_.Delta(k, len, -1, 0) < -kEps)) continue;
       std::vector<int> r = s_.Route(k);
       std::reverse(r.begin() + a + 1, r.begin() + b + 1);
       s_.SetRoute(k, std::move(r));
@@ -500,8 +520,15 @@ class LocalSearch {
 // Every order of the tasks split into consecutive groups, group g to vehicle g.
 Solution Enumerate(const Problem& p) {
   State s(p);
-  const int V = static_cast<int>(p.vehicles.size()), T = static_cast<int>(p.tasks.size());
-  std::vector<int> order = p.tasks;
+  const int V = static_cast<int>(p.vehicles.size());
+  // Tasks no vehicle can take even alone are left out first; the rest are enumerated.
+  std::vector<int> order, alone_infeasible;
+  for (int t : p.tasks) {
+    bool fits = false;
+    for (int k = 0; k < V && !fits; ++k) fits = s.Fits(k, s.LengthOf(k, {t}), s.Demand(t));
+    (fits ? order : alone_infeasible).push_back(t);
+  }
+  const int T = static_cast<int>(order.size());
   std::sort(order.begin(), order.end());
   double best = kInf;
   std::vector<std::vector<int>> best_routes(static_cast<std::size_t>(V));
@@ -538,11 +565,12 @@ Solution Enumerate(const Problem& p) {
     }
   } while (std::next_permutation(order.begin(), order.end()));
   Solution out;
-  out.exact = true;
-  if (best == kInf) {
-    out.unassigned = p.tasks;
+  out.unassigned = alone_infeasible;
+  if (best == kInf) {  // together they fit nowhere: the exact answer is not known, say so
+    out.unassigned.insert(out.unassigned.end(), order.begin(), order.end());
     out.routes.assign(static_cast<std::size_t>(V), {});
   } else {
+    out.exact = true;
     out.routes = best_routes;
   }
   return out;
@@ -582,8 +610,11 @@ Result<void> Validate(const Problem& p, const Options& o) {
       return Error{"warm_start has " + std::to_string(p.warm_start.size()) + " routes for " + std::to_string(p.vehicles.size()) + " vehicles"};
     }
   }
-  if (!(o.budget_ms >= 0)) return Error{"budget_ms must be >= 0"};
+  if (!(o.budget_ms >= 0 && o.budget_ms <= 3.6e6)) return Error{"budget_ms must be in [0, 3.6e6]"};
   if (o.neighbours < 1) return Error{"neighbours must be at least 1"};
+  for (double c : p.costs.flat()) {
+    if (c > 1e12) return Error{"costs must be <= 1e12"};
+  }
   return Ok();
 }
 
@@ -663,6 +694,7 @@ Result<Solution> Solve(const Problem& p, const Options& o) {
       std::shuffle(removed.begin(), removed.end(), rng);
       const std::vector<int> failed = RegretInsert(s, removed, detour_weight, 0.05, &rng);
       bool accept = failed.empty();
+      for (int k = 0; k < V && accept; ++k) accept = s.Len(k) <= s.MaxLength(k) + kEps;  // non-metric costs
       if (accept) {
         ls.Run(removed);  // the re-inserted tasks; improving moves queue the places they touch
         const double obj = s.Objective();

@@ -77,7 +77,7 @@ Matrix6d InnovationCovariance(const PredictedPose& l, const PeerKeyframe& m, con
 
 Result<Selection> SelectLoops(const std::vector<PredictedPose>& predicted, const std::vector<PeerKeyframe>& peers, const Region& region,
                               const std::vector<RecentLoop>& recent, double now, const SelectorOptions& o) {
-  if (!(o.gamma_d > 0)) return Error{"gamma_d must be > 0"};
+  if (!(o.gamma_d > 0) || !std::isfinite(o.gamma_d)) return Error{"gamma_d must be finite and > 0"};
   if (o.top_k == 0) return Error{"top_k must be at least 1"};
   if (!(region.half_size_m > 0) || !region.centre.allFinite()) return Error{"region must have a finite centre and half_size_m > 0"};
   if (auto ok = CheckCovariance(o.measurement_noise, "measurement noise R", true); !ok) return Error{ok.error()};

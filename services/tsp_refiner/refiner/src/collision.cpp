@@ -26,6 +26,11 @@ Result<void> Occupancy::Validate() const {
   if (nx < 0 || ny < 0 || nz < 0) return Error{"occupancy sizes must be >= 0"};
   const std::size_t voxels = static_cast<std::size_t>(nx) * ny * nz;
   if (voxels > 50'000'000) return Error{"occupancy has " + std::to_string(voxels) + " voxels (at most 50 million)"};
+  if (bits.size() == (voxels + 7) / 8) {
+    std::size_t occupied = 0;
+    for (std::uint8_t b : bits) occupied += static_cast<std::size_t>(__builtin_popcount(b));
+    if (occupied > 2'000'000) return Error{"occupancy has " + std::to_string(occupied) + " occupied voxels (at most 2 million)"};
+  }
   if (bits.size() != (voxels + 7) / 8) {
     return Error{"occupancy.occupied has " + std::to_string(bits.size()) + " bytes, expected " + std::to_string((voxels + 7) / 8) + " for " +
                  std::to_string(nx) + " x " + std::to_string(ny) + " x " + std::to_string(nz) + " voxels"};
@@ -84,7 +89,9 @@ bool CollisionChecker::Free(const Eigen::Vector3d& p) const {
 bool CollisionChecker::SegmentFree(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step) const {
   if (!(step > 0)) step = std::max(0.02, 0.5 * robot_.radius_m);
   const double len = (b - a).norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  const double samples = std::ceil(len / step);
+  if (!(samples <= 1e6)) return false;  // a segment too long (or not finite) to check is not free
+  const int n = std::max(1, static_cast<int>(samples));
   for (int i = 0; i <= n; ++i) {
     if (!Free(a + (b - a) * (static_cast<double>(i) / n))) return false;
   }

@@ -25,10 +25,20 @@ const double kInf = std::numeric_limits<double>::infinity();
 
 std::string N(std::size_t v) { return std::to_string(v); }
 
+constexpr double kMaxCoordinate = 1e6;  ///< [m]: a local plan spans metres to kilometres
+constexpr std::size_t kMaxWaypoints = 2000, kMaxSearchWork = 50'000'000;  ///< waypoints x vertices of the Dijkstra tables
+
+bool Bounded(const Eigen::Vector3d& v) { return v.allFinite() && v.cwiseAbs().maxCoeff() <= kMaxCoordinate; }
+
 Result<void> Validate(const RefineProblem& p) {
   if (p.graph.vertices.empty()) return Error{"graph: no vertices"};
   for (std::size_t i = 0; i < p.graph.vertices.size(); ++i) {
-    if (!p.graph.vertices[i].allFinite()) return Error{"graph.vertices[" + N(i) + "] is not finite"};
+    if (!Bounded(p.graph.vertices[i])) return Error{"graph.vertices[" + N(i) + "] is not finite or beyond 1e6 m"};
+  }
+  const std::size_t waypoints = 1 + p.intersections.size() + p.frontiers.size() + p.loops.size();
+  if (waypoints > kMaxWaypoints) return Error{N(waypoints) + " waypoints exceed " + N(kMaxWaypoints)};
+  if (waypoints * p.graph.vertices.size() > kMaxSearchWork) {
+    return Error{N(waypoints) + " waypoints on " + N(p.graph.vertices.size()) + " vertices exceed the search limit (" + N(kMaxSearchWork) + ")"};
   }
   const int nv = static_cast<int>(p.graph.vertices.size());
   for (std::size_t i = 0; i < p.graph.edges.size(); ++i) {
@@ -36,23 +46,26 @@ Result<void> Validate(const RefineProblem& p) {
     if (e.a < 0 || e.a >= nv || e.b < 0 || e.b >= nv) return Error{"graph.edges[" + N(i) + "] joins an unknown vertex"};
     if (!std::isfinite(e.cost) || e.cost < 0) return Error{"graph.edges[" + N(i) + "].cost must be finite and >= 0"};
   }
-  if (!p.start.allFinite()) return Error{"start is not finite"};
+  if (!Bounded(p.start)) return Error{"start is not finite or beyond 1e6 m"};
   for (const auto& [name, list] : {std::pair{"boundary_intersections", &p.intersections}, std::pair{"frontier_viewpoints", &p.frontiers},
                                    std::pair{"loop_waypoints", &p.loops}}) {
     for (std::size_t i = 0; i < list->size(); ++i) {
-      if (!(*list)[i].allFinite()) return Error{std::string(name) + "[" + N(i) + "] is not finite"};
+      if (!Bounded((*list)[i])) return Error{std::string(name) + "[" + N(i) + "] is not finite or beyond 1e6 m"};
     }
   }
   if (p.exit < -1 || p.exit >= static_cast<int>(p.intersections.size())) {
     return Error{"exit_intersection " + std::to_string(p.exit) + " is not -1 or an index into " + N(p.intersections.size()) + " intersections"};
   }
   if (auto ok = p.occupancy.Validate(); !ok) return ok;
-  if (!(p.robot.radius_m > 0) || !(p.robot.height_m > p.robot.ground_clearance_m) || !(p.robot.ground_clearance_m >= 0)) {
-    return Error{"robot: radius must be > 0 and height above the ground clearance (>= 0)"};
+  if (!(p.robot.radius_m > 0 && p.robot.radius_m < 100) || !(p.robot.height_m > p.robot.ground_clearance_m && p.robot.height_m < 100) ||
+      !(p.robot.ground_clearance_m >= 0)) {
+    return Error{"robot: radius must be in (0, 100) m and height above the ground clearance (>= 0), below 100 m"};
   }
   return Ok();
 }
 
+// OMPL's generator is process-wide and can be seeded only before its first use: the first
+// request's seed holds for the process (repairs are time-limited, so not reproducible anyway).
 void SeedOmpl(std::uint64_t seed) {
   static std::once_flag once;
   std::call_once(once, [&] {
@@ -150,6 +163,9 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
       if (d < best) best = d, w.vertex = static_cast<int>(v);
     }
   }
+  for (const auto& w : all) {
+    if (w.vertex < 0) return Error{"internal: a waypoint has no nearest vertex"};
+  }
   std::vector<std::vector<std::pair<int, double>>> adj(p.graph.vertices.size());
   for (const auto& e : p.graph.edges) {
     adj[static_cast<std::size_t>(e.a)].push_back({e.b, e.cost});
@@ -170,15 +186,28 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
     reach.push_back(all[i]);
   }
   // Costs between waypoints: connector to its vertex, graph distance, connector from the vertex.
+  // One Dijkstra per distinct vertex (several waypoints often share one).
   const std::size_t n = reach.size();
-  std::vector<std::vector<double>> dist(n);
-  std::vector<std::vector<int>> pred(n);
-  for (std::size_t i = 0; i < n; ++i) Dijkstra(adj, reach[i].vertex, dist[i], pred[i]);
+  std::vector<std::vector<double>> tables_dist;
+  std::vector<std::vector<int>> tables_pred;
+  std::vector<int> table_of(p.graph.vertices.size(), -1), table(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    int& t = table_of[static_cast<std::size_t>(reach[i].vertex)];
+    if (t < 0) {
+      t = static_cast<int>(tables_dist.size());
+      tables_dist.emplace_back();
+      tables_pred.emplace_back();
+      Dijkstra(adj, reach[i].vertex, tables_dist.back(), tables_pred.back());
+    }
+    table[i] = t;
+  }
+  auto dist = [&](std::size_t i) -> const std::vector<double>& { return tables_dist[static_cast<std::size_t>(table[i])]; };
+  auto pred = [&](std::size_t i) -> const std::vector<int>& { return tables_pred[static_cast<std::size_t>(table[i])]; };
   std::vector<double> flat(n * n, 0.0);
   auto connector = [&](const Waypoint& w) { return (w.position - p.graph.vertices[static_cast<std::size_t>(w.vertex)]).norm(); };
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {
-      flat[i * n + j] = flat[j * n + i] = connector(reach[i]) + dist[i][static_cast<std::size_t>(reach[j].vertex)] + connector(reach[j]);
+      flat[i * n + j] = flat[j * n + i] = connector(reach[i]) + dist(i)[static_cast<std::size_t>(reach[j].vertex)] + connector(reach[j]);
     }
   }
   const auto costs = tsp::CostMatrix::FromFlat(n, std::move(flat));
@@ -201,7 +230,7 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   for (std::size_t k = 0; k + 1 < tour->order.size() && !cut; ++k) {
     const auto from = static_cast<std::size_t>(tour->order[k]), to = static_cast<std::size_t>(tour->order[k + 1]);
     std::vector<int> vertices;
-    for (int v = reach[to].vertex; v >= 0; v = pred[from][static_cast<std::size_t>(v)]) vertices.push_back(v);
+    for (int v = reach[to].vertex; v >= 0; v = pred(from)[static_cast<std::size_t>(v)]) vertices.push_back(v);
     std::reverse(vertices.begin(), vertices.end());
     std::vector<Eigen::Vector3d> leg = {reach[from].position};
     for (int v : vertices) leg.push_back(p.graph.vertices[static_cast<std::size_t>(v)]);

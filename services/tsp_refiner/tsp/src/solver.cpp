@@ -362,7 +362,7 @@ Result<TspResult> SolveTsp(const CostMatrix& m, const TspProblem& p, const TspOp
   if (p.end >= 0 && p.start < 0) return Error{"an end needs a start"};
   if (p.end >= 0 && p.end == p.start && n > 1) return Error{"start and end are the same place (ask for a closed tour)"};
   if (o.neighbours < 1) return Error{"neighbours must be at least 1"};
-  if (!(o.budget_ms >= 0)) return Error{"budget_ms must be >= 0"};
+  if (!(o.budget_ms >= 0 && o.budget_ms <= 3.6e6)) return Error{"budget_ms must be in [0, 3.6e6]"};
 
   const Graph g(m, p);
   TspResult r;
