@@ -16,5 +16,5 @@ target_compile_options(cairn-bench-localization PRIVATE -Wno-array-bounds)  # in
 
 
 add_executable(cairn-bench-planning planning_bench.cpp)
-target_link_libraries(cairn-bench-planning PRIVATE cairn::tsp cairn::mdvrp CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(cairn-bench-planning PRIVATE cairn::tsp cairn::mdvrp cairn::refiner CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_warnings(cairn-bench-planning)

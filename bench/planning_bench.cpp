@@ -3,6 +3,7 @@
 //   mtsp         min-max mTSP mtsp51 / mtsp100 with 3, 5, 10 salesmen at 1 s: gap to LKH-3's best known
 //   mdvrp        Cordeau p01-p05 (closed, capacitated, lambda 0) at 2 s: gap to BKS.json
 //   exploration  6 robots, 200 viewpoints, open routes, lambda 1: 50 ms against 100x the budget
+//   refine       the local path on a 40 m region: 1681-vertex graph, 39 waypoints, 30 obstacles
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 
 #include "cairn/mdvrp/cordeau.hpp"
 #include "cairn/mdvrp/mdvrp.hpp"
+#include "cairn/refiner/refiner.hpp"
 #include "cairn/tsp/solver.hpp"
 #include "cairn/tsp/tsplib.hpp"
 
@@ -139,15 +141,81 @@ void BenchExploration(nlohmann::json& out) {
   }
 }
 
+void BenchRefine(nlohmann::json& out) {
+  // A 40 x 40 m local region: a 1 m lattice graph, 0.2 m voxels with the floor and 30 boxes
+  // (graph vertices inside a box removed, as the mapping service would), waypoints spread over it.
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(2, 38);
+  refiner::RefineProblem p;
+  p.occupancy = refiner::Occupancy::Empty({-1, -1, -0.2}, 0.2, 210, 210, 8);
+  for (int y = 0; y < 210; ++y) {
+    for (int x = 0; x < 210; ++x) p.occupancy.Set(x, y, 0);
+  }
+  std::vector<Eigen::Vector4d> boxes;  // x, y, half size x, half size y
+  for (int b = 0; b < 30; ++b) boxes.emplace_back(u(rng), u(rng), 0.5 + 0.05 * (u(rng) - 2), 0.5 + 0.05 * (u(rng) - 2));
+  auto inside = [&](double x, double y, double margin) {
+    for (const auto& b : boxes) {
+      if (std::abs(x - b[0]) < b[2] + margin && std::abs(y - b[1]) < b[3] + margin) return true;
+    }
+    return false;
+  };
+  for (int z = 1; z < 8; ++z) {
+    for (int y = 0; y < 210; ++y) {
+      for (int x = 0; x < 210; ++x) {
+        if (inside(-1 + 0.2 * (x + 0.5), -1 + 0.2 * (y + 0.5), 0)) p.occupancy.Set(x, y, z);
+      }
+    }
+  }
+  std::vector<int> id(41 * 41, -1);
+  for (int y = 0; y <= 40; ++y) {
+    for (int x = 0; x <= 40; ++x) {
+      if (inside(x, y, 0.4)) continue;
+      id[static_cast<std::size_t>(y * 41 + x)] = static_cast<int>(p.graph.vertices.size());
+      p.graph.vertices.emplace_back(x, y, 0);
+    }
+  }
+  for (int y = 0; y <= 40; ++y) {
+    for (int x = 0; x <= 40; ++x) {
+      const int a = id[static_cast<std::size_t>(y * 41 + x)];
+      if (a < 0) continue;
+      if (x < 40 && id[static_cast<std::size_t>(y * 41 + x + 1)] >= 0) p.graph.edges.push_back({a, id[static_cast<std::size_t>(y * 41 + x + 1)], 1.0});
+      if (y < 40 && id[static_cast<std::size_t>(y * 41 + x + 41)] >= 0) p.graph.edges.push_back({a, id[static_cast<std::size_t>(y * 41 + x + 41)], 1.0});
+    }
+  }
+  p.start = {1, 1, 0};
+  p.intersections = {{39, 20, 0}, {20, 39, 0}, {39, 39, 0}, {1, 39, 0}};
+  p.exit = 0;
+  auto free_point = [&] {
+    while (true) {
+      const double x = u(rng), y = u(rng);
+      if (!inside(x, y, 0.6)) return Eigen::Vector3d(x, y, 0);
+    }
+  };
+  for (int i = 0; i < 30; ++i) p.frontiers.push_back(free_point());
+  for (int i = 0; i < 4; ++i) p.loops.push_back(free_point());
+  std::printf("refine: 40 m region, %zu vertices, %zu edges, %zu waypoints, 30 boxes (0.2 m voxels), TSP 10 ms\n", p.graph.vertices.size(),
+              p.graph.edges.size(), 1 + p.intersections.size() + p.frontiers.size() + p.loops.size());
+  for (const bool smooth : {false, true, false, true}) {
+    refiner::RefineOptions o;
+    o.tsp.budget_ms = 10;
+    o.smooth = smooth;
+    const auto r = refiner::Refine(p, o);
+    std::printf("  %-20s %7.1f ms   tour %.1f m   path %.1f m   %zu blocked\n", smooth ? "with OMPL smoothing" : "graph paths only", r->milliseconds,
+                r->tour_cost, r->path_length_m, r->blocked.size());
+    out["refine"].push_back({{"smooth", smooth}, {"ms", r->milliseconds}, {"tour_cost", r->tour_cost}, {"path_length_m", r->path_length_m}});
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cairn-bench-planning: TSP, mTSP and MDVRP against published optima"};
-  std::vector<std::string> sections = {"tsp", "mtsp", "mdvrp", "exploration"};
+  std::vector<std::string> sections = {"tsp", "mtsp", "mdvrp", "exploration", "refine"};
   std::string data = "../shared/data", json_path;
   double budget_ms = 5;
   int seeds = 10;
-  app.add_option("sections", sections, "tsp, mtsp, mdvrp, exploration (default all)")->check(CLI::IsMember({"tsp", "mtsp", "mdvrp", "exploration"}));
+  app.add_option("sections", sections, "tsp, mtsp, mdvrp, exploration, refine (default all)")
+      ->check(CLI::IsMember({"tsp", "mtsp", "mdvrp", "exploration", "refine"}));
   app.add_option("--data", data, "the benchmark data folder")->capture_default_str();
   app.add_option("--budget-ms", budget_ms, "solver budget per run [ms]")->capture_default_str()->check(CLI::Range(0.1, 1e5));
   app.add_option("--seeds", seeds, "runs per instance")->capture_default_str()->check(CLI::Range(1, 1000));
@@ -160,6 +228,7 @@ int main(int argc, char** argv) {
     if (s == "mtsp") BenchMtsp(data, out);
     if (s == "mdvrp") BenchMdvrp(data, out);
     if (s == "exploration") BenchExploration(out);
+    if (s == "refine") BenchRefine(out);
   }
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
   return 0;

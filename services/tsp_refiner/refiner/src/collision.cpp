@@ -48,14 +48,23 @@ struct CollisionChecker::Impl {
 };
 
 CollisionChecker::CollisionChecker(const Occupancy& o, const RobotShape& robot) : impl_(std::make_unique<Impl>()), robot_(robot) {
-  auto box = std::make_shared<fcl::Boxd>(o.resolution_m, o.resolution_m, o.resolution_m);
+  // One box per run of occupied voxels along x (the same union as one box per voxel, with far
+  // fewer objects: a floor layer of 210 x 210 voxels becomes 210 boxes).
   for (int z = 0; z < o.nz; ++z) {
     for (int y = 0; y < o.ny; ++y) {
-      for (int x = 0; x < o.nx; ++x) {
-        if (!o.Occupied(x, y, z)) continue;
+      for (int x = 0; x < o.nx;) {
+        if (!o.Occupied(x, y, z)) {
+          ++x;
+          continue;
+        }
+        int end = x;
+        while (end < o.nx && o.Occupied(end, y, z)) ++end;
+        const double len = (end - x) * o.resolution_m;
+        auto box = std::make_shared<fcl::Boxd>(len, o.resolution_m, o.resolution_m);
         fcl::Transform3d T = fcl::Transform3d::Identity();
-        T.translation() = o.origin + o.resolution_m * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);
+        T.translation() = o.origin + Eigen::Vector3d(x * o.resolution_m + 0.5 * len, (y + 0.5) * o.resolution_m, (z + 0.5) * o.resolution_m);
         impl_->voxels.push_back(std::make_unique<fcl::CollisionObjectd>(box, T));
+        x = end;
       }
     }
   }
@@ -73,7 +82,7 @@ CollisionChecker::CollisionChecker(const Occupancy& o, const RobotShape& robot) 
 
 CollisionChecker::~CollisionChecker() = default;
 
-std::size_t CollisionChecker::occupied_voxels() const { return impl_->voxels.size(); }
+std::size_t CollisionChecker::boxes() const { return impl_->voxels.size(); }
 
 bool CollisionChecker::Free(const Eigen::Vector3d& p) const {
   if (impl_->bounded && (p.x() < impl_->lo.x() || p.y() < impl_->lo.y() || p.x() > impl_->hi.x() || p.y() > impl_->hi.y())) return false;

@@ -1,5 +1,6 @@
 // The robot against the local occupancy: a vertical cylinder (radius, height) standing on a
-// point, tested with FCL against one box per occupied voxel (a dynamic AABB tree). The bottom of
+// point, tested with FCL against the occupied voxels (one box per run along x, in a dynamic AABB
+// tree). The bottom of
 // the cylinder is lifted by ground_clearance_m so that the voxels the robot drives on do not
 // count as collisions. Outside the grid's x-y extent is unknown space: never free.
 #pragma once
@@ -50,7 +51,7 @@ class CollisionChecker {
   bool Free(const Eigen::Vector3d& p) const;
   /// Free at every point of the segment, sampled at most `step_m` apart (default: radius / 2).
   bool SegmentFree(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step_m = 0) const;
-  std::size_t occupied_voxels() const;
+  std::size_t boxes() const;  ///< FCL objects: runs of occupied voxels along x
   const RobotShape& robot() const { return robot_; }
 
  private:
