@@ -394,7 +394,7 @@ Result<TspResult> SolveTsp(const CostMatrix& m, const TspProblem& p, const TspOp
       if (timed && Steady::now() >= deadline) break;
       ++r.kicks;
       saved = ls.tour();
-      const double trial = cost + ls.Kick(rng, 30) + ls.Run();
+      const double trial = cost + ls.Kick(rng, 50) + ls.Run();  // segments up to 50: ch150 0.46 -> 0.28 % mean gap at 5 ms
       if (trial <= cost + kEps) {
         cost = trial;
         if (cost < best_cost - kEps) {
