@@ -2,6 +2,8 @@
 // global optima (Rosen et al., IJRR 2019, Table 2), judged by SE-Sync's objective.
 #include <gtest/gtest.h>
 
+#include <ostream>
+
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
 #include "support/shared_data.hpp"
@@ -14,6 +16,9 @@ struct Case {
   double optimum;
   Objective objective;
 };
+
+// gtest prints the case in test listings (else a byte dump).
+void PrintTo(const Case& c, std::ostream* os) { *os << c.file << " (optimum " << c.optimum << ")"; }
 
 class BenchmarkGraphs : public ::testing::TestWithParam<Case> {};
 
