@@ -8,76 +8,20 @@
 #include <sstream>
 
 #include "cairn/mesh/names.hpp"
+#include "cairn/yaml/strict.hpp"
 
 namespace cairn::orchestration {
 namespace {
 
-// Thrown inside the parser; turned into Result errors at its boundary.
-struct SchemaError {
-  std::string message;
-};
-
-[[noreturn]] void Fail(const std::string& path, const std::string& what) { throw SchemaError{path + ": " + what}; }
-
-std::string Describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
-  if (n.IsSequence()) return "a list";
-  if (n.IsMap()) return "a mapping";
-  return "nothing";
-}
-
-void OnlyKeys(const YAML::Node& n, const std::string& path, const std::set<std::string>& allowed) {
-  if (!n.IsMap()) Fail(path, "expected a mapping, got " + Describe(n));
-  for (const auto& kv : n) {
-    const std::string key = kv.first.as<std::string>();
-    if (!allowed.count(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      Fail(path.empty() ? key : path + "." + key, "unknown key (allowed: " + list + ")");
-    }
-  }
-}
-
-double Number(const YAML::Node& n, const std::string& path) {
-  if (!n.IsScalar()) Fail(path, "expected a number, got " + Describe(n));
-  try {
-    const double v = n.as<double>();
-    if (!std::isfinite(v)) Fail(path, "expected a finite number, got " + Describe(n));
-    return v;
-  } catch (const YAML::Exception&) {
-    Fail(path, "expected a number, got " + Describe(n));
-  }
-}
-
-std::uint64_t Unsigned(const YAML::Node& n, const std::string& path) {
-  if (!n.IsScalar()) Fail(path, "expected a non-negative integer, got " + Describe(n));
-  const std::string s = n.Scalar();
-  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 19) {
-    Fail(path, "expected a non-negative integer, got " + Describe(n));
-  }
-  return std::stoull(s);
-}
-
-bool Bool(const YAML::Node& n, const std::string& path) {
-  if (!n.IsScalar()) Fail(path, "expected true or false, got " + Describe(n));
-  try {
-    return n.as<bool>();
-  } catch (const YAML::Exception&) {
-    Fail(path, "expected true or false, got " + Describe(n));
-  }
-}
-
-std::string String(const YAML::Node& n, const std::string& path) {
-  if (!n.IsScalar()) Fail(path, "expected a string, got " + Describe(n));
-  return n.Scalar();
-}
-
-std::vector<std::string> Strings(const YAML::Node& n, const std::string& path) {
-  if (!n.IsSequence()) Fail(path, "expected a list, got " + Describe(n));
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < n.size(); ++i) out.push_back(String(n[i], path + "[" + std::to_string(i) + "]"));
-  return out;
-}
+using yaml::Bool;
+using yaml::Describe;
+using yaml::Fail;
+using yaml::Number;
+using yaml::OnlyKeys;
+using yaml::SchemaError;
+using yaml::String;
+using yaml::Strings;
+using yaml::Unsigned;
 
 std::array<double, 3> Vec3(const YAML::Node& n, const std::string& path) {
   if (!n.IsSequence() || n.size() != 3) Fail(path, "expected [x, y, z], got " + Describe(n));

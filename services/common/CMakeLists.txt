@@ -7,3 +7,4 @@ cairn_library(mesh
 target_compile_definitions(cairn_mesh PRIVATE CAIRN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(geometry)
 add_subdirectory(cloud_io)
+add_subdirectory(yaml)

@@ -1,6 +1,7 @@
 #include "cairn/sim/world_file.hpp"
 
 #include "cairn/cloud_io/cloud_io.hpp"
+#include "cairn/yaml/strict.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,40 +16,12 @@
 namespace cairn::sim {
 namespace {
 
-struct Bad {
-  std::string message;
-};
-[[noreturn]] void Fail(const std::string& path, const std::string& what) { throw Bad{path + ": " + what}; }
+using yaml::Fail;
+using yaml::OnlyKeys;
+using yaml::SchemaError;
 
-void OnlyKeys(const YAML::Node& n, const std::string& path, const std::set<std::string>& allowed) {
-  if (!n.IsMap()) Fail(path, "expected a mapping");
-  for (const auto& kv : n) {
-    const std::string key = kv.first.as<std::string>();
-    if (!allowed.count(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      Fail(path.empty() ? key : path + "." + key, "unknown key (allowed: " + list + ")");
-    }
-  }
-}
-
-double Num(const YAML::Node& n, const std::string& path) {
-  if (!n || !n.IsScalar()) Fail(path, "expected a number");
-  try {
-    const double v = n.as<double>();
-    if (!std::isfinite(v)) Fail(path, "expected a finite number");
-    return v;
-  } catch (const YAML::Exception&) {
-    Fail(path, "expected a number, got '" + n.Scalar() + "'");
-  }
-}
-
-std::vector<double> Nums(const YAML::Node& n, const std::string& path, std::size_t count) {
-  if (!n || !n.IsSequence() || n.size() != count) Fail(path, "expected a list of " + std::to_string(count) + " numbers");
-  std::vector<double> v;
-  for (std::size_t i = 0; i < count; ++i) v.push_back(Num(n[i], path + "[" + std::to_string(i) + "]"));
-  return v;
-}
+using yaml::Number;
+using yaml::Numbers;
 
 Material ParseMaterial(const YAML::Node& n, const std::string& path, Material fallback) {
   if (!n) return fallback;
@@ -126,7 +99,7 @@ Result<Mesh> LoadMesh(const std::string& path) {
     CheckMesh(m, path);
     if (m.triangles.empty()) return Error{path + ": no faces"};
     return m;
-  } catch (const Bad& e) {
+  } catch (const SchemaError& e) {
     return Error{e.message};
   }
 }
@@ -145,7 +118,7 @@ Result<World> LoadWorldFile(const std::string& path) {
     World w;
     w.name = root["name"] ? root["name"].as<std::string>() : std::filesystem::path(path).stem().string();
     if (!root["bounds"] || !root["bounds"].IsSequence() || root["bounds"].size() != 2) Fail("bounds", "required: [[xmin, ymin], [xmax, ymax]]");
-    const auto lo = Nums(root["bounds"][0], "bounds[0]", 2), hi = Nums(root["bounds"][1], "bounds[1]", 2);
+    const auto lo = Numbers(root["bounds"][0], "bounds[0]", 2), hi = Numbers(root["bounds"][1], "bounds[1]", 2);
     if (!(hi[0] > lo[0] && hi[1] > lo[1])) Fail("bounds", "max must exceed min");
     if (hi[0] - lo[0] > 5000 || hi[1] - lo[1] > 5000) Fail("bounds", "at most 5 km across");
     w.min = {lo[0], lo[1]};
@@ -153,7 +126,7 @@ Result<World> LoadWorldFile(const std::string& path) {
     double ground_z = 0;
     if (const auto g = root["ground"]) {
       OnlyKeys(g, "ground", {"z"});
-      if (g["z"]) ground_z = Num(g["z"], "ground.z");
+      if (g["z"]) ground_z = Number(g["z"], "ground.z");
     }
     w.terrain = FlatTerrain(w.min, w.max, ground_z);
     if (const auto boxes = root["boxes"]) {
@@ -161,9 +134,9 @@ Result<World> LoadWorldFile(const std::string& path) {
       for (std::size_t i = 0; i < boxes.size(); ++i) {
         const std::string p = "boxes[" + std::to_string(i) + "]";
         OnlyKeys(boxes[i], p, {"center", "size", "yaw", "material"});
-        const auto c = Nums(boxes[i]["center"], p + ".center", 3), s = Nums(boxes[i]["size"], p + ".size", 3);
+        const auto c = Numbers(boxes[i]["center"], p + ".center", 3), s = Numbers(boxes[i]["size"], p + ".size", 3);
         if (s[0] <= 0 || s[1] <= 0 || s[2] <= 0) Fail(p + ".size", "must be positive");
-        w.boxes.push_back({{c[0], c[1], c[2]}, {s[0], s[1], s[2]}, boxes[i]["yaw"] ? Num(boxes[i]["yaw"], p + ".yaw") : 0.0,
+        w.boxes.push_back({{c[0], c[1], c[2]}, {s[0], s[1], s[2]}, boxes[i]["yaw"] ? Number(boxes[i]["yaw"], p + ".yaw") : 0.0,
                            ParseMaterial(boxes[i]["material"], p + ".material", Material::kBuilding)});
       }
     }
@@ -172,8 +145,8 @@ Result<World> LoadWorldFile(const std::string& path) {
       for (std::size_t i = 0; i < cyl.size(); ++i) {
         const std::string p = "cylinders[" + std::to_string(i) + "]";
         OnlyKeys(cyl[i], p, {"center", "radius", "z", "material"});
-        const auto c = Nums(cyl[i]["center"], p + ".center", 2), z = Nums(cyl[i]["z"], p + ".z", 2);
-        const double r = Num(cyl[i]["radius"], p + ".radius");
+        const auto c = Numbers(cyl[i]["center"], p + ".center", 2), z = Numbers(cyl[i]["z"], p + ".z", 2);
+        const double r = Number(cyl[i]["radius"], p + ".radius");
         if (r <= 0) Fail(p + ".radius", "must be positive");
         if (z[1] <= z[0]) Fail(p + ".z", "top must be above bottom");
         w.cylinders.push_back({{c[0], c[1]}, r, z[0], z[1], ParseMaterial(cyl[i]["material"], p + ".material", Material::kPole)});
@@ -189,9 +162,9 @@ Result<World> LoadWorldFile(const std::string& path) {
         if (file.is_relative()) file = std::filesystem::path(path).parent_path() / file;
         auto mesh = LoadMesh(file.string());
         if (!mesh) Fail(p + ".file", mesh.error());
-        const auto pos = meshes[i]["position"] ? Nums(meshes[i]["position"], p + ".position", 3) : std::vector<double>{0, 0, 0};
-        const double yaw = meshes[i]["yaw"] ? Num(meshes[i]["yaw"], p + ".yaw") : 0.0;
-        const double scale = meshes[i]["scale"] ? Num(meshes[i]["scale"], p + ".scale") : 1.0;
+        const auto pos = meshes[i]["position"] ? Numbers(meshes[i]["position"], p + ".position", 3) : std::vector<double>{0, 0, 0};
+        const double yaw = meshes[i]["yaw"] ? Number(meshes[i]["yaw"], p + ".yaw") : 0.0;
+        const double scale = meshes[i]["scale"] ? Number(meshes[i]["scale"], p + ".scale") : 1.0;
         if (scale <= 0) Fail(p + ".scale", "must be positive");
         const double c = std::cos(yaw), s = std::sin(yaw);
         for (auto& v : mesh->vertices) {
@@ -206,14 +179,14 @@ Result<World> LoadWorldFile(const std::string& path) {
     if (const auto sp = root["spawns"]) {
       if (!sp.IsSequence()) Fail("spawns", "expected a list of [x, y, yaw]");
       for (std::size_t i = 0; i < sp.size(); ++i) {
-        const auto v = Nums(sp[i], "spawns[" + std::to_string(i) + "]", 3);
+        const auto v = Numbers(sp[i], "spawns[" + std::to_string(i) + "]", 3);
         w.spawns.push_back({v[0], v[1], v[2]});
       }
     } else {
       for (int i = 0; i < 8; ++i) w.spawns.push_back({w.min.x() + 3 + 3.0 * (i / 2), (i % 2 ? -1.5 : 1.5), 0.0});
     }
     return w;
-  } catch (const Bad& e) {
+  } catch (const SchemaError& e) {
     return Error{path + ": " + e.message};
   } catch (const YAML::Exception& e) {
     return Error{path + ": " + e.what()};
