@@ -194,13 +194,7 @@ std::vector<place_recognition::OrganizedScan> RandomScans(const std::string& wor
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(rng.Uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(x, y, world.terrain.Height(x, y) + 0.75);
-    const sim::Scan s = sim::CastScan(scene, model, T, -1, out.size() + 1);
-    place_recognition::OrganizedScan o;
-    o.rows = s.rows;
-    o.cols = s.cols;
-    o.xyz = s.xyz;
-    o.range = s.range;
-    out.push_back(std::move(o));
+    out.push_back(place_recognition::ToOrganizedScan(sim::CastScan(scene, model, T, -1, out.size() + 1)));
   }
   return out;
 }

@@ -215,14 +215,6 @@ Result<Scenario> Build(const std::string& name, const RecallOptions& o) {
   return Error{"unknown scenario '" + name + "'"};
 }
 
-pr::OrganizedScan ToOrganized(const sim::Scan& scan) {
-  pr::OrganizedScan o;
-  o.rows = scan.rows;
-  o.cols = scan.cols;
-  o.xyz = scan.xyz;
-  o.range = scan.range;
-  return o;
-}
 
 std::vector<pr::OrganizedScan> CastAll(const sim::World& world, const std::vector<Keyframe>& kfs, const sim::LidarModel& model,
                                        std::uint64_t noise_seed) {
@@ -233,12 +225,12 @@ std::vector<pr::OrganizedScan> CastAll(const sim::World& world, const std::vecto
   if (bodies) {  // robot bodies move per scan: one scene state at a time
     for (std::size_t i = 0; i < kfs.size(); ++i) {
       scene.SetRobots(kfs[i].others);
-      out[i] = ToOrganized(sim::CastScan(scene, model, beams, kfs[i].T_world_sensor, -1, noise_seed + i));
+      out[i] = pr::ToOrganizedScan(sim::CastScan(scene, model, beams, kfs[i].T_world_sensor, -1, noise_seed + i));
     }
     return out;
   }
   tbb::parallel_for(std::size_t{0}, kfs.size(), [&](std::size_t i) {
-    out[i] = ToOrganized(sim::CastScan(scene, model, beams, kfs[i].T_world_sensor, -1, noise_seed + i));
+    out[i] = pr::ToOrganizedScan(sim::CastScan(scene, model, beams, kfs[i].T_world_sensor, -1, noise_seed + i));
   });
   return out;
 }

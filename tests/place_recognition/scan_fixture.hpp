@@ -10,15 +10,6 @@
 
 namespace cairn::place_recognition::testing {
 
-inline OrganizedScan FromSim(const sim::Scan& s) {
-  OrganizedScan o;
-  o.rows = s.rows;
-  o.cols = s.cols;
-  o.xyz = s.xyz;
-  o.range = s.range;
-  return o;
-}
-
 class UrbanScans {
  public:
   UrbanScans() : world_(*sim::MakeWorld({"urban", 'S', 4, ""})), scene_(world_), model_(*sim::LidarPreset("vlp16")) {}
@@ -28,7 +19,7 @@ class UrbanScans {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T.translation() = Eigen::Vector3d(x, y, world_.terrain.Height(x, y) + 0.75);
-    return FromSim(sim::CastScan(scene_, model_, T, -1, noise_key));
+    return ToOrganizedScan(sim::CastScan(scene_, model_, T, -1, noise_key));
   }
   const sim::World& world() const { return world_; }
 

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cairn/result.hpp"
@@ -19,6 +20,18 @@ struct OrganizedScan {
   float Range(int row, int col) const { return range[static_cast<std::size_t>(row) * cols + col]; }
   std::size_t returns() const;
 };
+
+/// From any organized scan type with the same four fields (sim::Scan, a driver's scan); moves
+/// the arrays out of an rvalue.
+template <class Scan>
+OrganizedScan ToOrganizedScan(Scan&& scan) {
+  OrganizedScan o;
+  o.rows = scan.rows;
+  o.cols = scan.cols;
+  o.xyz = std::forward<Scan>(scan).xyz;
+  o.range = std::forward<Scan>(scan).range;
+  return o;
+}
 
 /// Checks shape and values: rows x cols cells, ranges finite and >= 0, a point where range > 0.
 Result<void> Validate(const OrganizedScan& scan);
