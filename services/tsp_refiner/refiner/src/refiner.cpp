@@ -171,9 +171,16 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
     adj[static_cast<std::size_t>(e.a)].push_back({e.b, e.cost});
     adj[static_cast<std::size_t>(e.b)].push_back({e.a, e.cost});
   }
-  std::vector<double> dist0;
-  std::vector<int> pred0;
-  Dijkstra(adj, all[0].vertex, dist0, pred0);
+  // One Dijkstra per distinct vertex (several waypoints often share one); the start's first, to
+  // tell which waypoints it reaches.
+  std::vector<std::vector<double>> tables_dist(1);
+  std::vector<std::vector<int>> tables_pred(1);
+  tables_dist.reserve(all.size());  // no reallocation later: dist0 below stays valid
+  tables_pred.reserve(all.size());
+  std::vector<int> table_of(p.graph.vertices.size(), -1);
+  Dijkstra(adj, all[0].vertex, tables_dist[0], tables_pred[0]);
+  table_of[static_cast<std::size_t>(all[0].vertex)] = 0;
+  const std::vector<double>& dist0 = tables_dist[0];
   RefineResult r;
   std::vector<Waypoint> reach;
   int exit_in_reach = -1;
@@ -186,11 +193,8 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
     reach.push_back(all[i]);
   }
   // Costs between waypoints: connector to its vertex, graph distance, connector from the vertex.
-  // One Dijkstra per distinct vertex (several waypoints often share one).
   const std::size_t n = reach.size();
-  std::vector<std::vector<double>> tables_dist;
-  std::vector<std::vector<int>> tables_pred;
-  std::vector<int> table_of(p.graph.vertices.size(), -1), table(n);
+  std::vector<int> table(n);
   for (std::size_t i = 0; i < n; ++i) {
     int& t = table_of[static_cast<std::size_t>(reach[i].vertex)];
     if (t < 0) {
