@@ -66,13 +66,7 @@ void BenchMtsp(const std::string& data, nlohmann::json& out) {
       std::printf("  %s: skipped (%s)\n", name.c_str(), t.error().c_str());
       continue;
     }
-    mdvrp::Problem p;
-    p.costs = t->costs;
-    p.closed = true;
-    p.vehicles.assign(static_cast<std::size_t>(m), mdvrp::Vehicle{});
-    for (int i = 1; i < static_cast<int>(p.costs.size()); ++i) p.tasks.push_back(i);
-    p.sum_weight = 1e-6;
-    p.max_weight = 1;
+    const mdvrp::Problem p = mdvrp::MtspProblem(t->costs, m, true);
     double sum = 0, worst = 0;
     for (std::uint64_t seed = 1; seed <= 3; ++seed) {
       mdvrp::Options o;

@@ -110,15 +110,7 @@ void AddMtsp(CLI::App& plan) {
   cmd->callback([] {
     auto t = tsp::ReadTsplib(file, !rounded);
     if (!t) throw Failure(t.error(), 2);
-    mdvrp::Problem p;
-    p.costs = t->costs;
-    p.closed = true;
-    p.vehicles.assign(static_cast<std::size_t>(robots), mdvrp::Vehicle{});
-    for (int i = 1; i < static_cast<int>(p.costs.size()); ++i) p.tasks.push_back(i);
-    if (objective == "minmax") {
-      p.sum_weight = 1e-6;  // the longest tour first, the sum breaks ties
-      p.max_weight = 1;
-    }
+    const mdvrp::Problem p = mdvrp::MtspProblem(t->costs, robots, objective == "minmax");
     auto s = mdvrp::Solve(p, o);
     if (!s) throw Failure(s.error(), 2);
     nlohmann::json j = RoutesJson(p, *s, 1);

@@ -193,13 +193,7 @@ TEST(Mdvrp, MinMaxMtsp51WithinTwoPercentOfBestKnown) {
   CAIRN_REQUIRE_SHARED(path, "planning/mtsp/mtsp51.tsp");
   const auto t = tsp::ReadTsplib(path, true);
   ASSERT_TRUE(t.ok()) << t.error();
-  Problem p;
-  p.costs = t->costs;
-  p.closed = true;
-  p.vehicles.assign(3, Vehicle{});
-  for (int i = 1; i < 51; ++i) p.tasks.push_back(i);
-  p.sum_weight = 1e-6;
-  p.max_weight = 1;
+  const Problem p = MtspProblem(t->costs, 3, true);
   const auto s = Solve(p, Deterministic(20000));
   ASSERT_TRUE(s.ok());
   ExpectValid(p, *s);

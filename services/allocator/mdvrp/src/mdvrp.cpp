@@ -620,6 +620,21 @@ Result<void> Validate(const Problem& p, const Options& o) {
 
 }  // namespace
 
+Problem MtspProblem(const tsp::CostMatrix& costs, int robots, bool minmax, int depot) {
+  Problem p;
+  p.costs = costs;
+  p.closed = true;
+  p.vehicles.assign(static_cast<std::size_t>(std::max(0, robots)), Vehicle{depot});
+  for (int i = 0; i < static_cast<int>(costs.size()); ++i) {
+    if (i != depot) p.tasks.push_back(i);
+  }
+  if (minmax) {
+    p.sum_weight = 1e-6;
+    p.max_weight = 1;
+  }
+  return p;
+}
+
 double RouteLength(const Problem& p, int vehicle, const std::vector<int>& route) { return State(p).LengthOf(vehicle, route); }
 
 Result<Solution> Solve(const Problem& p, const Options& o) {

@@ -60,6 +60,11 @@ struct Solution {
   double milliseconds = 0;
 };
 
+/// The mTSP of a single-depot instance (TSPLIB style): `robots` closed tours from node `depot`
+/// covering every other node, min-max (the longest tour; a 1e-6 weight on the sum breaks ties)
+/// or min-sum.
+Problem MtspProblem(const tsp::CostMatrix& costs, int robots, bool minmax, int depot = 0);
+
 /// Checks sizes, ids, weights and demands; solves. Infeasible tasks come back in `unassigned`.
 Result<Solution> Solve(const Problem& problem, const Options& options = {});
 
