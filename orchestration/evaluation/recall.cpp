@@ -254,20 +254,16 @@ RecallRow Evaluate(const Scenario& s, const std::string& lidar, const std::strin
     });
     ms += std::accumulate(t.begin(), t.end(), 0.0);
   };
-  std::vector<pr::Descriptor> db_desc, q_desc;
+  std::vector<pr::Descriptor> db_desc, own_queries;
   double describe_ms = 0;
   describe(db_scans, db_desc, describe_ms);
-  if (s.single_session) {
-    q_desc = db_desc;
-  } else {
-    describe(q_scans, q_desc, describe_ms);
-  }
-  const std::size_t described = db_desc.size() + (s.single_session ? 0 : q_desc.size());
+  if (!s.single_session) describe(q_scans, own_queries, describe_ms);
+  const std::vector<pr::Descriptor>& q_desc = s.single_session ? db_desc : own_queries;  // single session: the database queries itself
+  const std::size_t described = db_desc.size() + own_queries.size();
   row.describe_ms = described ? describe_ms / static_cast<double>(described) : 0;
   std::size_t ambiguous = 0;
-  for (const auto& d : db_desc) ambiguous += !d.alternate_data.empty();
-  if (!s.single_session) {
-    for (const auto& d : q_desc) ambiguous += !d.alternate_data.empty();
+  for (const auto* list : {&db_desc, &own_queries}) {
+    for (const auto& d : *list) ambiguous += !d.alternate_data.empty();
   }
   row.ambiguous = described ? static_cast<double>(ambiguous) / static_cast<double>(described) : 0;
 
