@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <filesystem>
 #include <random>
 #include <tuple>
@@ -118,21 +119,38 @@ void BenchExploration(nlohmann::json& out) {
   for (int k = 0; k < 6; ++k) p.vehicles.push_back({k});
   for (int i = 0; i < 200; ++i) p.tasks.push_back(6 + i);
   p.max_weight = 1;
-  mdvrp::Options reference;
-  reference.budget_ms = 5000;
-  const auto ref = mdvrp::Solve(p, reference);
+  // The 5 s solver is itself a random search: three seeds, and the gaps are to their mean.
   std::printf("exploration: 6 robots, 200 viewpoints, open routes, lambda 1; goal <= 50 ms and within 1%% of 100x the budget\n");
-  std::printf("  5 s reference: objective %.1f (sum %.1f, L_max %.1f)\n", ref->objective, ref->sum, ref->max);
-  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+  double ref_mean = 0, ref_best = std::numeric_limits<double>::infinity();
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    mdvrp::Options reference;
+    reference.budget_ms = 5000;
+    reference.seed = seed;
+    const auto ref = mdvrp::Solve(p, reference);
+    std::printf("  5 s, seed %llu: objective %.1f (sum %.1f, L_max %.1f), %llu rounds\n", static_cast<unsigned long long>(seed), ref->objective,
+                ref->sum, ref->max, static_cast<unsigned long long>(ref->iterations));
+    ref_mean += ref->objective / 3;
+    ref_best = std::min(ref_best, ref->objective);
+  }
+  double mean = 0, worst = 0;
+  constexpr int kRuns = 10;
+  for (std::uint64_t seed = 1; seed <= kRuns; ++seed) {
     mdvrp::Options o;
     o.budget_ms = 50;
     o.seed = seed;
     const auto s = mdvrp::Solve(p, o);
-    const double gap = 100 * (s->objective - ref->objective) / ref->objective;
+    const double gap = 100 * (s->objective - ref_mean) / ref_mean;
+    mean += gap / kRuns;
+    worst = std::max(worst, gap);
     std::printf("  50 ms, seed %llu: objective %.1f (%+.2f%%), %.1f ms, %llu rounds\n", static_cast<unsigned long long>(seed), s->objective, gap,
                 s->milliseconds, static_cast<unsigned long long>(s->iterations));
-    out["exploration"].push_back({{"seed", seed}, {"objective", s->objective}, {"gap_percent", gap}, {"ms", s->milliseconds}});
+    out["exploration"]["runs"].push_back({{"seed", seed}, {"objective", s->objective}, {"gap_percent", gap}, {"ms", s->milliseconds}});
   }
+  std::printf("  50 ms vs the 5 s mean %.1f (best %.1f): mean gap %+.2f%%, worst %+.2f%%\n", ref_mean, ref_best, mean, worst);
+  out["exploration"]["reference_mean"] = ref_mean;
+  out["exploration"]["reference_best"] = ref_best;
+  out["exploration"]["mean_gap_percent"] = mean;
+  out["exploration"]["worst_gap_percent"] = worst;
 }
 
 void BenchRefine(nlohmann::json& out) {

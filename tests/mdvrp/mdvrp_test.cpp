@@ -81,6 +81,67 @@ TEST(Mdvrp, HeuristicMatchesEnumerationOnTinyInstances) {
   }
 }
 
+// Every cross-exchange (the 0-3 tasks after x and 1-3 tasks from y on another route trade
+// places, the first segment in either orientation), evaluated from scratch.
+double BestCrossExchange(const Problem& p, const std::vector<std::vector<int>>& routes) {
+  auto objective = [&](const std::vector<std::vector<int>>& rs) {
+    double sum = 0, mx = 0;
+    for (std::size_t k = 0; k < rs.size(); ++k) {
+      const double len = RouteLength(p, static_cast<int>(k), rs[k]);
+      sum += len;
+      mx = std::max(mx, len);
+    }
+    return p.sum_weight * sum + p.max_weight * mx;
+  };
+  const double base = objective(routes);
+  double best = base;
+  for (std::size_t r1 = 0; r1 < routes.size(); ++r1) {
+    for (std::size_t r2 = 0; r2 < routes.size(); ++r2) {
+      if (r1 == r2) continue;
+      const auto& A = routes[r1];
+      const auto& C = routes[r2];
+      for (std::size_t p1 = 0; p1 < A.size(); ++p1) {
+        for (std::size_t L1 = 0; L1 <= 3 && p1 + L1 < A.size(); ++L1) {
+          for (std::size_t p2 = 0; p2 < C.size(); ++p2) {
+            for (std::size_t L2 = 1; L2 <= 3 && p2 + L2 <= C.size(); ++L2) {
+              for (bool reverse : {false, true}) {
+                std::vector<int> s1(A.begin() + static_cast<std::ptrdiff_t>(p1 + 1), A.begin() + static_cast<std::ptrdiff_t>(p1 + 1 + L1));
+                if (reverse) std::reverse(s1.begin(), s1.end());
+                auto rs = routes;
+                rs[r1].assign(A.begin(), A.begin() + static_cast<std::ptrdiff_t>(p1 + 1));
+                rs[r1].insert(rs[r1].end(), C.begin() + static_cast<std::ptrdiff_t>(p2), C.begin() + static_cast<std::ptrdiff_t>(p2 + L2));
+                rs[r1].insert(rs[r1].end(), A.begin() + static_cast<std::ptrdiff_t>(p1 + 1 + L1), A.end());
+                rs[r2].assign(C.begin(), C.begin() + static_cast<std::ptrdiff_t>(p2));
+                rs[r2].insert(rs[r2].end(), s1.begin(), s1.end());
+                rs[r2].insert(rs[r2].end(), C.begin() + static_cast<std::ptrdiff_t>(p2 + L2), C.end());
+                best = std::min(best, objective(rs));
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  return best - base;
+}
+
+// The descent alone (no ruin-and-recreate rounds) ends where no cross-exchange improves.
+TEST(Mdvrp, LocalSearchEndsWithoutAnImprovingCrossExchange) {
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    for (bool closed : {false, true}) {
+      for (double lambda : {0.0, 1.0}) {
+        Problem p = RandomProblem(3, 20, seed);  // 19 other tasks: each task's neighbour list holds all
+        p.closed = closed;
+        p.max_weight = lambda;
+        const auto s = Solve(p, Deterministic(0));
+        ASSERT_TRUE(s.ok());
+        ExpectValid(p, *s);
+        EXPECT_GT(BestCrossExchange(p, s->routes), -1e-6) << "seed " << seed << " closed " << closed << " lambda " << lambda;
+      }
+    }
+  }
+}
+
 TEST(Mdvrp, OpenRoutesDoNotReturnAndLambdaBalances) {
   Problem p = RandomProblem(3, 60, 9);
   const auto open = Solve(p, Deterministic(200));

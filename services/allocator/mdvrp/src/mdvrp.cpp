@@ -291,7 +291,7 @@ class LocalSearch {
       queued[static_cast<std::size_t>(x)] = 0;
       if (s_.VehicleOf(x) < 0) continue;
       touched_.clear();
-      if (Relocate(x) || OrOpt(x) || Swap(x) || TwoOptStar(x) || TwoOptStarFront(x) || TwoOpt(x)) {
+      if (Relocate(x) || OrOpt(x) || Swap(x) || TwoOptStar(x) || TwoOptStarFront(x) || TwoOpt(x) || CrossExchange(x)) {
         touched_.push_back(x);
         for (int v : touched_) {
           if (v >= 0 && static_cast<std::size_t>(v) < queued.size() && !queued[static_cast<std::size_t>(v)] && s_.VehicleOf(v) >= 0) {
@@ -454,6 +454,59 @@ class LocalSearch {
       s_.SetRoute(r2, std::move(n2));
       for (int v : {y, c_last, b0}) touched_.push_back(v);
       return true;
+    }
+    return false;
+  }
+
+  // Cross-exchange: the segment S1 of 0-3 tasks after x (route r1 = A x S1 B) and a segment S2 of
+  // 1-3 tasks starting at x's neighbour y (r2 = C S2 D) trade places: A x S2 B and C S1 D, so
+  // that x is followed by y; S1 goes into r2 in the cheaper orientation.
+  bool CrossExchange(int x) {
+    const int r1 = s_.VehicleOf(x), p1 = s_.PosOf(x), m1 = s_.Size(r1);
+    for (int y : Neighbours(x)) {
+      const int r2 = s_.VehicleOf(y);
+      if (r2 < 0 || r2 == r1) continue;
+      const int p2 = s_.PosOf(y), m2 = s_.Size(r2), before2 = s_.At(r2, p2 - 1);
+      for (int L2 = 1; L2 <= 3 && p2 + L2 <= m2; ++L2) {
+        const int s2b = s_.At(r2, p2 + L2 - 1), after2 = s_.At(r2, p2 + L2);
+        const double inner2 = s_.Reach(r2, p2 + L2 - 1) - s_.Reach(r2, p2) + s_.Service(y);
+        const double load2 = s_.LoadTo(r2, p2 + L2 - 1) - s_.LoadTo(r2, p2 - 1);
+        const double out2 = s_.C(before2, y) + inner2 + s_.C(s2b, after2);
+        for (int L1 = 0; L1 <= 3 && p1 + L1 < m1; ++L1) {
+          if (L1 == 0 && L2 == 1) continue;  // a relocate
+          const int after1 = s_.At(r1, p1 + L1 + 1);
+          double inner1 = 0, load1 = 0, out1 = s_.C(x, after1), in2 = s_.C(before2, after2);
+          if (L1 > 0) {
+            const int s1a = s_.At(r1, p1 + 1), s1b = s_.At(r1, p1 + L1);
+            inner1 = s_.Reach(r1, p1 + L1) - s_.Reach(r1, p1 + 1) + s_.Service(s1a);
+            load1 = s_.LoadTo(r1, p1 + L1) - s_.LoadTo(r1, p1);
+            out1 = s_.C(x, s1a) + inner1 + s_.C(s1b, after1);
+            in2 = inner1 + std::min(s_.C(before2, s1a) + s_.C(s1b, after2), s_.C(before2, s1b) + s_.C(s1a, after2));
+          }
+          // An open route's end costs nothing to leave, but a route cut to its depot alone is empty.
+          const double len1 = s_.Len(r1) - out1 + s_.C(x, y) + inner2 + s_.C(s2b, after1);
+          const double len2 = (L1 == 0 && L2 == m2) ? 0.0 : s_.Len(r2) - out2 + in2;
+          if (!s_.Fits(r1, len1, s_.Load(r1) - load1 + load2) || !s_.Fits(r2, len2, s_.Load(r2) - load2 + load1) ||
+              !(s_.Delta(r1, len1, r2, len2) < -kEps)) {
+            continue;
+          }
+          const auto& A = s_.Route(r1);
+          const auto& Cr = s_.Route(r2);
+          std::vector<int> seg1(A.begin() + p1 + 1, A.begin() + p1 + 1 + L1), n1(A.begin(), A.begin() + p1 + 1), n2(Cr.begin(), Cr.begin() + p2);
+          if (L1 > 0 && s_.C(before2, seg1.back()) + s_.C(seg1.front(), after2) < s_.C(before2, seg1.front()) + s_.C(seg1.back(), after2)) {
+            std::reverse(seg1.begin(), seg1.end());
+          }
+          n1.insert(n1.end(), Cr.begin() + p2, Cr.begin() + p2 + L2);
+          n1.insert(n1.end(), A.begin() + p1 + 1 + L1, A.end());
+          n2.insert(n2.end(), seg1.begin(), seg1.end());
+          n2.insert(n2.end(), Cr.begin() + p2 + L2, Cr.end());
+          for (int v : {before2, after2, after1, s2b}) touched_.push_back(v);
+          touched_.insert(touched_.end(), seg1.begin(), seg1.end());
+          s_.SetRoute(r1, std::move(n1));
+          s_.SetRoute(r2, std::move(n2));
+          return true;
+        }
+      }
     }
     return false;
   }
