@@ -8,3 +8,4 @@ target_compile_definitions(cairn_mesh PRIVATE CAIRN_VERSION="${PROJECT_VERSION}"
 add_subdirectory(geometry)
 add_subdirectory(cloud_io)
 add_subdirectory(yaml)
+add_subdirectory(collision)

@@ -13,11 +13,15 @@
 #include <string>
 #include <vector>
 
-#include "cairn/refiner/collision.hpp"
+#include "cairn/collision/collision.hpp"
 #include "cairn/result.hpp"
 #include "cairn/tsp/solver.hpp"
 
 namespace cairn::refiner {
+
+using collision::CollisionChecker;
+using collision::Occupancy;
+using collision::RobotShape;
 
 struct GraphEdge {
   int a = 0, b = 0;

@@ -1,4 +1,4 @@
-#include "cairn/refiner/collision.hpp"
+#include "cairn/collision/collision.hpp"
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/broadphase/default_broadphase_callbacks.h>
@@ -9,7 +9,7 @@
 
 #include <cmath>
 
-namespace cairn::refiner {
+namespace cairn::collision {
 
 Occupancy Occupancy::Empty(const Eigen::Vector3d& origin, double resolution_m, int nx, int ny, int nz) {
   Occupancy o;
@@ -107,4 +107,4 @@ bool CollisionChecker::SegmentFree(const Eigen::Vector3d& a, const Eigen::Vector
   return true;
 }
 
-}  // namespace cairn::refiner
+}  // namespace cairn::collision

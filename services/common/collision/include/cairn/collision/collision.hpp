@@ -12,7 +12,7 @@
 
 #include "cairn/result.hpp"
 
-namespace cairn::refiner {
+namespace cairn::collision {
 
 struct Occupancy {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< corner of voxel (0, 0, 0) [m]
@@ -60,4 +60,4 @@ class CollisionChecker {
   RobotShape robot_;
 };
 
-}  // namespace cairn::refiner
+}  // namespace cairn::collision
