@@ -1,3 +1,4 @@
 add_subdirectory(pose_graph)
 add_subdirectory(registration)
 add_subdirectory(place_recognition)
+add_subdirectory(topo)

@@ -1,0 +1,61 @@
+// Ground cells from the voxel map, at the map's resolution, inside a box around the robot: the
+// ground of a column is its lowest occupied voxel within the box's height band (its height the
+// mean of that voxel's hits) unless rays passed below it (an overhang: a canopy, a bridge deck).
+// A 16-beam LiDAR leaves the ground between its rings unseen beyond a few metres, so a column
+// without observed ground whose body band rays did cross takes the mean of the observed ground
+// within fill_radius_m when that ground agrees within half a step. Then the cell is
+//   unknown       no ground seen,
+//   obstacle      an occupied voxel between ground + max_step_m and ground + robot_height_m
+//                 (a wall, a parked car, a pole; a tree canopy above the robot is not one),
+//   untraversable the step to a known neighbour exceeds max_step_m or the slope max_slope_deg,
+//   traversable   otherwise.
+// Slope is the largest central difference of ground heights over two cells (one cell of range
+// noise is 2 cm over 0.4 m, about 3 degrees).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "cairn/topo/voxel_map.hpp"
+
+namespace cairn::topo {
+
+struct TraversabilityConfig {
+  double robot_height_m = 0.8;  ///< body height above the ground [m]
+  double max_step_m = 0.22;     ///< largest step the vehicle climbs [m]
+  double max_slope_deg = 25.0;  ///< steepest ground it drives [deg]
+  double band_below_m = 3.0;    ///< ground is searched from reference z - this ... [m]
+  double band_above_m = 3.0;    ///< ... to reference z + this [m]
+  double fill_radius_m = 1.0;   ///< observed ground this close fills an unseen column [m]
+};
+
+enum class CellLabel : std::uint8_t { kUnknown, kTraversable, kObstacle, kUntraversable };
+
+struct TraversabilityGrid {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();  ///< corner of cell (0, 0) [m]
+  double resolution_m = 0.2;
+  int nx = 0, ny = 0;
+  std::vector<CellLabel> labels;  ///< nx * ny, x fastest
+  std::vector<float> ground_z;    ///< NaN where unknown [m]
+
+  bool Inside(int x, int y) const { return x >= 0 && y >= 0 && x < nx && y < ny; }
+  std::size_t Index(int x, int y) const { return static_cast<std::size_t>(y) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x); }
+  CellLabel Label(int x, int y) const { return Inside(x, y) ? labels[Index(x, y)] : CellLabel::kUnknown; }
+  Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const;
+  Eigen::Vector2d Centre(int x, int y) const;
+  /// The label at a point (unknown outside the grid).
+  CellLabel LabelAt(const Eigen::Vector2d& p) const;
+  /// Every cell within radius of p is traversable (the robot's footprint fits).
+  bool FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const;
+  /// Every cell the segment crosses (sampled at half a cell) has a traversable footprint of
+  /// radius (0: the cell itself).
+  bool SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m = 0) const;
+  std::size_t Count(CellLabel label) const;
+};
+
+/// The grid over [min, max] (x-y), ground searched around reference_z.
+TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
+                                         const TraversabilityConfig& config = {});
+
+}  // namespace cairn::topo

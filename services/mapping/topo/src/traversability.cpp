@@ -1,0 +1,171 @@
+#include "cairn/topo/traversability.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cairn::topo {
+
+Eigen::Vector2i TraversabilityGrid::CellOf(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d q = (p - origin) / resolution_m;
+  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y()))};
+}
+
+Eigen::Vector2d TraversabilityGrid::Centre(int x, int y) const { return origin + (Eigen::Vector2d(x, y) + Eigen::Vector2d::Constant(0.5)) * resolution_m; }
+
+CellLabel TraversabilityGrid::LabelAt(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2i c = CellOf(p);
+  return Label(c.x(), c.y());
+}
+
+bool TraversabilityGrid::FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const {
+  const Eigen::Vector2i c = CellOf(p);
+  const int r = static_cast<int>(std::ceil(radius_m / resolution_m));
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      if ((Centre(c.x() + dx, c.y() + dy) - p).norm() > radius_m + 0.5 * resolution_m && (dx != 0 || dy != 0)) continue;
+      if (Label(c.x() + dx, c.y() + dy) != CellLabel::kTraversable) return false;
+    }
+  }
+  return true;
+}
+
+bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
+  const double len = (b - a).norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / (0.5 * resolution_m))));
+  for (int i = 0; i <= n; ++i) {
+    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(i) / n);
+    if (radius_m > 0 ? !FootprintTraversable(p, radius_m) : LabelAt(p) != CellLabel::kTraversable) return false;
+  }
+  return true;
+}
+
+std::size_t TraversabilityGrid::Count(CellLabel label) const { return static_cast<std::size_t>(std::count(labels.begin(), labels.end(), label)); }
+
+TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
+                                         const TraversabilityConfig& config) {
+  const double res = map.resolution();
+  const VoxelMap::Key lo = map.KeyOf({min.x(), min.y(), reference_z - config.band_below_m});
+  const VoxelMap::Key hi = map.KeyOf({max.x(), max.y(), reference_z + config.band_above_m});
+  TraversabilityGrid g;
+  g.resolution_m = res;
+  g.origin = lo.head<2>().cast<double>() * res;
+  g.nx = std::max(0, hi.x() - lo.x() + 1);
+  g.ny = std::max(0, hi.y() - lo.y() + 1);
+  const int nz = std::max(0, hi.z() - lo.z() + 1);
+  const std::size_t cells = static_cast<std::size_t>(g.nx) * static_cast<std::size_t>(g.ny);
+  g.labels.assign(cells, CellLabel::kUnknown);
+  g.ground_z.assign(cells, std::numeric_limits<float>::quiet_NaN());
+  if (cells == 0 || nz == 0) return g;
+  // The box's voxels, dense: state and the occupied ones' mean hit heights.
+  const std::size_t column_stride = cells;
+  std::vector<VoxelState> state(cells * static_cast<std::size_t>(nz), VoxelState::kUnknown);
+  std::vector<float> z_of(cells * static_cast<std::size_t>(nz), std::numeric_limits<float>::quiet_NaN());
+  auto at = [&](int x, int y, int z) { return static_cast<std::size_t>(z) * column_stride + g.Index(x, y); };
+  map.ForEachObserved(lo, hi, [&](const VoxelMap::Key& k, const Voxel& v) {
+    const VoxelMap::Key d = k - lo;
+    const std::size_t i = at(d.x(), d.y(), d.z());
+    if (map.IsOccupied(v)) {
+      state[i] = VoxelState::kOccupied;
+      z_of[i] = v.z_sum / v.hits;
+    } else {
+      state[i] = VoxelState::kFree;
+    }
+  });
+  // Observed ground: the lowest occupied voxel that rays did not pass under (an overhang such
+  // as a canopy has free voxels below it).
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      for (int z = 0; z < nz; ++z) {
+        if (state[at(x, y, z)] != VoxelState::kOccupied) continue;
+        if (z == 0 || state[at(x, y, z - 1)] != VoxelState::kFree) g.ground_z[g.Index(x, y)] = z_of[at(x, y, z)];
+        break;
+      }
+    }
+  }
+  // Ground between the rings a sparse LiDAR leaves on the ground: where rays crossed the body's
+  // height band and the observed ground around (within fill_radius_m) agrees within a step, its
+  // mean stands in (integral images of count, sum and sum of squares).
+  const int r = static_cast<int>(std::round(config.fill_radius_m / res));
+  const int W = g.nx + 1;
+  std::vector<double> n_sum(static_cast<std::size_t>(W) * static_cast<std::size_t>(g.ny + 1), 0.0), z_sum = n_sum, zz_sum = n_sum;
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const float z = g.ground_z[g.Index(x, y)];
+      const double n = std::isnan(z) ? 0.0 : 1.0, zz = std::isnan(z) ? 0.0 : z;
+      const std::size_t i = static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x + 1);
+      const std::size_t up = i - static_cast<std::size_t>(W), left = i - 1, diag = up - 1;
+      n_sum[i] = n + n_sum[up] + n_sum[left] - n_sum[diag];
+      z_sum[i] = zz + z_sum[up] + z_sum[left] - z_sum[diag];
+      zz_sum[i] = zz * zz + zz_sum[up] + zz_sum[left] - zz_sum[diag];
+    }
+  }
+  auto box_sum = [&](const std::vector<double>& s, int x0, int y0, int x1, int y1) {
+    const auto idx = [&](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x); };
+    return s[idx(x1 + 1, y1 + 1)] - s[idx(x0, y1 + 1)] - s[idx(x1 + 1, y0)] + s[idx(x0, y0)];
+  };
+  std::vector<float> filled = g.ground_z;
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      if (!std::isnan(g.ground_z[g.Index(x, y)])) continue;
+      const int x0 = std::max(0, x - r), y0 = std::max(0, y - r), x1 = std::min(g.nx - 1, x + r), y1 = std::min(g.ny - 1, y + r);
+      const double n = box_sum(n_sum, x0, y0, x1, y1);
+      if (n < 3) continue;
+      const double mean = box_sum(z_sum, x0, y0, x1, y1) / n;
+      const double var = std::max(0.0, box_sum(zz_sum, x0, y0, x1, y1) / n - mean * mean);
+      if (std::sqrt(var) > 0.5 * config.max_step_m) continue;
+      bool seen = false, blocked_here = false;
+      for (int z = 0; z < nz; ++z) {
+        const double zc = lo.z() * res + (z + 0.5) * res;
+        if (zc < mean + config.max_step_m || zc > mean + config.robot_height_m) continue;
+        seen |= state[at(x, y, z)] == VoxelState::kFree;
+        blocked_here |= state[at(x, y, z)] == VoxelState::kOccupied;
+      }
+      if (seen && !blocked_here) filled[g.Index(x, y)] = static_cast<float>(mean);
+    }
+  }
+  g.ground_z = std::move(filled);
+  std::vector<char> blocked(cells, 0);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const float ground = g.ground_z[g.Index(x, y)];
+      if (std::isnan(ground)) continue;
+      for (int u = 0; u < nz; ++u) {
+        const float h = z_of[at(x, y, u)];
+        if (std::isnan(h) || h - ground <= config.max_step_m) continue;
+        if (h - ground > config.robot_height_m) break;
+        blocked[g.Index(x, y)] = 1;
+        break;
+      }
+    }
+  }
+  const double max_grad = std::tan(config.max_slope_deg * M_PI / 180.0);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const std::size_t i = g.Index(x, y);
+      const float z0 = g.ground_z[i];
+      if (std::isnan(z0)) continue;
+      if (blocked[i]) {
+        g.labels[i] = CellLabel::kObstacle;
+        continue;
+      }
+      bool ok = true;
+      for (int dy = -1; dy <= 1 && ok; ++dy) {
+        for (int dx = -1; dx <= 1 && ok; ++dx) {
+          if (!g.Inside(x + dx, y + dy)) continue;
+          const float zn = g.ground_z[g.Index(x + dx, y + dy)];
+          if (!std::isnan(zn) && std::abs(zn - z0) > config.max_step_m) ok = false;
+        }
+      }
+      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+        if (!ok || !g.Inside(x - dx, y - dy) || !g.Inside(x + dx, y + dy)) continue;
+        const float za = g.ground_z[g.Index(x - dx, y - dy)], zb = g.ground_z[g.Index(x + dx, y + dy)];
+        if (!std::isnan(za) && !std::isnan(zb) && std::abs(zb - za) > 2 * res * max_grad) ok = false;
+      }
+      g.labels[i] = ok ? CellLabel::kTraversable : CellLabel::kUntraversable;
+    }
+  }
+  return g;
+}
+
+}  // namespace cairn::topo

@@ -1,0 +1,167 @@
+#include "cairn/topo/voxel_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cairn::topo {
+namespace {
+
+struct EndVoxel {
+  Eigen::Vector3d end;  ///< where the ray of this group ends (its first point)
+  int hits = 0;         ///< points that ended here with a return
+  float z_sum = 0;
+  bool ray_ends_in_hit = false;
+};
+
+std::uint16_t Add(std::uint16_t count, int delta) {
+  return static_cast<std::uint16_t>(std::clamp(static_cast<int>(count) + delta, 0, 65535));
+}
+
+}  // namespace
+
+VoxelMap::VoxelMap(VoxelMapConfig config) : config_(config) {}
+
+VoxelMap::Key VoxelMap::KeyOf(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d q = p / config_.resolution_m;
+  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())), static_cast<int>(std::floor(q.z()))};
+}
+
+Eigen::Vector3d VoxelMap::Centre(const Key& k) const { return (k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * config_.resolution_m; }
+
+Voxel& VoxelMap::At(const Key& k) {
+  const Key b(k.x() >> 3, k.y() >> 3, k.z() >> 3);
+  if (last_block_ == nullptr || b != last_key_) {
+    auto& slot = blocks_[b];
+    if (!slot) slot = std::make_unique<Block>();
+    last_block_ = slot.get();
+    last_key_ = b;
+  }
+  return last_block_->voxels[static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7))];
+}
+
+const Voxel* VoxelMap::Find(const Key& k) const {
+  const auto it = blocks_.find(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3));
+  if (it == blocks_.end()) return nullptr;
+  const Voxel& v = it->second->voxels[static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7))];
+  return (v.hits == 0 && v.misses == 0) ? nullptr : &v;
+}
+
+VoxelState VoxelMap::State(const Key& k) const {
+  const Voxel* v = Find(k);
+  if (v == nullptr) return VoxelState::kUnknown;
+  return IsOccupied(*v) ? VoxelState::kOccupied : VoxelState::kFree;
+}
+
+void VoxelMap::Miss(const Key& k, int weight) {
+  Voxel& v = At(k);
+  v.misses = Add(v.misses, weight);
+}
+
+IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight,
+                                     const std::vector<Exclusion>& exclusions) {
+  IntegrationStats stats;
+  const Eigen::Vector3d o = T_map_sensor.translation();
+  std::unordered_map<Key, EndVoxel, KeyHash, KeyEqual> ends;
+  ends.reserve(points_sensor.size() / 4 + 16);
+  for (const Eigen::Vector3f& ps : points_sensor) {
+    if (!ps.allFinite()) continue;
+    ++stats.points;
+    const Eigen::Vector3d p = T_map_sensor * ps.cast<double>();
+    const double d = (p - o).norm();
+    bool excluded = d < 1e-3;
+    for (const Exclusion& e : exclusions) {
+      if (excluded) break;
+      excluded = (p.head<2>() - e.centre.head<2>()).squaredNorm() <= e.radius_m * e.radius_m && p.z() >= e.centre.z() - 0.1 &&
+                 p.z() <= e.centre.z() + e.height_m;
+    }
+    if (excluded) {
+      ++stats.excluded;
+      continue;
+    }
+    const bool hit = d <= config_.max_ray_m;
+    const Eigen::Vector3d end = hit ? p : Eigen::Vector3d(o + (p - o) * (config_.max_ray_m / d));
+    auto [it, fresh] = ends.try_emplace(KeyOf(end));
+    if (fresh) {
+      it->second.end = end;
+      it->second.ray_ends_in_hit = hit;
+    }
+    if (hit) {
+      ++it->second.hits;
+      it->second.z_sum += static_cast<float>(p.z());
+    }
+  }
+  // Rays: every voxel from the sensor's up to (not including) the end voxel is missed.
+  const double res = config_.resolution_m;
+  const Key start = KeyOf(o);
+  for (const auto& [end_key, group] : ends) {
+    ++stats.rays;
+    const Eigen::Vector3d dir = group.end - o;
+    Key k = start;
+    Eigen::Vector3i step;
+    Eigen::Vector3d t_max, t_delta;
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] > 0) {
+        step[a] = 1;
+        t_max[a] = ((k[a] + 1) * res - o[a]) / dir[a];
+        t_delta[a] = res / dir[a];
+      } else if (dir[a] < 0) {
+        step[a] = -1;
+        t_max[a] = (k[a] * res - o[a]) / dir[a];
+        t_delta[a] = -res / dir[a];
+      } else {
+        step[a] = 0;
+        t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
+      }
+    }
+    const int max_steps = (end_key - start).cwiseAbs().sum() + 1;
+    for (int n = 0; n < max_steps && k != end_key; ++n) {
+      Miss(k, weight);
+      int a = 0;
+      if (t_max[1] < t_max[a]) a = 1;
+      if (t_max[2] < t_max[a]) a = 2;
+      if (t_max[a] > 1.0) break;  // rounding: the end voxel is reached
+      k[a] += step[a];
+      t_max[a] += t_delta[a];
+    }
+    Voxel& v = At(end_key);
+    if (group.hits > 0) {
+      v.hits = Add(v.hits, weight * group.hits);
+      v.z_sum += static_cast<float>(weight) * group.z_sum;
+      if (v.hits == 0) v.z_sum = 0;
+    }
+    if (!group.ray_ends_in_hit) v.misses = Add(v.misses, weight);
+  }
+  return stats;
+}
+
+void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight) {
+  const double res = config_.resolution_m;
+  const int r = static_cast<int>(std::ceil(radius_m / res));
+  const Key c = KeyOf(ground);
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const Key k = c + Key(dx, dy, 0);
+      if ((Centre(k) - ground).head<2>().norm() > radius_m) continue;
+      Voxel& v = At(k);
+      v.hits = Add(v.hits, weight);
+      v.z_sum += static_cast<float>(weight * ground.z());
+      if (v.hits == 0) v.z_sum = 0;
+    }
+  }
+}
+
+collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen::Vector3d& max) const {
+  const Key lo = KeyOf(min), hi = KeyOf(max);
+  const Eigen::Vector3i n = (hi - lo).cwiseMax(0) + Eigen::Vector3i::Ones();
+  collision::Occupancy out = collision::Occupancy::Empty(lo.cast<double>() * config_.resolution_m, config_.resolution_m, n.x(), n.y(), n.z());
+  ForEachObserved(lo, hi, [&](const Key& k, const Voxel& v) {
+    if (!IsOccupied(v)) return;
+    const Key g = k - lo;
+    out.Set(g.x(), g.y(), g.z());
+  });
+  return out;
+}
+
+std::size_t VoxelMap::MemoryBytes() const { return blocks_.size() * (sizeof(Block) + sizeof(Key) + 2 * sizeof(void*)); }
+
+}  // namespace cairn::topo

@@ -1,0 +1,296 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "cairn/sim/lidar.hpp"
+#include "cairn/sim/scene.hpp"
+#include "cairn/sim/world.hpp"
+#include "cairn/topo/fused_graph.hpp"
+#include "cairn/topo/subgraph.hpp"
+#include "cairn/topo/traversability.hpp"
+#include "cairn/topo/voxel_map.hpp"
+
+namespace cairn::topo {
+namespace {
+
+// A flat 60 m yard: a 20 m wall at x = 5, a parked car, a 10 cm curb and a canopy 2 m up.
+sim::World Yard() {
+  sim::World w;
+  w.name = "yard";
+  w.min = {-30, -30};
+  w.max = {30, 30};
+  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 2.0);
+  w.boxes.push_back({{5, 0, 1}, {0.4, 20, 2}, 0, sim::Material::kBuilding});      // wall
+  w.boxes.push_back({{-6, 4, 0.75}, {4, 2, 1.5}, 0, sim::Material::kCar});    // car
+  w.boxes.push_back({{0, -8, 0.05}, {6, 1, 0.1}, 0, sim::Material::kSidewalk});       // curb
+  w.boxes.push_back({{-6, -6, 2.5}, {3, 3, 1}, 0, sim::Material::kFoliage});   // canopy
+  return w;
+}
+
+// Boxes that block a robot on the ground (the curb and the canopy do not).
+std::vector<sim::Box> Obstacles(const sim::World& w) { return {w.boxes[0], w.boxes[1]}; }
+
+double DistanceToBox(const Eigen::Vector2d& p, const sim::Box& b) {
+  const Eigen::Vector2d d = ((p - b.center.head<2>()).cwiseAbs() - 0.5 * b.size.head<2>()).cwiseMax(0.0);
+  return d.norm();
+}
+
+double SegmentDistanceToBox(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const sim::Box& box) {
+  double d = 1e9;
+  for (int i = 0; i <= 200; ++i) d = std::min(d, DistanceToBox(a + (b - a) * (i / 200.0), box));
+  return d;
+}
+
+std::vector<Eigen::Vector3f> Scan(const sim::Scene& scene, const sim::LidarModel& model, const Eigen::Isometry3d& T, std::uint64_t key) {
+  return sim::CastScan(scene, model, T, -1, key, true).xyz;
+}
+
+Eigen::Isometry3d SensorAt(double x, double y, double yaw = 0) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(x, y, 0.8);
+  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return T;
+}
+
+struct Mapped {
+  sim::World world = Yard();
+  sim::Scene scene{world};
+  sim::LidarModel lidar = *sim::LidarPreset("vlp16");
+  VoxelMap map;
+  std::vector<Eigen::Isometry3d> poses;
+
+  /// Drives through the corners, a keyframe every 2 m.
+  explicit Mapped(const std::vector<Eigen::Vector2d>& corners) {
+    Stop(corners.front());
+    for (std::size_t i = 1; i < corners.size(); ++i) {
+      const Eigen::Vector2d a = corners[i - 1], b = corners[i];
+      const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 2.0)));
+      for (int j = 1; j <= n; ++j) Stop(a + (b - a) * (static_cast<double>(j) / n));
+    }
+  }
+  void Stop(const Eigen::Vector2d& s) {
+    poses.push_back(SensorAt(s.x(), s.y(), 0.3 * static_cast<double>(poses.size())));
+    map.Integrate(Scan(scene, lidar, poses.back(), poses.size()), poses.back());
+    map.AddFootprint({s.x(), s.y(), 0.0}, 0.5);
+  }
+};
+
+TEST(VoxelMap, RaysMissEveryVoxelTheyCrossAndHitTheirEnd) {
+  VoxelMap map;
+  const Eigen::Isometry3d T = SensorAt(0.05, 0.13);
+  const std::vector<Eigen::Vector3f> points = {{3.3f, 1.7f, -0.6f}, {-2.1f, 0.4f, 0.9f}};
+  const auto stats = map.Integrate(points, T);
+  EXPECT_EQ(stats.rays, 2u);
+  for (const auto& ps : points) {
+    const Eigen::Vector3d o = T.translation(), p = T * ps.cast<double>();
+    const VoxelMap::Key end = map.KeyOf(p);
+    EXPECT_EQ(map.State(end), VoxelState::kOccupied);
+    // Brute force: every voxel a fine sampling of the ray passes through was crossed.
+    for (int i = 0; i < 4000; ++i) {
+      const VoxelMap::Key k = map.KeyOf(o + (p - o) * (i / 4000.0));
+      if (k == end) continue;
+      ASSERT_NE(map.Find(k), nullptr) << "sample " << i;
+      EXPECT_GE(map.Find(k)->misses, 1);
+    }
+  }
+  map.Integrate(points, T, -1);  // removing the scan leaves nothing
+  for (const auto& ps : points) EXPECT_EQ(map.State(map.KeyOf(T * ps.cast<double>())), VoxelState::kUnknown);
+}
+
+TEST(VoxelMap, AScanIntegratedAndRemovedLeavesAnEmptyMap) {
+  Mapped m({{0, 0}});
+  EXPECT_GT(m.map.block_count(), 100u);
+  m.map.Integrate(Scan(m.scene, m.lidar, m.poses[0], 1), m.poses[0], -1);
+  m.map.AddFootprint({0, 0, 0}, 0.5, -1);
+  std::size_t observed = 0;
+  m.map.ForEachObserved({-500, -500, -50}, {500, 500, 50}, [&](const VoxelMap::Key&, const Voxel&) { ++observed; });
+  EXPECT_EQ(observed, 0u);
+}
+
+TEST(VoxelMap, ExclusionsDropAnotherRobotsPoints) {
+  sim::World w = Yard();
+  w.boxes.push_back({{3, 3, 0.6}, {1, 0.8, 1.2}, 0, sim::Material::kRobot});  // a robot standing there
+  sim::Scene scene(w);
+  const auto lidar = *sim::LidarPreset("vlp16");
+  VoxelMap map;
+  const auto stats = map.Integrate(Scan(scene, lidar, SensorAt(0, 0), 1), SensorAt(0, 0), 1, {Exclusion{{3, 3, 0}, 0.8, 1.5}});
+  EXPECT_GT(stats.excluded, 20u);
+  const collision::Occupancy occ = map.Occupied({2.3, 2.3, 0.2}, {3.7, 3.7, 1.4});
+  for (std::uint8_t byte : occ.bits) EXPECT_EQ(byte, 0);
+}
+
+TEST(Traversability, LabelsMatchTheWorld) {
+  Mapped m({{0, 0}, {-8, 0}, {-10, -8}, {0, -12}});
+  const TraversabilityGrid g = ComputeTraversability(m.map, {-20, -20}, {20, 20}, 0.0);
+  const auto obstacles = Obstacles(m.world);
+  std::size_t checked_free = 0, checked_blocked = 0, wrong = 0;
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const CellLabel l = g.Label(x, y);
+      if (l == CellLabel::kUnknown) continue;
+      const Eigen::Vector2d c = g.Centre(x, y);
+      double clearance = 1e9;
+      for (const auto& b : obstacles) clearance = std::min(clearance, DistanceToBox(c, b));
+      if (clearance > 0.45) {  // two cells from any obstacle: must be drivable (curb and canopy included)
+        ++checked_free;
+        wrong += l != CellLabel::kTraversable;
+      } else if (clearance == 0.0 && l != CellLabel::kUntraversable) {
+        ++checked_blocked;
+        wrong += l != CellLabel::kObstacle;
+      }
+    }
+  }
+  EXPECT_GT(checked_free, 5000u);
+  EXPECT_GT(checked_blocked, 30u);
+  EXPECT_LE(wrong, (checked_free + checked_blocked) / 200) << wrong << " wrong of " << checked_free + checked_blocked;
+  // Under the canopy and on the curb.
+  EXPECT_EQ(g.LabelAt({-6, -6}), CellLabel::kTraversable);
+  EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
+}
+
+TEST(Subgraph, EdgesKeepTheFootprintOffObstaclesAndTheWallSplitsTheYard) {
+  Mapped m({{0, -12}, {0, 12}, {8, 12}, {8, -12}});
+  SubgraphConfig config;
+  config.horizon_m = 50;
+  SubgraphBuilder builder(config);
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0);
+  const SubgraphDelta d = builder.Update(0, m.poses[0], m.map, g, pose);
+  EXPECT_EQ(d.seq, 1u);
+  EXPECT_GT(d.vertices.size(), 500u);
+  EXPECT_GT(d.edges.size(), 2 * d.vertices.size());
+  std::unordered_map<std::uint32_t, Eigen::Vector3d> at;
+  for (const auto& v : d.vertices) at[v.id] = m.poses[0] * v.offset;
+  for (const auto& e : d.edges) {
+    for (const auto& b : Obstacles(m.world)) {
+      EXPECT_GE(SegmentDistanceToBox(at[e.a].head<2>(), at[e.b].head<2>(), b), config.robot.radius_m - 0.2)
+          << "edge " << at[e.a].transpose() << " -> " << at[e.b].transpose();
+    }
+    EXPECT_LE(e.cost, config.edge_max_m + 1e-9);
+  }
+  // Nothing new from the same map: no delta, no sequence number spent.
+  EXPECT_TRUE(builder.Update(0, m.poses[0], m.map, g, pose).empty());
+  EXPECT_EQ(builder.last_seq(), 1u);
+  // A peer fuses it; the way from one side of the wall to the other goes round its end.
+  FusedGraph fused;
+  const auto anchors = [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  fused.Offer("a", d, anchors, nullptr);
+  EXPECT_EQ(fused.node_count(), d.vertices.size());
+  EXPECT_EQ(fused.edge_count(), d.edges.size());
+  const int from = fused.Nearest({2, 0, 0}, 1.0), to = fused.Nearest({8, 0, 0}, 1.0);
+  ASSERT_GE(from, 0);
+  ASSERT_GE(to, 0);
+  const auto path = fused.ShortestPath(from, to);
+  ASSERT_TRUE(path.has_value());
+  EXPECT_GT(path->cost, 2 * std::hypot(3.0, 10.0) - 1.0);
+  EXPECT_NEAR(path->cost, fused.Distances(from)[static_cast<std::size_t>(to)], 1e-9);
+}
+
+// A* against Dijkstra on every pair of a sample, and the path's edges add up to its cost.
+TEST(FusedGraph, AStarMatchesDijkstra) {
+  Mapped m({{0, 0}, {-8, 0}, {-8, -10}});
+  SubgraphBuilder builder;
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  const auto d = builder.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose);
+  FusedGraph fused;
+  fused.Offer("a", d, [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); }, nullptr);
+  int checked = 0;
+  for (int from = 0; from < fused.node_capacity(); from += 97) {
+    const auto dist = fused.Distances(from);
+    for (int to = 0; to < fused.node_capacity(); to += 31) {
+      const auto path = fused.ShortestPath(from, to);
+      if (!std::isfinite(dist[static_cast<std::size_t>(to)])) {
+        EXPECT_FALSE(path.has_value());
+        continue;
+      }
+      ASSERT_TRUE(path.has_value());
+      EXPECT_NEAR(path->cost, dist[static_cast<std::size_t>(to)], 1e-9);
+      double sum = 0;
+      for (std::size_t i = 0; i + 1 < path->nodes.size(); ++i) sum += fused.Adjacent(path->nodes[i]).at(path->nodes[i + 1]);
+      EXPECT_NEAR(sum, path->cost, 1e-9);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+// Two robots map overlapping ground; fusing both leaves one node per place, and deltas apply in
+// order whatever order they come in.
+TEST(FusedGraph, OverlappingSubgraphsFuseWithoutDuplicates) {
+  Mapped ma({{-8, 0}, {-8, -10}}), mb({{-6, -4}, {-2, -10}});  // b starts where a went
+  SubgraphBuilder a, b;
+  const auto pa = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return ma.poses.at(k); };
+  const auto pb = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return mb.poses.at(k); };
+  const auto da = a.Update(0, ma.poses[0], ma.map, ComputeTraversability(ma.map, {-25, -25}, {15, 15}, 0.0), pa);
+  const auto db1 = b.Update(0, mb.poses[0], mb.map, ComputeTraversability(mb.map, {-25, -25}, {15, 15}, 0.0), pb);
+  // b drives on and maps more: a second delta.
+  for (const Eigen::Vector2d& s : {Eigen::Vector2d(-6, -12), Eigen::Vector2d(-10, -13), Eigen::Vector2d(-14, -14)}) mb.Stop(s);
+  const auto db2 = b.Update(static_cast<std::uint32_t>(mb.poses.size() - 1), mb.poses.back(), mb.map, ComputeTraversability(mb.map, {-35, -35}, {5, 5}, 0.0), pb);
+  ASSERT_EQ(db2.seq, 2u);
+  ASSERT_FALSE(db2.vertices.empty());
+
+  bool b_known = false;  // b's keyframe odometry has not arrived yet
+  const auto anchors = [&](const std::string& r, std::uint32_t k) -> std::optional<Eigen::Isometry3d> {
+    if (r == "a") return ma.poses.at(k);
+    if (!b_known) return std::nullopt;
+    return mb.poses.at(k);
+  };
+  FusedGraph fused;
+  fused.Offer("a", da, anchors, nullptr);
+  fused.Offer("b", db2, anchors, nullptr);  // early: waits for 1
+  ASSERT_EQ(fused.MissingRanges().size(), 1u);
+  EXPECT_EQ(fused.MissingRanges()[0].second, (std::pair<std::uint64_t, std::uint64_t>{1, 1}));
+  fused.Offer("b", db1, anchors, nullptr);  // anchors unknown: waits
+  EXPECT_EQ(fused.LastApplied("b"), 0u);
+  b_known = true;
+  fused.Retry(anchors, nullptr);
+  EXPECT_EQ(fused.LastApplied("b"), 2u);
+  EXPECT_TRUE(fused.MissingRanges().empty());
+  fused.Offer("b", db1, anchors, nullptr);  // a repeat
+  EXPECT_EQ(fused.stats().duplicates, 1u);
+  EXPECT_GT(fused.stats().vertices_merged, 100u);
+  // One node per place: no two nodes of different robots' first members within the merge radius.
+  const std::size_t total = da.vertices.size() + db1.vertices.size() + db2.vertices.size();
+  EXPECT_EQ(fused.stats().vertices_added + fused.stats().vertices_merged, total);
+  EXPECT_LE(fused.node_count(), fused.stats().vertices_added);
+  for (int i = 0; i < fused.node_capacity(); ++i) {
+    if (!fused.Alive(i)) continue;
+    const int n = fused.Nearest(fused.Position(i), 0.45);
+    EXPECT_EQ(n, i) << "node " << i << " has a twin at " << fused.Position(i).transpose();
+  }
+  // The robots' graphs are joined: b's far corner reaches a's start.
+  const int from = fused.Nearest({-14, -14, 0}, 1.0), to = fused.Nearest({-8, 0, 0}, 1.0);
+  ASSERT_GE(from, 0);
+  ASSERT_GE(to, 0);
+  EXPECT_TRUE(fused.ShortestPath(from, to).has_value());
+  // An edge check that refuses everything keeps new edges out.
+  FusedGraph strict;
+  strict.Offer("a", da, anchors, [](const Eigen::Vector3d&, const Eigen::Vector3d&) { return false; });
+  EXPECT_EQ(strict.edge_count(), 0u);
+  EXPECT_EQ(strict.stats().edges_blocked, da.edges.size());
+}
+
+TEST(Subgraph, ApplyingTheDeltasRebuildsTheGraph) {
+  Mapped m({{0, 0}, {-8, 0}});
+  SubgraphBuilder live;
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  std::vector<SubgraphDelta> log;
+  log.push_back(live.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose));
+  // An obstacle appears where there were vertices: some go, with their edges.
+  sim::World w = m.world;
+  w.boxes.push_back({{-3, 0, 0.6}, {1.2, 1.2, 1.2}, 0, sim::Material::kProp});
+  sim::Scene scene(w);
+  m.poses.push_back(SensorAt(-1, 0));
+  m.map.Integrate(Scan(scene, m.lidar, m.poses.back(), 5), m.poses.back());
+  log.push_back(live.Update(2, m.poses.back(), m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose));
+  EXPECT_FALSE(log.back().removed.empty());
+  SubgraphBuilder replay;
+  for (const auto& d : log) replay.Apply(d);
+  EXPECT_EQ(replay.vertex_count(), live.vertex_count());
+  EXPECT_EQ(replay.edge_count(), live.edge_count());
+  EXPECT_EQ(replay.last_seq(), 2u);
+}
+
+}  // namespace
+}  // namespace cairn::topo
