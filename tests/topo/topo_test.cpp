@@ -89,7 +89,7 @@ TEST(VoxelMap, RaysMissEveryVoxelTheyCrossAndHitTheirEnd) {
     // Brute force: every voxel a fine sampling of the ray passes through was crossed.
     for (int i = 0; i < 4000; ++i) {
       const VoxelMap::Key k = map.KeyOf(o + (p - o) * (i / 4000.0));
-      if (k == end) continue;
+      if (k == end || (p.z() < o.z() && k.z() <= end.z())) continue;  // the ground guard
       ASSERT_NE(map.Find(k), nullptr) << "sample " << i;
       EXPECT_GE(map.Find(k)->misses, 1);
     }
@@ -155,13 +155,19 @@ TEST(Subgraph, EdgesKeepTheFootprintOffObstaclesAndTheWallSplitsTheYard) {
   config.horizon_m = 50;
   SubgraphBuilder builder(config);
   const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
-  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0);
+  std::vector<Eigen::Vector2d> seeds;
+  for (const auto& T : m.poses) seeds.push_back(T.translation().head<2>());
+  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0, {}, seeds);
   const SubgraphDelta d = builder.Update(0, m.poses[0], m.map, g, pose);
   EXPECT_EQ(d.seq, 1u);
   EXPECT_GT(d.vertices.size(), 500u);
   EXPECT_GT(d.edges.size(), 2 * d.vertices.size());
   std::unordered_map<std::uint32_t, Eigen::Vector3d> at;
-  for (const auto& v : d.vertices) at[v.id] = m.poses[0] * v.offset;
+  for (const auto& v : d.vertices) {
+    at[v.id] = m.poses[0] * v.offset;
+    const bool curb = DistanceToBox(at[v.id].head<2>(), m.world.boxes[2]) < 0.3;  // on or at the edge of the curb
+    EXPECT_TRUE(std::abs(at[v.id].z()) < 0.05 || (curb && std::abs(at[v.id].z() - 0.1) < 0.05)) << "a vertex off the ground at " << at[v.id].transpose();
+  }
   for (const auto& e : d.edges) {
     for (const auto& b : Obstacles(m.world)) {
       EXPECT_GE(SegmentDistanceToBox(at[e.a].head<2>(), at[e.b].head<2>(), b), config.robot.radius_m - 0.2)

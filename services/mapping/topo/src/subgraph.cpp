@@ -81,7 +81,8 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
 
   // Vertices whose footprint is now seen blocked.
   for (const auto& [id, p] : position) {
-    if (!in_horizon(p) || grid.LabelAt(p.head<2>()) == CellLabel::kUnknown) continue;
+    const CellLabel here = grid.LabelAt(p.head<2>());
+    if (!in_horizon(p) || here == CellLabel::kUnknown || here == CellLabel::kUnreachable) continue;
     if (!grid.FootprintTraversable(p.head<2>(), radius)) delta.removed.push_back(id);
   }
   std::sort(delta.removed.begin(), delta.removed.end());

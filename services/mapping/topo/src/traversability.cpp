@@ -43,7 +43,7 @@ bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eige
 std::size_t TraversabilityGrid::Count(CellLabel label) const { return static_cast<std::size_t>(std::count(labels.begin(), labels.end(), label)); }
 
 TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
-                                         const TraversabilityConfig& config) {
+                                         const TraversabilityConfig& config, const std::vector<Eigen::Vector2d>& seeds) {
   const double res = map.resolution();
   const VoxelMap::Key lo = map.KeyOf({min.x(), min.y(), reference_z - config.band_below_m});
   const VoxelMap::Key hi = map.KeyOf({max.x(), max.y(), reference_z + config.band_above_m});
@@ -83,16 +83,64 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
       }
     }
   }
+  std::vector<char> blocked(cells, 0);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const float ground = g.ground_z[g.Index(x, y)];
+      if (std::isnan(ground)) continue;
+      for (int u = 0; u < nz; ++u) {
+        const float h = z_of[at(x, y, u)];
+        if (std::isnan(h) || h - ground <= config.max_step_m) continue;
+        if (h - ground > config.robot_height_m) break;
+        blocked[g.Index(x, y)] = 1;
+        break;
+      }
+    }
+  }
+  const double max_grad = std::tan(config.max_slope_deg * M_PI / 180.0);
+  // Obstacle, step and slope labels from the ground heights there are.
+  auto label = [&] {
+    for (int y = 0; y < g.ny; ++y) {
+      for (int x = 0; x < g.nx; ++x) {
+        const std::size_t i = g.Index(x, y);
+        const float z0 = g.ground_z[i];
+        if (std::isnan(z0)) continue;
+        if (blocked[i]) {
+          g.labels[i] = CellLabel::kObstacle;
+          continue;
+        }
+        bool ok = true;
+        for (int dy = -1; dy <= 1 && ok; ++dy) {
+          for (int dx = -1; dx <= 1 && ok; ++dx) {
+            if (!g.Inside(x + dx, y + dy)) continue;
+            const float zn = g.ground_z[g.Index(x + dx, y + dy)];
+            if (!std::isnan(zn) && std::abs(zn - z0) > config.max_step_m) ok = false;
+          }
+        }
+        for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+          if (!ok || !g.Inside(x - dx, y - dy) || !g.Inside(x + dx, y + dy)) continue;
+          const float za = g.ground_z[g.Index(x - dx, y - dy)], zb = g.ground_z[g.Index(x + dx, y + dy)];
+          if (!std::isnan(za) && !std::isnan(zb) && std::abs(zb - za) > 2 * res * max_grad) ok = false;
+        }
+        g.labels[i] = ok ? CellLabel::kTraversable : CellLabel::kUntraversable;
+      }
+    }
+  };
+  label();
   // Ground between the rings a sparse LiDAR leaves on the ground: where rays crossed the body's
-  // height band and the observed ground around (within fill_radius_m) agrees within a step, its
-  // mean stands in (integral images of count, sum and sum of squares).
+  // height band and the observed traversable ground around (within fill_radius_m) agrees within
+  // half a step, its mean stands in (integral images of count, sum and sum of
+  // squares). The band check below keeps a filled column free of occupied voxels.
   const int r = static_cast<int>(std::round(config.fill_radius_m / res));
   const int W = g.nx + 1;
   std::vector<double> n_sum(static_cast<std::size_t>(W) * static_cast<std::size_t>(g.ny + 1), 0.0), z_sum = n_sum, zz_sum = n_sum;
   for (int y = 0; y < g.ny; ++y) {
     for (int x = 0; x < g.nx; ++x) {
       const float z = g.ground_z[g.Index(x, y)];
-      const double n = std::isnan(z) ? 0.0 : 1.0, zz = std::isnan(z) ? 0.0 : z;
+      // Only ground that passed the step test extends: an obstacle's foot or the sparse hits on a
+      // far wall are no floor.
+      const bool use = g.labels[g.Index(x, y)] == CellLabel::kTraversable;
+      const double n = use ? 1.0 : 0.0, zz = use ? z : 0.0;
       const std::size_t i = static_cast<std::size_t>(y + 1) * static_cast<std::size_t>(W) + static_cast<std::size_t>(x + 1);
       const std::size_t up = i - static_cast<std::size_t>(W), left = i - 1, diag = up - 1;
       n_sum[i] = n + n_sum[up] + n_sum[left] - n_sum[diag];
@@ -125,45 +173,31 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
     }
   }
   g.ground_z = std::move(filled);
-  std::vector<char> blocked(cells, 0);
-  for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) {
-      const float ground = g.ground_z[g.Index(x, y)];
-      if (std::isnan(ground)) continue;
-      for (int u = 0; u < nz; ++u) {
-        const float h = z_of[at(x, y, u)];
-        if (std::isnan(h) || h - ground <= config.max_step_m) continue;
-        if (h - ground > config.robot_height_m) break;
-        blocked[g.Index(x, y)] = 1;
-        break;
+  label();
+  if (seeds.empty()) return g;
+  std::vector<char> reached(cells, 0);
+  std::vector<std::size_t> open;
+  for (const Eigen::Vector2d& s : seeds) {
+    const Eigen::Vector2i c = g.CellOf(s);
+    if (g.Label(c.x(), c.y()) == CellLabel::kTraversable && !reached[g.Index(c.x(), c.y())]) {
+      reached[g.Index(c.x(), c.y())] = 1;
+      open.push_back(g.Index(c.x(), c.y()));
+    }
+  }
+  while (!open.empty()) {
+    const std::size_t i = open.back();
+    open.pop_back();
+    const int x = static_cast<int>(i % static_cast<std::size_t>(g.nx)), y = static_cast<int>(i / static_cast<std::size_t>(g.nx));
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (g.Label(x + dx, y + dy) != CellLabel::kTraversable) continue;
+        const std::size_t j = g.Index(x + dx, y + dy);
+        if (!reached[j]) reached[j] = 1, open.push_back(j);
       }
     }
   }
-  const double max_grad = std::tan(config.max_slope_deg * M_PI / 180.0);
-  for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) {
-      const std::size_t i = g.Index(x, y);
-      const float z0 = g.ground_z[i];
-      if (std::isnan(z0)) continue;
-      if (blocked[i]) {
-        g.labels[i] = CellLabel::kObstacle;
-        continue;
-      }
-      bool ok = true;
-      for (int dy = -1; dy <= 1 && ok; ++dy) {
-        for (int dx = -1; dx <= 1 && ok; ++dx) {
-          if (!g.Inside(x + dx, y + dy)) continue;
-          const float zn = g.ground_z[g.Index(x + dx, y + dy)];
-          if (!std::isnan(zn) && std::abs(zn - z0) > config.max_step_m) ok = false;
-        }
-      }
-      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}}) {
-        if (!ok || !g.Inside(x - dx, y - dy) || !g.Inside(x + dx, y + dy)) continue;
-        const float za = g.ground_z[g.Index(x - dx, y - dy)], zb = g.ground_z[g.Index(x + dx, y + dy)];
-        if (!std::isnan(za) && !std::isnan(zb) && std::abs(zb - za) > 2 * res * max_grad) ok = false;
-      }
-      g.labels[i] = ok ? CellLabel::kTraversable : CellLabel::kUntraversable;
-    }
+  for (std::size_t i = 0; i < cells; ++i) {
+    if (g.labels[i] == CellLabel::kTraversable && !reached[i]) g.labels[i] = CellLabel::kUnreachable;
   }
   return g;
 }

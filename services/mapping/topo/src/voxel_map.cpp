@@ -114,8 +114,13 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
       }
     }
     const int max_steps = (end_key - start).cwiseAbs().sum() + 1;
+    // A ray that comes down onto the ground runs inside the ground's voxel layer for metres
+    // before it ends (a -3 deg beam from 0.8 m: the last 4 m in a 0.2 m layer); counting those
+    // as misses would erode the ground that other beams hit, so a descending ray that ends in a
+    // hit does not miss voxels at or below its end's layer.
+    const bool guard = group.ray_ends_in_hit && dir.z() < 0;
     for (int n = 0; n < max_steps && k != end_key; ++n) {
-      Miss(k, weight);
+      if (!guard || k.z() > end_key.z()) Miss(k, weight);
       int a = 0;
       if (t_max[1] < t_max[a]) a = 1;
       if (t_max[2] < t_max[a]) a = 2;

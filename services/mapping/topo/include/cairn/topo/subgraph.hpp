@@ -5,7 +5,8 @@
 // keyframe's frame), so a pose-graph correction moves it with the keyframe. Edges join vertices
 // up to edge_max_m apart whose segment keeps the footprint traversable and the robot's cylinder
 // free of occupied voxels (FCL). Every update inside the L x L horizon yields a delta: new
-// vertices, new edges, vertices and edges that are no longer valid. Deltas are numbered from 1
+// vertices, new edges, vertices and edges that are no longer valid (a vertex goes when its
+// ground is seen blocked, not when it is unknown or cut off from the robot for now). Deltas are numbered from 1
 // without gaps, so a peer that missed some can ask for them again.
 #pragma once
 

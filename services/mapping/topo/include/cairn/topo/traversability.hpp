@@ -8,7 +8,10 @@
 //   obstacle      an occupied voxel between ground + max_step_m and ground + robot_height_m
 //                 (a wall, a parked car, a pole; a tree canopy above the robot is not one),
 //   untraversable the step to a known neighbour exceeds max_step_m or the slope max_slope_deg,
-//   traversable   otherwise.
+//   traversable   otherwise, and reachable from a seed (the robot's position) through
+//                 traversable cells (8-connected),
+//   unreachable   would be traversable but no traversable path from a seed reaches it (a
+//                 floor across unseen ground, or the few hits of a far wall that look like one).
 // Slope is the largest central difference of ground heights over two cells (one cell of range
 // noise is 2 cm over 0.4 m, about 3 degrees).
 #pragma once
@@ -30,7 +33,7 @@ struct TraversabilityConfig {
   double fill_radius_m = 1.0;   ///< observed ground this close fills an unseen column [m]
 };
 
-enum class CellLabel : std::uint8_t { kUnknown, kTraversable, kObstacle, kUntraversable };
+enum class CellLabel : std::uint8_t { kUnknown, kTraversable, kObstacle, kUntraversable, kUnreachable };
 
 struct TraversabilityGrid {
   Eigen::Vector2d origin = Eigen::Vector2d::Zero();  ///< corner of cell (0, 0) [m]
@@ -54,8 +57,9 @@ struct TraversabilityGrid {
   std::size_t Count(CellLabel label) const;
 };
 
-/// The grid over [min, max] (x-y), ground searched around reference_z.
+/// The grid over [min, max] (x-y), ground searched around reference_z; traversable cells must be
+/// reachable from a seed (no seeds: every cell that passes the local tests).
 TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
-                                         const TraversabilityConfig& config = {});
+                                         const TraversabilityConfig& config = {}, const std::vector<Eigen::Vector2d>& seeds = {});
 
 }  // namespace cairn::topo

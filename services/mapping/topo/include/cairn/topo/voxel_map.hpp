@@ -5,7 +5,8 @@
 //
 // Storage: blocks of 8^3 voxels in a hash map. A ray marks the voxels it crosses as missed
 // (3-D DDA, Amanatides & Woo) and its end voxel as hit; points whose end voxel is shared cast one
-// ray (the first), with each point's hit counted. Voxel states:
+// ray (the first), with each point's hit counted. A ray descending onto a hit leaves the voxels
+// at or below its end's layer alone (grazing rays would erode the ground). Voxel states:
 //   unknown   never crossed nor hit
 //   occupied  hits >= occupied_ratio * (hits + misses) and hits > 0 (a robot that drove
 //             through leaves misses, so moving things fade out)

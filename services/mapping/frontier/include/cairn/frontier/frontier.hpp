@@ -1,0 +1,54 @@
+// Frontier viewpoints (paper Sec. IV-A): frontier cells are traversable cells with an unknown
+// 4-neighbour; they are clustered by 8-connectivity, a cluster reaching at most
+// cluster_radius_m from its first cell; around each cluster's centroid, candidate viewpoints on a
+// circular shell are projected onto the nearest node of the topological graph (so they are
+// reachable) and scored by the unknown volume visible from there: rays over the grid from the
+// node, stopped by obstacles, count the unknown cells they cross, each standing for
+// gain_height_m of unknown space. The best candidate per cluster is the cluster's task.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "cairn/topo/fused_graph.hpp"
+#include "cairn/topo/traversability.hpp"
+
+namespace cairn::frontier {
+
+struct FrontierConfig {
+  int min_cluster_cells = 6;       ///< smaller clusters are noise at the edge of the seen ground
+  double cluster_radius_m = 4.0;   ///< a cluster spans at most this from its first cell [m]
+  double shell_radius_m = 2.5;     ///< candidates on a circle this far from the centroid [m]
+  int shell_samples = 12;          ///< candidates per cluster
+  double max_projection_m = 1.5;   ///< a candidate joins a graph node at most this far [m]
+  double sensor_range_m = 15.0;    ///< gain rays reach this far [m]
+  int gain_rays = 120;             ///< rays per candidate over 360 deg
+  double gain_height_m = 2.0;      ///< unknown volume an unknown cell stands for, per m^2 [m]
+  double min_gain_m3 = 2.0;        ///< below this a cluster gives no task [m^3]
+};
+
+struct Frontier {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< ground height of the nearest cell
+  std::vector<Eigen::Vector2i> cells;
+};
+
+struct Viewpoint {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< the graph node's position
+  double yaw = 0;                                      ///< facing the cluster's centroid [rad]
+  double gain_m3 = 0;
+  int node = -1;                                       ///< fused graph node
+  int cluster = -1;                                    ///< index into clusters
+};
+
+struct FrontierResult {
+  std::vector<Frontier> clusters;
+  std::vector<Viewpoint> viewpoints;  ///< best per cluster with gain >= min_gain_m3
+  std::size_t frontier_cells = 0;
+};
+
+FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config = {});
+
+/// Unknown volume visible from a point over the grid [m^3].
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config = {});
+
+}  // namespace cairn::frontier

@@ -1,0 +1,104 @@
+#include "cairn/frontier/frontier.hpp"
+
+#include <cmath>
+#include <deque>
+
+namespace cairn::frontier {
+
+using topo::CellLabel;
+
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config) {
+  std::vector<char> counted(grid.labels.size(), 0);
+  std::size_t unknown = 0;
+  const double step = 0.5 * grid.resolution_m;
+  const int steps = static_cast<int>(config.sensor_range_m / step);
+  for (int r = 0; r < config.gain_rays; ++r) {
+    const double a = 2 * M_PI * r / config.gain_rays;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    for (int i = 1; i <= steps; ++i) {
+      const Eigen::Vector2i c = grid.CellOf(from + dir * (i * step));
+      if (!grid.Inside(c.x(), c.y())) break;
+      const std::size_t idx = grid.Index(c.x(), c.y());
+      const CellLabel l = grid.labels[idx];
+      if (l == CellLabel::kObstacle) break;
+      if (l == CellLabel::kUnknown && !counted[idx]) {
+        counted[idx] = 1;
+        ++unknown;
+      }
+    }
+  }
+  return static_cast<double>(unknown) * grid.resolution_m * grid.resolution_m * config.gain_height_m;
+}
+
+FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config) {
+  FrontierResult out;
+  const int nx = grid.nx, ny = grid.ny;
+  // Frontier cells; the grid's border is not a frontier (beyond it is another horizon's business).
+  std::vector<char> frontier(grid.labels.size(), 0);
+  for (int y = 1; y + 1 < ny; ++y) {
+    for (int x = 1; x + 1 < nx; ++x) {
+      if (grid.Label(x, y) != CellLabel::kTraversable) continue;
+      if (grid.Label(x + 1, y) == CellLabel::kUnknown || grid.Label(x - 1, y) == CellLabel::kUnknown || grid.Label(x, y + 1) == CellLabel::kUnknown ||
+          grid.Label(x, y - 1) == CellLabel::kUnknown) {
+        frontier[grid.Index(x, y)] = 1;
+        ++out.frontier_cells;
+      }
+    }
+  }
+  const double r2 = std::pow(config.cluster_radius_m / grid.resolution_m, 2);
+  std::vector<char> taken(grid.labels.size(), 0);
+  for (int y = 0; y < ny; ++y) {
+    for (int x = 0; x < nx; ++x) {
+      if (!frontier[grid.Index(x, y)] || taken[grid.Index(x, y)]) continue;
+      Frontier f;
+      std::deque<Eigen::Vector2i> open{{x, y}};
+      taken[grid.Index(x, y)] = 1;
+      while (!open.empty()) {
+        const Eigen::Vector2i c = open.front();
+        open.pop_front();
+        f.cells.push_back(c);
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const Eigen::Vector2i n(c.x() + dx, c.y() + dy);
+            if (!grid.Inside(n.x(), n.y()) || !frontier[grid.Index(n.x(), n.y())] || taken[grid.Index(n.x(), n.y())]) continue;
+            if ((n - Eigen::Vector2i(x, y)).cast<double>().squaredNorm() > r2) continue;
+            taken[grid.Index(n.x(), n.y())] = 1;
+            open.push_back(n);
+          }
+        }
+      }
+      if (static_cast<int>(f.cells.size()) < config.min_cluster_cells) continue;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (const auto& c : f.cells) mean += grid.Centre(c.x(), c.y());
+      mean /= static_cast<double>(f.cells.size());
+      const Eigen::Vector2i* nearest = &f.cells.front();
+      for (const auto& c : f.cells) {
+        if ((grid.Centre(c.x(), c.y()) - mean).squaredNorm() < (grid.Centre(nearest->x(), nearest->y()) - mean).squaredNorm()) nearest = &c;
+      }
+      f.centroid = {mean.x(), mean.y(), grid.ground_z[grid.Index(nearest->x(), nearest->y())]};
+      out.clusters.push_back(std::move(f));
+    }
+  }
+  for (std::size_t k = 0; k < out.clusters.size(); ++k) {
+    const Frontier& f = out.clusters[k];
+    Viewpoint best;
+    for (int s = 0; s < config.shell_samples; ++s) {
+      const double a = 2 * M_PI * s / config.shell_samples;
+      const Eigen::Vector2d p = f.centroid.head<2>() + config.shell_radius_m * Eigen::Vector2d(std::cos(a), std::sin(a));
+      const Eigen::Vector2i c = grid.CellOf(p);
+      if (grid.Label(c.x(), c.y()) != CellLabel::kTraversable) continue;
+      const int node = graph.Nearest({p.x(), p.y(), grid.ground_z[grid.Index(c.x(), c.y())]}, config.max_projection_m);
+      if (node < 0) continue;
+      const Eigen::Vector3d& q = graph.Position(node);
+      const double gain = VisibleUnknownVolume(grid, q.head<2>(), config);
+      if (gain > best.gain_m3 || (gain == best.gain_m3 && best.node >= 0 && node < best.node)) {
+        const Eigen::Vector2d to = f.centroid.head<2>() - q.head<2>();
+        best = {q, std::atan2(to.y(), to.x()), gain, node, static_cast<int>(k)};
+      }
+    }
+    if (best.node >= 0 && best.gain_m3 >= config.min_gain_m3) out.viewpoints.push_back(best);
+  }
+  return out;
+}
+
+}  // namespace cairn::frontier

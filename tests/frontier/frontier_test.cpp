@@ -1,0 +1,98 @@
+#include "cairn/frontier/frontier.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cairn/sim/lidar.hpp"
+#include "cairn/sim/scene.hpp"
+#include "cairn/topo/subgraph.hpp"
+
+namespace cairn::frontier {
+namespace {
+
+using topo::CellLabel;
+
+topo::TraversabilityGrid Blank(CellLabel label, int n = 100) {
+  topo::TraversabilityGrid g;
+  g.origin = {-10, -10};
+  g.resolution_m = 0.2;
+  g.nx = g.ny = n;
+  g.labels.assign(static_cast<std::size_t>(n * n), label);
+  g.ground_z.assign(static_cast<std::size_t>(n * n), 0.0f);
+  return g;
+}
+
+TEST(Frontier, VisibleUnknownVolumeIsTheUnoccludedDisc) {
+  FrontierConfig c;
+  c.sensor_range_m = 5;
+  c.gain_rays = 2000;
+  c.gain_height_m = 2;
+  topo::TraversabilityGrid g = Blank(CellLabel::kUnknown);
+  const double disc = M_PI * 25 * 2;  // cells touched: between the disc and one a cell wider
+  EXPECT_GE(VisibleUnknownVolume(g, {0, 0}, c), disc);
+  EXPECT_LE(VisibleUnknownVolume(g, {0, 0}, c), M_PI * 5.2 * 5.2 * 2);
+  // A wall along x = 0.5 hides the half plane beyond it.
+  for (int y = 0; y < g.ny; ++y) g.labels[g.Index(g.CellOf({0.5, 0}).x(), y)] = CellLabel::kObstacle;
+  EXPECT_NEAR(VisibleUnknownVolume(g, {0, 0}, c), 0.5 * disc + 0.5 * 2 * 5 * 2 * 0.5, 0.05 * disc);
+  // Known ground adds nothing.
+  EXPECT_EQ(VisibleUnknownVolume(Blank(CellLabel::kTraversable), {0, 0}, c), 0.0);
+}
+
+// A robot drives into a yard: the frontier viewpoints sit on graph nodes, look at unknown
+// ground, and their number and gain shrink as the robot covers the yard.
+TEST(Frontier, ViewpointsAreOnTheGraphAndShrinkAsTheYardIsCovered) {
+  sim::World w;
+  w.min = {-30, -30};
+  w.max = {30, 30};
+  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 2.0);
+  // A closed yard: four walls 24 m apart with a car inside.
+  w.boxes.push_back({{0, 12, 1}, {24, 0.4, 2}, 0, sim::Material::kWall});
+  w.boxes.push_back({{0, -12, 1}, {24, 0.4, 2}, 0, sim::Material::kWall});
+  w.boxes.push_back({{12, 0, 1}, {0.4, 24, 2}, 0, sim::Material::kWall});
+  w.boxes.push_back({{-12, 0, 1}, {0.4, 24, 2}, 0, sim::Material::kWall});
+  w.boxes.push_back({{3, 5, 0.75}, {4, 2, 1.5}, 0, sim::Material::kCar});
+  const sim::Scene scene(w);
+  const auto lidar = *sim::LidarPreset("vlp16");
+  topo::VoxelMap map;
+  topo::SubgraphBuilder builder;
+  topo::FusedGraph graph;
+  std::vector<Eigen::Isometry3d> poses;
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return poses.at(k); };
+  const auto anchors = [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return poses.at(k); };
+  std::vector<double> total_gain;
+  std::vector<std::size_t> cells;
+  const std::vector<Eigen::Vector2d> route = {{-9, -9}, {-9, -3}, {-9, 3}, {-9, 9}, {-3, 9}, {3, 9}, {9, 9}, {9, 3}, {9, -3}, {9, -9}, {3, -9}, {-3, -9}, {-3, -3}, {3, -3}, {3, 1}, {-3, 1}, {-3, 5}};
+  for (std::size_t i = 0; i < route.size(); ++i) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(route[i].x(), route[i].y(), 0.8);
+    poses.push_back(T);
+    map.Integrate(sim::CastScan(scene, lidar, T, -1, i + 1, true).xyz, T);
+    map.AddFootprint({route[i].x(), route[i].y(), 0}, 0.5);
+    const auto grid = topo::ComputeTraversability(map, {-16, -16}, {16, 16}, 0.0, {}, {route[i]});
+    const auto delta = builder.Update(static_cast<std::uint32_t>(i), T, map, grid, pose);
+    if (!delta.empty()) graph.Offer("a", delta, anchors, nullptr);
+    for (const auto& v : delta.vertices) EXPECT_LT(std::abs((T * v.offset).z()), 0.1);  // on the flat ground: no phantom floor
+    const FrontierResult f = FindFrontiers(grid, graph);
+    double gain = 0;
+    for (const auto& v : f.viewpoints) {
+      ASSERT_TRUE(graph.Alive(v.node));
+      EXPECT_EQ(v.position, graph.Position(v.node));
+      EXPECT_EQ(grid.LabelAt(v.position.head<2>()), CellLabel::kTraversable) << "step " << i << " at " << v.position.transpose();
+      EXPECT_GE(v.gain_m3, FrontierConfig{}.min_gain_m3);
+      EXPECT_LT(std::abs(v.position.x()), 12.0);  // inside the yard
+      EXPECT_LT(std::abs(v.position.y()), 12.0);
+      gain += v.gain_m3;
+    }
+    total_gain.push_back(gain);
+    cells.push_back(f.frontier_cells);
+  }
+  EXPECT_GT(total_gain[1], 20.0);
+  EXPECT_GT(cells[1], 50u);
+  // Covered: a small remainder of the first views' frontier.
+  EXPECT_LT(cells.back(), cells[1] / 4) << cells[1] << " -> " << cells.back();
+  EXPECT_LT(total_gain.back(), total_gain[1] / 4) << total_gain[1] << " -> " << total_gain.back();
+}
+
+}  // namespace
+}  // namespace cairn::frontier
