@@ -89,6 +89,28 @@ TEST(Sga, TurningTheSensorLeavesTheDescriptorUnchanged) {
   }
 }
 
+// The yaw between two scans of one place, from their alignments: the initial guess for GICP
+// between robots whose frames are not tied yet.
+TEST(Sga, RelativeYawOfTwoHeadingsAtOnePlace) {
+  const testing::UrbanScans urban;
+  const SgaDescriptor sga;
+  int checked = 0;
+  for (double yaw_target : {0.3, -2.0}) {
+    for (double yaw_source : {0.3, 1.6, -2.9, 2.2}) {
+      const Descriptor t = sga.Describe(urban.At(2, 3, yaw_target, 1));
+      const Descriptor s = sga.Describe(urban.At(2.5, 3.3, yaw_source, 2));  // half a metre away, other noise
+      const double expected = std::remainder(yaw_source - yaw_target, 2 * M_PI);
+      const double got = sga.RelativeYaw(t, s);
+      ASSERT_TRUE(std::isfinite(got));
+      EXPECT_LT(std::abs(std::remainder(got - expected, 2 * M_PI)), 12 * M_PI / 180) << "target " << yaw_target << " source " << yaw_source << " got " << got;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 8);
+  Descriptor foreign;
+  EXPECT_TRUE(std::isnan(sga.RelativeYaw(foreign, foreign)));
+}
+
 TEST(Sga, QuantizedUnitVector) {
   const testing::UrbanScans urban;
   const SgaDescriptor sga;

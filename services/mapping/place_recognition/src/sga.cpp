@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace cairn::place_recognition {
@@ -216,6 +217,8 @@ Descriptor SgaDescriptor::Describe(const OrganizedScan& scan) const {
   d.data = Encode(scan, s.peak);
   const bool ambiguous = s.second_peak >= 0 && s.ratio >= options_.ambiguity_ratio;
   if (ambiguous) d.alternate_data.push_back(Encode(scan, s.second_peak));
+  d.aux = {static_cast<float>(scan.cols), static_cast<float>(s.peak)};
+  if (ambiguous) d.aux.push_back(static_cast<float>(s.second_peak));
   if (options_.key == SgaKey::kFull) {
     d.key = d.data;
     if (ambiguous) {
@@ -228,10 +231,17 @@ Descriptor SgaDescriptor::Describe(const OrganizedScan& scan) const {
   return d;
 }
 
-double SgaDescriptor::Distance(const Descriptor& q, const Descriptor& c) const {
-  // Best cosine over small sector shifts, over every pairing of the two sides' alignments.
-  const int B = options_.bands, S = options_.sectors;
-  auto cosine = [&](const std::vector<float>& a, const std::vector<float>& b) {
+namespace {
+
+struct Pairing {
+  double cosine = -2;
+  std::size_t q = 0, c = 0;  ///< alignment index: 0 the primary, i the (i-1)th alternate
+  int shift = 0;             ///< q's sector s meets c's sector s + shift
+};
+
+// Best cosine over small sector shifts, over every pairing of the two sides' alignments.
+Pairing BestPairing(const Descriptor& q, const Descriptor& c, int bands, int sectors, int shift_search) {
+  auto cosine = [&](const std::vector<float>& a, const std::vector<float>& b, int* best_shift) {
     double na = 0, nb = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
       na += static_cast<double>(a[i]) * a[i];
@@ -239,26 +249,50 @@ double SgaDescriptor::Distance(const Descriptor& q, const Descriptor& c) const {
     }
     if (!(na > 0 && nb > 0)) return -1.0;
     double best = -2;
-    for (int shift = -options_.shift_search; shift <= options_.shift_search; ++shift) {
-      const int k = ((shift % S) + S) % S;  // a's sector s meets b's sector s + k
+    for (int shift = -shift_search; shift <= shift_search; ++shift) {
+      const int k = ((shift % sectors) + sectors) % sectors;  // a's sector s meets b's sector s + k
       double dot = 0;
-      for (int band = 0; band < B; ++band) {
-        const float* x = a.data() + band * S;
-        const float* y = b.data() + band * S;
-        for (int s = 0; s < S - k; ++s) dot += static_cast<double>(x[s]) * y[s + k];
-        for (int s = S - k; s < S; ++s) dot += static_cast<double>(x[s]) * y[s + k - S];
+      for (int band = 0; band < bands; ++band) {
+        const float* x = a.data() + band * sectors;
+        const float* y = b.data() + band * sectors;
+        for (int s = 0; s < sectors - k; ++s) dot += static_cast<double>(x[s]) * y[s + k];
+        for (int s = sectors - k; s < sectors; ++s) dot += static_cast<double>(x[s]) * y[s + k - sectors];
       }
-      best = std::max(best, dot);
+      if (dot > best) best = dot, *best_shift = shift;
     }
     return best / std::sqrt(na * nb);
   };
-  double best = cosine(q.data, c.data);
-  for (const auto& a : q.alternate_data) best = std::max(best, cosine(a, c.data));
-  for (const auto& b : c.alternate_data) {
-    best = std::max(best, cosine(q.data, b));
-    for (const auto& a : q.alternate_data) best = std::max(best, cosine(a, b));
+  Pairing best;
+  for (std::size_t i = 0; i <= q.alternate_data.size(); ++i) {
+    const auto& a = i == 0 ? q.data : q.alternate_data[i - 1];
+    for (std::size_t j = 0; j <= c.alternate_data.size(); ++j) {
+      const auto& b = j == 0 ? c.data : c.alternate_data[j - 1];
+      int shift = 0;
+      const double v = cosine(a, b, &shift);
+      if (v > best.cosine) best = {v, i, j, shift};
+    }
   }
-  return std::clamp(1.0 - best, 0.0, 2.0);
+  return best;
+}
+
+}  // namespace
+
+double SgaDescriptor::Distance(const Descriptor& q, const Descriptor& c) const {
+  return std::clamp(1.0 - BestPairing(q, c, options_.bands, options_.sectors, options_.shift_search).cosine, 0.0, 2.0);
+}
+
+double SgaDescriptor::RelativeYaw(const Descriptor& target, const Descriptor& source) const {
+  // aux = {columns, start of the primary alignment, starts of the alternates...}
+  if (target.aux.size() != target.alternate_data.size() + 2 || source.aux.size() != source.alternate_data.size() + 2 ||
+      target.aux[0] != source.aux[0] || !(target.aux[0] > 0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const Pairing p = BestPairing(source, target, options_.bands, options_.sectors, options_.shift_search);
+  const double W = target.aux[0];
+  // Source aligned column j and target aligned column j + shift W / S see the same bearing;
+  // column x looks along pi - 2 pi (x + 0.5) / W, so yaw_source - yaw_target follows.
+  const double columns = target.aux[1 + p.c] - source.aux[1 + p.q] + p.shift * W / options_.sectors;
+  return std::remainder(-2 * M_PI * columns / W, 2 * M_PI);
 }
 
 }  // namespace cairn::place_recognition

@@ -108,6 +108,12 @@ class SgaDescriptor final : public PlaceDescriptor {
   std::size_t candidates() const override { return options_.candidates; }
   const SgaOptions& options() const { return options_; }
 
+  /// The yaw of T_target_source the two descriptors' alignments imply (the canonical columns and
+  /// the best sector shift of the pairing that Distance picks) [rad]: the initial guess for
+  /// registering two scans whose frames are not yet tied. NaN for descriptors without the
+  /// alignment columns (made by another method or an older version).
+  double RelativeYaw(const Descriptor& target, const Descriptor& source) const;
+
   /// The encoder of an aligned range image (rows x cols, row-major).
   std::vector<float> Encode(const OrganizedScan& scan, int start) const;
 
