@@ -485,8 +485,9 @@ Result<std::size_t> IncrementalOptimizer::AddEdge(const Edge& edge) {
     const Eigen::Isometry3d& Tb = graph_.nodes.at(edge.to);
     if (!(fa && fb)) {
       const bool move_b = fa || (!fb && rb > ra);
-      const Eigen::Isometry3d T_fix = move_b ? Eigen::Isometry3d(Ta * edge.T_from_to * Tb.inverse())
-                                             : Eigen::Isometry3d(Tb * edge.T_from_to.inverse() * Ta.inverse());
+      Eigen::Isometry3d T_fix = move_b ? Eigen::Isometry3d(Ta * edge.T_from_to * Tb.inverse())
+                                       : Eigen::Isometry3d(Tb * edge.T_from_to.inverse() * Ta.inverse());
+      T_fix.linear() = Eigen::Quaterniond(T_fix.linear()).normalized().toRotationMatrix();  // keep carried poses exact rotations
       for (NodeId n : members_.at(move_b ? rb : ra)) graph_.nodes[n] = T_fix * graph_.nodes[n];
     }
     const NodeId root = std::min(ra, rb), other = std::max(ra, rb);

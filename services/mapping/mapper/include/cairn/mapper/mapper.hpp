@@ -1,0 +1,218 @@
+// One robot's mapping core (paper Sec. III): keyframes from scans and odometry, a descriptor per
+// keyframe, intra- and inter-robot loop closure, the replicated pose graph of every robot's
+// keyframes, the local voxel map and traversability, the topological subgraph and its deltas,
+// the fused team graph, and frontier viewpoints. Pure: messages in, messages out (TakeOutbox),
+// records to persist out (TakeRecords); the service does the DDS and the store.
+//
+// Distributed loop closure (Sec. III-B): a new keyframe's odometry and descriptor go to every
+// robot. A robot that receives a descriptor queries its own keyframes, and for a match within
+// the gate asks the owner for the keyframe's cloud, registers it against its own keyframe (GICP
+// from the descriptors' relative yaw, or from the current estimate when the two frames are
+// already tied) and runs the verification gates; an accepted loop goes to every robot, and every
+// robot adds every loop to its replicated graph and re-optimizes (PCM keeps outliers out).
+//
+// Frames: the world frame of this robot is the pose of its first keyframe (held by a prior); a
+// peer's keyframes float in their own component until a loop ties them to ours, and only tied
+// robots' subgraphs are fused (an untied anchor has no pose in our frame).
+//
+// Recovery: every record (own keyframes with descriptor and cloud, loops, deltas, the peers'
+// odometry and deltas) replayed in order through Replay rebuilds the same state. Not thread-safe.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cairn/frontier/frontier.hpp"
+#include "cairn/geometry/trajectory.hpp"
+#include "cairn/mapper/messages.hpp"
+#include "cairn/place_recognition/database.hpp"
+#include "cairn/place_recognition/scan.hpp"
+#include "cairn/pose_graph/optimizer.hpp"
+#include "cairn/registration/gicp.hpp"
+#include "cairn/registration/verify.hpp"
+#include "cairn/result.hpp"
+#include "cairn/topo/fused_graph.hpp"
+#include "cairn/topo/subgraph.hpp"
+#include "cairn/topo/traversability.hpp"
+#include "cairn/topo/voxel_map.hpp"
+
+namespace cairn::mapper {
+
+struct MapperConfig {
+  std::vector<std::string> team;          ///< every robot's id, the same list (and order) on every robot
+  double kf_dist_m = 1.0;                 ///< a keyframe every this far ... [m]
+  double kf_yaw_deg = 15.0;               ///< ... or this much turn [deg]
+  Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.75));
+  double min_range_m = 0.5;               ///< nearer returns are the robot itself [m]
+  double max_range_m = 80.0;
+  std::string descriptor = "sga";         ///< sga, sc++, iris
+  double cloud_voxel_m = 0.3;             ///< keyframe clouds kept and sent for verification at this voxel [m]
+  double map_cloud_voxel_m = 0.1;         ///< what a keyframe keeps to re-place its rays in the map [m]
+  // Odometry increment noise, per metre driven (plus a floor): the keyframe edges' covariance.
+  double odom_sigma_xy_per_m = 0.02;
+  double odom_sigma_z_per_m = 0.01;
+  double odom_sigma_yaw_per_m = 0.003;    ///< [rad/m]
+  double odom_sigma_roll_pitch = 0.002;   ///< [rad]
+  double odom_sigma_floor_m = 0.005;
+  // Loop closure.
+  int intra_exclusion = 30;               ///< own keyframes this recent are no loop candidates
+  double intra_max_distance_m = 20.0;     ///< own candidates farther than this from the estimate are skipped [m]
+  std::size_t max_pending_requests = 8;   ///< cloud requests in flight at once
+  double loop_sigma_m = 0.1;              ///< loop edge noise [m] ...
+  double loop_sigma_rad = 0.01;           ///< ... [rad]
+  double tied_sigma_m = 2.0;              ///< prediction noise between tied frames [m] (gate 6) ...
+  double tied_sigma_rad = 0.1;            ///< ... [rad]
+  registration::GicpOptions gicp;
+  registration::VerificationOptions verify;
+  pose_graph::OptimizeOptions pgo;
+  // Map, traversability, topological graph, frontiers.
+  topo::VoxelMapConfig map;
+  topo::TraversabilityConfig traversability;
+  topo::SubgraphConfig subgraph;
+  topo::FusionConfig fusion;
+  frontier::FrontierConfig frontier;
+  double reintegrate_m = 0.1;             ///< a corrected keyframe moved this much is re-placed in the map [m] ...
+  double reintegrate_deg = 1.0;           ///< ... or turned this much [deg] ...
+  double reintegrate_radius_m = 30.0;     ///< ... once it is this near the robot [m]
+  double peer_exclusion_radius_m = 0.8;   ///< points this close to a tied peer's position are the peer [m]
+  bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
+};
+
+/// What the store keeps; replayed in order it rebuilds the mapper.
+using Record = std::variant<KeyframeOdometry, KeyframeDescriptor, KeyframeCloud, LoopClosure, SubgraphUpdate>;
+
+struct MapperStats {
+  std::size_t scans = 0, keyframes = 0;
+  std::size_t loops_intra = 0, loops_inter_verified = 0, loops_received = 0;
+  std::size_t candidates = 0, requests_sent = 0, requests_answered = 0;
+  std::map<std::string, std::size_t> refused;   ///< verification failures by gate
+  std::map<std::string, std::size_t> rejected;  ///< bad input by reason
+  std::size_t optimizations = 0, reintegrated = 0;
+  std::size_t loops_rejected = 0;               ///< loop edges the last solve found inconsistent (PCM)
+  double last_solve_ms = 0;
+  bool last_solve_converged = true;
+  double keyframe_ms_total = 0;                 ///< wall time spent making keyframes
+};
+
+class Mapper {
+ public:
+  Mapper(std::string robot, MapperConfig config);
+  ~Mapper();
+  Mapper(const Mapper&) = delete;
+  Mapper& operator=(const Mapper&) = delete;
+
+  /// A scan (sensor frame, organized) with the base's odometry pose at its stamp. Returns whether
+  /// it became a keyframe; an error (state untouched) for a bad scan or stamp.
+  Result<bool> AddScan(std::int64_t stamp_ns, const place_recognition::OrganizedScan& scan, const Eigen::Isometry3d& T_odom_base);
+
+  Result<void> Handle(const KeyframeOdometry& m);
+  Result<void> Handle(const KeyframeDescriptor& m);
+  Result<void> Handle(const CloudRequest& m);
+  Result<void> Handle(const KeyframeCloud& m);
+  Result<void> Handle(const LoopClosure& m);
+  Result<void> Handle(const SubgraphUpdate& m);
+  Result<void> Handle(const SubgraphRequest& m);
+
+  /// Re-applies a stored record (after a restart). Nothing is sent while replaying.
+  Result<void> Replay(const Record& r);
+
+  std::vector<Outgoing> TakeOutbox();
+  std::vector<Record> TakeRecords();
+
+  /// Keyframe poses of a robot in this robot's world frame (stamps in seconds); a peer's only
+  /// once tied.
+  geometry::Trajectory Trajectory(const std::string& robot) const;
+  /// The base now: the last keyframe's estimate and the odometry since.
+  Eigen::Isometry3d CurrentPose() const;
+  bool Tied(const std::string& robot) const;
+  /// Frontier viewpoints in the horizon of the last keyframe.
+  frontier::FrontierResult Frontiers() const;
+
+  const std::string& robot() const { return robot_; }
+  const MapperConfig& config() const { return config_; }
+  const topo::VoxelMap& map() const { return map_; }
+  const topo::FusedGraph& graph() const { return fused_; }
+  const topo::SubgraphBuilder& subgraph() const { return builder_; }
+  const std::optional<topo::TraversabilityGrid>& grid() const { return grid_; }
+  const pose_graph::PoseGraph& pose_graph() const { return optimizer_.graph(); }
+  const MapperStats& stats() const { return stats_; }
+  std::uint32_t keyframe_count() const { return static_cast<std::uint32_t>(own_.size()); }
+
+ private:
+  struct OwnKeyframe {
+    KeyframeOdometry odometry;
+    place_recognition::Descriptor descriptor;
+    std::vector<Eigen::Vector3f> cloud;      ///< at cloud_voxel_m, sensor frame
+    std::vector<Eigen::Vector3f> map_cloud;  ///< at map_cloud_voxel_m, sensor frame
+    Eigen::Isometry3d T_world_sensor_integrated = Eigen::Isometry3d::Identity();
+    std::vector<topo::Exclusion> exclusions;
+  };
+  struct PeerState {
+    std::map<std::uint32_t, KeyframeOdometry> odometry;
+    std::map<std::uint32_t, place_recognition::Descriptor> descriptors;  ///< those awaiting a cloud
+    std::map<std::uint32_t, std::vector<Eigen::Vector3f>> clouds;        ///< broadcast ones (dense mode), bounded
+  };
+
+  Result<int> Index(const std::string& robot) const;
+  pose_graph::NodeId Node(int robot, std::uint32_t keyframe) const { return (static_cast<pose_graph::NodeId>(robot) << 32) | keyframe; }
+  std::optional<Eigen::Isometry3d> Estimate(int robot, std::uint32_t keyframe) const;
+  void AddKeyframe(OwnKeyframe kf, bool replaying);
+  void Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor, int weight);
+  void UpdateLocalMap(std::uint32_t keyframe, bool replaying);
+  void TryIntraLoop(std::uint32_t keyframe);
+  void Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
+              const place_recognition::Descriptor* peer_descriptor, double distance);
+  bool AddLoop(const LoopClosure& loop);
+  void Optimize();
+  void Reintegrate();
+  void RetryPending();
+  void Send(Outgoing m);
+  template <class T>
+  void Check(const Result<T>& r);
+  void Reject(const std::string& reason) { ++stats_.rejected[reason]; }
+  std::shared_ptr<const registration::PreparedScan> Prepared(std::uint32_t keyframe);
+  topo::AnchorPose Anchors() const;
+  topo::EdgeCheck EdgeChecker() const;
+  geometry::Matrix6d OdometryCovariance(const Eigen::Isometry3d& T_prev_kf) const;
+
+  std::string robot_;
+  MapperConfig config_;
+  int self_ = 0;
+  std::unique_ptr<place_recognition::PlaceDescriptor> method_;
+  std::unique_ptr<place_recognition::PlaceDatabase> db_;
+  pose_graph::IncrementalOptimizer optimizer_;
+  std::vector<OwnKeyframe> own_;
+  std::map<int, PeerState> peers_;
+  std::vector<int> tie_;                      ///< union-find over robots by the loops the last solve kept
+  std::vector<char> tied_;                    ///< per robot: in our frame
+  std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> loops_;
+  std::vector<LoopClosure> pending_loops_;    ///< waiting for their keyframes' odometry
+  std::vector<std::size_t> loop_edges_;       ///< optimizer edge indices of loops
+  std::map<std::pair<int, std::uint32_t>, std::uint32_t> requested_;  ///< (peer, keyframe) -> own keyframe
+  std::set<std::tuple<int, std::uint32_t, std::uint32_t>> tried_;    ///< (peer, peer kf, own kf) pairs verified
+  std::map<std::uint32_t, std::shared_ptr<const registration::PreparedScan>> prepared_;  ///< own keyframes, a few recent
+  std::deque<std::uint32_t> prepared_order_;
+  bool dirty_ = false;                        ///< a loop came since the last solve
+  std::int64_t last_stamp_ns_ = -1;
+  Eigen::Isometry3d T_odom_last_kf_ = Eigen::Isometry3d::Identity(), T_odom_now_ = Eigen::Isometry3d::Identity();
+  topo::VoxelMap map_;
+  topo::SubgraphBuilder builder_;
+  topo::FusedGraph fused_;
+  std::vector<topo::SubgraphDelta> own_deltas_;
+  std::optional<topo::TraversabilityGrid> grid_;
+  std::map<std::pair<int, std::uint64_t>, std::uint32_t> gap_requested_;  ///< (robot, from_seq) -> keyframe count when asked
+  std::vector<Outgoing> outbox_;
+  std::vector<Record> records_;
+  bool replaying_ = false;
+  MapperStats stats_;
+};
+
+}  // namespace cairn::mapper

@@ -1,0 +1,702 @@
+#include "cairn/mapper/mapper.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "cairn/place_recognition/sga.hpp"
+#include "cairn/registration/cloud.hpp"
+
+namespace cairn::mapper {
+namespace {
+
+using pose_graph::EdgeKind;
+using pose_graph::NodeId;
+
+constexpr std::size_t kPreparedCache = 64;   ///< own keyframes kept ready for GICP
+constexpr std::size_t kPeerCloudCache = 256; ///< broadcast peer clouds kept (dense mode)
+
+std::vector<Eigen::Vector3f> ToFloat(const registration::Points& p) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(p.size());
+  for (const auto& q : p) out.push_back(q.cast<float>());
+  return out;
+}
+
+registration::Points ToDouble(const std::vector<Eigen::Vector3f>& p) {
+  registration::Points out;
+  out.reserve(p.size());
+  for (const auto& q : p) out.push_back(q.cast<double>());
+  return out;
+}
+
+geometry::Matrix6d Diagonal(double sigma_t, double sigma_r) {
+  geometry::Vector6d d;
+  d << sigma_t, sigma_t, sigma_t, sigma_r, sigma_r, sigma_r;
+  return d.cwiseAbs2().asDiagonal();
+}
+
+std::string CheckIsometry(const Eigen::Isometry3d& T, const char* name) {
+  if (!T.matrix().allFinite()) return std::string(name) + " is not finite";
+  if (!(T.linear() * T.linear().transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-6)) return std::string(name) + " is not a rotation";
+  return {};
+}
+
+/// The nearest rigid transform (inputs pass a 1e-6 check; the pose graph wants rotations exact).
+Eigen::Isometry3d Normalized(const Eigen::Isometry3d& T) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
+  out.translation() = T.translation();
+  return out;
+}
+
+int Find(std::vector<int>& parent, int x) {
+  while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+  return x;
+}
+
+topo::EdgeCheck EdgeCheckerFor(const topo::VoxelMap& map, const collision::RobotShape& robot) {
+  return [&map, robot](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    // Only what this robot has seen can refuse an edge: its occupied voxels along the segment.
+    const double r = robot.radius_m;
+    const Eigen::Vector3d lo = a.cwiseMin(b) - Eigen::Vector3d(r, r, 0), hi = a.cwiseMax(b) + Eigen::Vector3d(r, r, robot.height_m);
+    const collision::Occupancy occ = map.Occupied(lo, hi);
+    bool any = false;
+    for (std::uint8_t byte : occ.bits) any |= byte != 0;
+    if (!any) return true;
+    const collision::CollisionChecker checker(occ, robot);
+    return checker.SegmentFree(a, b);
+  };
+}
+
+}  // namespace
+
+Mapper::Mapper(std::string robot, MapperConfig config)
+    : robot_(std::move(robot)),
+      config_(std::move(config)),
+      method_(place_recognition::MakeDescriptor(config_.descriptor)),
+      optimizer_(config_.pgo),
+      map_(config_.map),
+      builder_(config_.subgraph),
+      fused_(config_.fusion) {
+  if (!method_) method_ = place_recognition::MakeDescriptor("sga");
+  db_ = std::make_unique<place_recognition::PlaceDatabase>(*method_);
+  const auto it = std::find(config_.team.begin(), config_.team.end(), robot_);
+  if (it == config_.team.end()) {
+    config_.team.push_back(robot_);
+    self_ = static_cast<int>(config_.team.size()) - 1;
+  } else {
+    self_ = static_cast<int>(it - config_.team.begin());
+  }
+  tie_.resize(config_.team.size());
+  for (std::size_t i = 0; i < tie_.size(); ++i) tie_[i] = static_cast<int>(i);
+  tied_.assign(config_.team.size(), 0);
+  tied_[static_cast<std::size_t>(self_)] = 1;
+}
+
+Mapper::~Mapper() = default;
+
+Result<int> Mapper::Index(const std::string& robot) const {
+  const auto it = std::find(config_.team.begin(), config_.team.end(), robot);
+  if (it == config_.team.end()) return Error{"unknown robot '" + robot + "'"};
+  return static_cast<int>(it - config_.team.begin());
+}
+
+bool Mapper::Tied(const std::string& robot) const {
+  const auto i = Index(robot);
+  return i.ok() && tied_[static_cast<std::size_t>(*i)];
+}
+
+std::optional<Eigen::Isometry3d> Mapper::Estimate(int robot, std::uint32_t keyframe) const {
+  const auto& nodes = optimizer_.graph().nodes;
+  const auto it = nodes.find(Node(robot, keyframe));
+  if (it == nodes.end()) return std::nullopt;
+  return it->second;
+}
+
+geometry::Matrix6d Mapper::OdometryCovariance(const Eigen::Isometry3d& T_prev_kf) const {
+  const double d = T_prev_kf.translation().norm();
+  geometry::Vector6d s;
+  s << config_.odom_sigma_floor_m + config_.odom_sigma_xy_per_m * d, config_.odom_sigma_floor_m + config_.odom_sigma_xy_per_m * d,
+      config_.odom_sigma_floor_m + config_.odom_sigma_z_per_m * d, config_.odom_sigma_roll_pitch, config_.odom_sigma_roll_pitch,
+      1e-3 + config_.odom_sigma_yaw_per_m * d;
+  return s.cwiseAbs2().asDiagonal();
+}
+
+template <class T>
+void Mapper::Check(const Result<T>& r) {
+  if (!r.ok()) Reject("pose graph: " + r.error());  // inputs are checked before: a bug, counted, never a crash
+}
+
+void Mapper::Send(Outgoing m) {
+  if (!replaying_) outbox_.push_back(std::move(m));
+}
+
+std::vector<Outgoing> Mapper::TakeOutbox() { return std::exchange(outbox_, {}); }
+std::vector<Record> Mapper::TakeRecords() { return std::exchange(records_, {}); }
+
+Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::OrganizedScan& scan, const Eigen::Isometry3d& T_odom_base) {
+  if (auto e = CheckIsometry(T_odom_base, "odometry pose"); !e.empty()) {
+    Reject("bad odometry pose");
+    return Error{e};
+  }
+  if (stamp_ns <= last_stamp_ns_) {
+    Reject("stamp not increasing");
+    return Error{"scan stamp " + std::to_string(stamp_ns) + " ns is not after the previous one (" + std::to_string(last_stamp_ns_) + " ns)"};
+  }
+  if (auto v = place_recognition::Validate(scan); !v.ok()) {
+    Reject("bad scan");
+    return Error{"scan: " + v.error()};
+  }
+  const registration::SanitizeResult clean = registration::Sanitize(scan.xyz, config_.min_range_m, config_.max_range_m);
+  if (clean.points.size() < 100) {
+    Reject("empty scan");
+    return Error{"scan: " + std::to_string(clean.points.size()) + " usable points (at least 100 needed)"};
+  }
+  ++stats_.scans;
+  last_stamp_ns_ = stamp_ns;
+  T_odom_now_ = Normalized(T_odom_base);
+  if (!own_.empty()) {
+    const Eigen::Isometry3d d = T_odom_last_kf_.inverse() * T_odom_now_;
+    const double yaw = std::abs(Eigen::AngleAxisd(d.linear()).angle()) * 180.0 / M_PI;
+    if (d.translation().norm() < config_.kf_dist_m && yaw < config_.kf_yaw_deg) return false;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  OwnKeyframe kf;
+  kf.odometry.robot = robot_;
+  kf.odometry.keyframe = static_cast<std::uint32_t>(own_.size());
+  kf.odometry.stamp_ns = stamp_ns;
+  kf.odometry.T_odom_keyframe = T_odom_now_;
+  kf.odometry.T_previous_keyframe = own_.empty() ? Eigen::Isometry3d::Identity() : Normalized(T_odom_last_kf_.inverse() * T_odom_now_);
+  kf.odometry.covariance = OdometryCovariance(kf.odometry.T_previous_keyframe);
+  kf.descriptor = method_->Describe(scan);
+  kf.map_cloud = ToFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
+  kf.cloud = ToFloat(registration::VoxelDownsample(ToDouble(kf.map_cloud), config_.cloud_voxel_m));  // as a replay makes it
+  records_.push_back(kf.odometry);
+  records_.push_back(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
+  records_.push_back(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.map_cloud_voxel_m, kf.map_cloud});
+  Send(kf.odometry);
+  Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
+  if (config_.dense_baseline) Send(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.cloud_voxel_m, kf.cloud});
+  AddKeyframe(std::move(kf), false);
+  stats_.keyframe_ms_total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return true;
+}
+
+void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
+  const std::uint32_t id = kf.odometry.keyframe;
+  T_odom_last_kf_ = kf.odometry.T_odom_keyframe;
+  T_odom_now_ = kf.odometry.T_odom_keyframe;
+  last_stamp_ns_ = std::max(last_stamp_ns_, kf.odometry.stamp_ns);
+  ++stats_.keyframes;
+  // The replicated pose graph: the first keyframe holds the world frame.
+  if (id == 0) {
+    Check(optimizer_.AddNode(Node(self_, 0), Eigen::Isometry3d::Identity()));
+    Check(optimizer_.AddEdge({Node(self_, 0), Node(self_, 0), Eigen::Isometry3d::Identity(), Diagonal(1e-3, 1e-4).inverse(), EdgeKind::kPrior}));
+  } else {
+    const Eigen::Isometry3d T_world_prev = *Estimate(self_, id - 1);
+    Check(optimizer_.AddNode(Node(self_, id), T_world_prev * kf.odometry.T_previous_keyframe));
+    Check(optimizer_.AddEdge({Node(self_, id - 1), Node(self_, id), kf.odometry.T_previous_keyframe, kf.odometry.covariance.inverse(), EdgeKind::kOdometry}));
+  }
+  (void)db_->Add(kf.descriptor, {static_cast<std::uint32_t>(self_), id, kf.odometry.stamp_ns * 1e-9});
+  // Tied peers standing in the scan are not obstacles.
+  for (const auto& [peer, state] : peers_) {
+    if (state.odometry.empty() || !Tied(config_.team[static_cast<std::size_t>(peer)])) continue;
+    if (const auto T = Estimate(peer, state.odometry.rbegin()->first)) {
+      kf.exclusions.push_back({T->translation() - Eigen::Vector3d(0, 0, 0.2), config_.peer_exclusion_radius_m, 2.0});
+    }
+  }
+  own_.push_back(std::move(kf));
+  OwnKeyframe& k = own_.back();
+  Integrate(k, *Estimate(self_, id) * config_.T_base_sensor, +1);
+  if (!replaying) TryIntraLoop(id);
+  if (dirty_) Optimize();
+  Reintegrate();
+  UpdateLocalMap(id, replaying);
+  RetryPending();
+}
+
+void Mapper::Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor, int weight) {
+  map_.Integrate(kf.map_cloud, T_world_sensor, weight, kf.exclusions);
+  const Eigen::Isometry3d T_world_base = T_world_sensor * config_.T_base_sensor.inverse();
+  map_.AddFootprint(T_world_base.translation(), config_.subgraph.robot.radius_m + 0.15, weight);
+  if (weight > 0) kf.T_world_sensor_integrated = T_world_sensor;
+}
+
+void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
+  const Eigen::Isometry3d T_world_base = *Estimate(self_, keyframe);
+  const double half = 0.5 * config_.subgraph.horizon_m + config_.subgraph.edge_max_m + 1.0;
+  const Eigen::Vector2d c = T_world_base.translation().head<2>();
+  std::vector<Eigen::Vector2d> seeds;
+  for (std::size_t i = own_.size(); i-- > 0 && seeds.size() < 50;) {
+    if (const auto T = Estimate(self_, static_cast<std::uint32_t>(i))) seeds.push_back(T->translation().head<2>());
+  }
+  grid_ = topo::ComputeTraversability(map_, c - Eigen::Vector2d::Constant(half), c + Eigen::Vector2d::Constant(half), T_world_base.translation().z(),
+                                      config_.traversability, seeds);
+  if (replaying) return;  // the stored deltas rebuild the graph
+  const auto own_pose = [&](std::uint32_t k) { return Estimate(self_, k); };
+  topo::SubgraphDelta delta = builder_.Update(keyframe, T_world_base, map_, *grid_, own_pose);
+  if (delta.empty()) return;
+  fused_.Offer(robot_, delta, Anchors(), EdgeChecker());
+  own_deltas_.push_back(delta);
+  records_.push_back(SubgraphUpdate{robot_, delta});
+  Send(SubgraphUpdate{robot_, std::move(delta)});
+}
+
+void Mapper::Reintegrate() {
+  // Keyframes a correction moved, near the robot: their rays re-placed in the map. Farther ones
+  // wait until the robot comes back (their map is not looked at before).
+  if (own_.empty()) return;
+  const Eigen::Vector3d here = Estimate(self_, own_.back().odometry.keyframe)->translation();
+  for (OwnKeyframe& kf : own_) {
+    const auto T_base = Estimate(self_, kf.odometry.keyframe);
+    if (!T_base || (T_base->translation() - here).norm() > config_.reintegrate_radius_m) continue;
+    const Eigen::Isometry3d T = *T_base * config_.T_base_sensor;
+    const geometry::PoseError e = geometry::Difference(kf.T_world_sensor_integrated, T);
+    if (e.translation < config_.reintegrate_m && e.rotation * 180.0 / M_PI < config_.reintegrate_deg) continue;
+    Integrate(kf, kf.T_world_sensor_integrated, -1);
+    Integrate(kf, T, +1);
+    ++stats_.reintegrated;
+  }
+}
+
+topo::AnchorPose Mapper::Anchors() const {
+  return [this](const std::string& robot, std::uint32_t keyframe) -> std::optional<Eigen::Isometry3d> {
+    const auto i = Index(robot);
+    if (!i.ok() || !Tied(robot)) return std::nullopt;
+    return Estimate(*i, keyframe);
+  };
+}
+
+topo::EdgeCheck Mapper::EdgeChecker() const { return EdgeCheckerFor(map_, config_.subgraph.robot); }
+
+std::shared_ptr<const registration::PreparedScan> Mapper::Prepared(std::uint32_t keyframe) {
+  auto it = prepared_.find(keyframe);
+  if (it != prepared_.end()) return it->second;
+  if (prepared_.size() >= kPreparedCache) {
+    prepared_.erase(prepared_order_.front());
+    prepared_order_.pop_front();
+  }
+  prepared_order_.push_back(keyframe);
+  return prepared_.emplace(keyframe, std::make_shared<const registration::PreparedScan>(ToDouble(own_[keyframe].cloud), config_.gicp)).first->second;
+}
+
+void Mapper::TryIntraLoop(std::uint32_t keyframe) {
+  if (static_cast<int>(keyframe) <= config_.intra_exclusion) return;
+  const Eigen::Isometry3d T_world_kf = *Estimate(self_, keyframe);
+  const auto accept = [&](const place_recognition::PlaceEntry& e) {
+    if (static_cast<int>(e.robot) != self_ || static_cast<int>(e.keyframe) > static_cast<int>(keyframe) - config_.intra_exclusion) return false;
+    const auto T = Estimate(self_, static_cast<std::uint32_t>(e.keyframe));
+    return T && (T->translation() - T_world_kf.translation()).norm() <= config_.intra_max_distance_m;
+  };
+  const auto matches = db_->Query(own_[keyframe].descriptor, 1, accept, config_.verify.max_descriptor_distance);
+  if (matches.empty()) return;
+  ++stats_.candidates;
+  const auto target = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
+  registration::LoopCandidate c;
+  c.descriptor_distance = matches[0].distance;
+  // The clouds are in the sensor frames; the loop is between the base frames.
+  c.T_guess = config_.T_base_sensor.inverse() * Estimate(self_, target)->inverse() * T_world_kf * config_.T_base_sensor;
+  c.prediction = registration::LoopPrediction{c.T_guess, Diagonal(config_.tied_sigma_m, config_.tied_sigma_rad)};
+  const auto tp = Prepared(target), sp = Prepared(keyframe);  // held: the second may evict the first from the cache
+  const registration::LoopVerdict v = registration::VerifyLoop(*tp, *sp, c, config_.gicp, config_.verify);
+  if (!v.accepted) {
+    ++stats_.refused[registration::GateName(v.failed)];
+    return;
+  }
+  const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
+  LoopClosure loop{robot_, robot_, target, keyframe, T_a_b, Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(),
+                   v.forward.fitness, v.forward.inlier_ratio, 1.0 - matches[0].distance};
+  if (AddLoop(loop)) {
+    ++stats_.loops_intra;
+    records_.push_back(loop);
+    Send(loop);
+  }
+}
+
+Result<void> Mapper::Handle(const KeyframeOdometry& m) {
+  const auto peer = Index(m.robot);
+  if (!peer.ok()) {
+    Reject("unknown robot");
+    return Error{"keyframe odometry: " + peer.error()};
+  }
+  if (*peer == self_) return Ok();  // our own, echoed
+  for (const auto& [T, name] : {std::pair{&m.T_odom_keyframe, "T_odom_keyframe"}, std::pair{&m.T_previous_keyframe, "T_previous_keyframe"}}) {
+    if (auto e = CheckIsometry(*T, name); !e.empty()) {
+      Reject("bad odometry");
+      return Error{"keyframe odometry of " + m.robot + " " + std::to_string(m.keyframe) + ": " + e};
+    }
+  }
+  const Eigen::LLT<geometry::Matrix6d> llt(m.covariance);
+  if (!m.covariance.allFinite() || llt.info() != Eigen::Success) {
+    Reject("bad covariance");
+    return Error{"keyframe odometry of " + m.robot + " " + std::to_string(m.keyframe) + ": covariance is not positive definite"};
+  }
+  PeerState& st = peers_[*peer];
+  if (st.odometry.count(m.keyframe)) return Ok();  // a repeat
+  KeyframeOdometry& kept = st.odometry[m.keyframe] = m;
+  kept.T_odom_keyframe = Normalized(m.T_odom_keyframe);
+  kept.T_previous_keyframe = Normalized(m.T_previous_keyframe);
+  if (!replaying_) records_.push_back(m);
+  // Chain it to the nearest keyframes we have either side (a lost message only widens the edge;
+  // a late one joins the chain where it belongs).
+  const NodeId node = Node(*peer, m.keyframe);
+  const auto here = st.odometry.find(m.keyframe);
+  const KeyframeOdometry* before = here == st.odometry.begin() ? nullptr : &std::prev(here)->second;
+  const KeyframeOdometry* after = std::next(here) == st.odometry.end() ? nullptr : &std::next(here)->second;
+  auto chain_cov = [&](const KeyframeOdometry& from, const Eigen::Isometry3d& T) {
+    return kept.keyframe == from.keyframe + 1 ? kept.covariance : OdometryCovariance(T) * 4.0;
+  };
+  if (before != nullptr) {
+    const Eigen::Isometry3d T_prev_kf = before->T_odom_keyframe.inverse() * kept.T_odom_keyframe;
+    Check(optimizer_.AddNode(node, *Estimate(*peer, before->keyframe) * T_prev_kf));
+    Check(optimizer_.AddEdge({Node(*peer, before->keyframe), node, T_prev_kf, chain_cov(*before, T_prev_kf).inverse(), EdgeKind::kOdometry}));
+  } else if (after != nullptr) {
+    const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
+    Check(optimizer_.AddNode(node, *Estimate(*peer, after->keyframe) * T_kf_next.inverse()));
+  } else {
+    Check(optimizer_.AddNode(node, kept.T_odom_keyframe));
+  }
+  if (after != nullptr) {
+    const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
+    const geometry::Matrix6d cov = after->keyframe == m.keyframe + 1 ? after->covariance : OdometryCovariance(T_kf_next) * 4.0;
+    Check(optimizer_.AddEdge({node, Node(*peer, after->keyframe), T_kf_next, cov.inverse(), EdgeKind::kOdometry}));
+  }
+  RetryPending();
+  return Ok();
+}
+
+Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
+  const auto peer = Index(m.robot);
+  if (!peer.ok()) {
+    Reject("unknown robot");
+    return Error{"descriptor: " + peer.error()};
+  }
+  if (*peer == self_) return Ok();
+  if (m.descriptor.key.size() != method_->key_size()) {
+    Reject("bad descriptor");
+    return Error{"descriptor of " + m.robot + " " + std::to_string(m.keyframe) + ": key has " + std::to_string(m.descriptor.key.size()) +
+                 " values, the " + method_->name() + " method uses " + std::to_string(method_->key_size())};
+  }
+  for (float v : m.descriptor.key) {
+    if (!std::isfinite(v)) {
+      Reject("bad descriptor");
+      return Error{"descriptor of " + m.robot + " " + std::to_string(m.keyframe) + ": key is not finite"};
+    }
+  }
+  if (replaying_) return Ok();
+  const auto accept = [&](const place_recognition::PlaceEntry& e) { return static_cast<int>(e.robot) == self_; };
+  const auto matches = db_->Query(m.descriptor, 1, accept, config_.verify.max_descriptor_distance);
+  if (matches.empty()) return Ok();
+  const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
+  if (tried_.count({*peer, m.keyframe, own}) || loops_.count({Node(self_, own), Node(*peer, m.keyframe)})) return Ok();
+  ++stats_.candidates;
+  PeerState& st = peers_[*peer];
+  st.descriptors[m.keyframe] = m.descriptor;
+  if (const auto c = st.clouds.find(m.keyframe); c != st.clouds.end()) {  // dense mode: the cloud is here already
+    Verify(own, *peer, m.keyframe, c->second, &st.descriptors[m.keyframe], matches[0].distance);
+    return Ok();
+  }
+  if (requested_.size() >= config_.max_pending_requests) {
+    Reject("too many cloud requests in flight");
+    return Ok();
+  }
+  requested_[{*peer, m.keyframe}] = own;
+  ++stats_.requests_sent;
+  Send(CloudRequest{robot_, m.robot, m.keyframe, own, config_.cloud_voxel_m});
+  return Ok();
+}
+
+Result<void> Mapper::Handle(const CloudRequest& m) {
+  if (m.owner != robot_) return Ok();  // not ours to answer
+  if (const auto r = Index(m.requester); !r.ok()) {
+    Reject("unknown robot");
+    return Error{"cloud request: " + r.error()};
+  }
+  if (m.keyframe >= own_.size()) {
+    Reject("unknown keyframe");
+    return Error{"cloud request from " + m.requester + ": keyframe " + std::to_string(m.keyframe) + " unknown (" + std::to_string(own_.size()) + " keyframes)"};
+  }
+  ++stats_.requests_answered;
+  Send(KeyframeCloud{robot_, m.requester, m.keyframe, m.query_keyframe, config_.cloud_voxel_m, own_[m.keyframe].cloud});
+  return Ok();
+}
+
+Result<void> Mapper::Handle(const KeyframeCloud& m) {
+  const auto peer = Index(m.owner);
+  if (!peer.ok()) {
+    Reject("unknown robot");
+    return Error{"keyframe cloud: " + peer.error()};
+  }
+  if (*peer == self_) return Ok();
+  std::size_t finite = 0;
+  for (const auto& p : m.points) finite += p.allFinite();
+  if (finite < 50) {
+    Reject("empty cloud");
+    return Error{"keyframe cloud of " + m.owner + " " + std::to_string(m.keyframe) + ": " + std::to_string(finite) + " finite points"};
+  }
+  PeerState& st = peers_[*peer];
+  if (m.requester.empty()) {  // a broadcast (dense baseline): keep it for a match to come
+    if (st.clouds.size() >= kPeerCloudCache) st.clouds.erase(st.clouds.begin());
+    st.clouds[m.keyframe] = m.points;
+    return Ok();
+  }
+  if (m.requester != robot_) return Ok();
+  const auto it = requested_.find({*peer, m.keyframe});
+  if (it == requested_.end() || it->second != m.query_keyframe || m.query_keyframe >= own_.size()) {
+    Reject("unrequested cloud");
+    return Error{"keyframe cloud of " + m.owner + " " + std::to_string(m.keyframe) + " was not requested"};
+  }
+  requested_.erase(it);
+  const auto d = st.descriptors.find(m.keyframe);
+  Verify(m.query_keyframe, *peer, m.keyframe, m.points, d == st.descriptors.end() ? nullptr : &d->second, 0.0);
+  if (d != st.descriptors.end()) st.descriptors.erase(d);
+  return Ok();
+}
+
+void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
+                    const place_recognition::Descriptor* peer_descriptor, double distance) {
+  tried_.insert({peer, peer_keyframe, own_keyframe});
+  const registration::SanitizeResult clean = registration::Sanitize(cloud);
+  const registration::PreparedScan source(clean.points, config_.gicp);
+  registration::LoopCandidate c;
+  c.descriptor_distance = distance;
+  const auto T_own = Estimate(self_, own_keyframe);
+  const auto T_peer = Estimate(peer, peer_keyframe);
+  if (T_own && T_peer && Tied(config_.team[static_cast<std::size_t>(peer)])) {
+    c.T_guess = T_own->inverse() * *T_peer;
+    c.prediction = registration::LoopPrediction{c.T_guess, Diagonal(config_.tied_sigma_m, config_.tied_sigma_rad)};
+  } else if (const auto* sga = dynamic_cast<const place_recognition::SgaDescriptor*>(method_.get()); sga && peer_descriptor) {
+    const double yaw = sga->RelativeYaw(own_[own_keyframe].descriptor, *peer_descriptor);
+    if (std::isfinite(yaw)) c.T_guess.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  }
+  // Both clouds are in their sensor frames; the loop is between the keyframes' base frames.
+  c.T_guess = config_.T_base_sensor.inverse() * c.T_guess * config_.T_base_sensor;
+  if (c.prediction) c.prediction->T_target_source = c.T_guess;
+  const registration::LoopVerdict v = registration::VerifyLoop(*Prepared(own_keyframe), source, c, config_.gicp, config_.verify);
+  if (!v.accepted) {
+    ++stats_.refused[registration::GateName(v.failed)];
+    return;
+  }
+  const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
+  LoopClosure loop{robot_, config_.team[static_cast<std::size_t>(peer)], own_keyframe, peer_keyframe, T_a_b,
+                   Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(), v.forward.fitness, v.forward.inlier_ratio, 1.0 - distance};
+  if (AddLoop(loop)) {
+    ++stats_.loops_inter_verified;
+    records_.push_back(loop);
+    Send(loop);
+    Optimize();
+    RetryPending();
+  }
+}
+
+bool Mapper::AddLoop(const LoopClosure& in) {
+  LoopClosure loop = in;
+  loop.T_a_b = Normalized(in.T_a_b);  // GICP's and the wire's rotations are orthonormal to ~1e-7 only
+  const auto a = Index(loop.robot_a), b = Index(loop.robot_b);
+  if (!a.ok() || !b.ok()) return false;
+  const NodeId na = Node(*a, loop.keyframe_a), nb = Node(*b, loop.keyframe_b);
+  if (loops_.count({na, nb}) || loops_.count({nb, na})) return false;
+  if (!Estimate(*a, loop.keyframe_a) || !Estimate(*b, loop.keyframe_b)) {
+    pending_loops_.push_back(loop);
+    return true;  // accepted; it enters the graph when both keyframes are known
+  }
+  const auto edge = optimizer_.AddEdge({na, nb, loop.T_a_b, loop.information, EdgeKind::kLoop});
+  if (!edge.ok()) return false;
+  loops_.insert({na, nb});
+  loop_edges_.push_back(*edge);
+  dirty_ = true;
+  return true;
+}
+
+Result<void> Mapper::Handle(const LoopClosure& m) {
+  const auto a = Index(m.robot_a), b = Index(m.robot_b);
+  if (!a.ok() || !b.ok()) {
+    Reject("unknown robot");
+    return Error{"loop closure: " + (a.ok() ? b.error() : a.error())};
+  }
+  if (auto e = CheckIsometry(m.T_a_b, "T_a_b"); !e.empty()) {
+    Reject("bad loop");
+    return Error{"loop closure: " + e};
+  }
+  const Eigen::LLT<geometry::Matrix6d> llt(m.information);
+  if (!m.information.allFinite() || llt.info() != Eigen::Success) {
+    Reject("bad loop");
+    return Error{"loop closure: information is not positive definite"};
+  }
+  if (*a == *b && m.keyframe_a == m.keyframe_b) {
+    Reject("bad loop");
+    return Error{"loop closure: a keyframe onto itself"};
+  }
+  if (!AddLoop(m)) return Ok();
+  ++stats_.loops_received;
+  if (!replaying_) records_.push_back(m);
+  if (dirty_) Optimize();
+  return Ok();
+}
+
+void Mapper::RetryPending() {
+  std::vector<LoopClosure> waiting = std::exchange(pending_loops_, {});
+  for (const LoopClosure& l : waiting) AddLoop(l);
+  if (dirty_) Optimize();
+  fused_.Retry(Anchors(), EdgeChecker());
+}
+
+void Mapper::Optimize() {
+  dirty_ = false;
+  const pose_graph::OptimizeResult r = optimizer_.Optimize();
+  ++stats_.optimizations;
+  stats_.loops_rejected = optimizer_.rejected_count();
+  stats_.last_solve_ms = r.seconds * 1e3;
+  stats_.last_solve_converged = r.converged;
+  // Robots tied by loops the solve kept.
+  for (std::size_t i = 0; i < tie_.size(); ++i) tie_[i] = static_cast<int>(i);
+  const auto& edges = optimizer_.graph().edges;
+  for (std::size_t e : loop_edges_) {
+    if (optimizer_.rejected(e)) continue;
+    const int a = static_cast<int>(edges[e].from >> 32), b = static_cast<int>(edges[e].to >> 32);
+    tie_[static_cast<std::size_t>(Find(tie_, a))] = Find(tie_, b);
+  }
+  for (std::size_t i = 0; i < tie_.size(); ++i) tied_[i] = Find(tie_, static_cast<int>(i)) == Find(tie_, self_);
+  (void)r;
+  Reintegrate();
+  fused_.Refresh(Anchors());
+}
+
+Result<void> Mapper::Handle(const SubgraphUpdate& m) {
+  const auto peer = Index(m.robot);
+  if (!peer.ok()) {
+    Reject("unknown robot");
+    return Error{"subgraph delta: " + peer.error()};
+  }
+  if (*peer == self_) return Ok();
+  if (m.delta.seq == 0) {
+    Reject("bad delta");
+    return Error{"subgraph delta of " + m.robot + ": sequence number 0"};
+  }
+  for (const auto& v : m.delta.vertices) {
+    if (!v.offset.allFinite() || v.offset.norm() > 1e4) {
+      Reject("bad delta");
+      return Error{"subgraph delta of " + m.robot + " " + std::to_string(m.delta.seq) + ": vertex " + std::to_string(v.id) + " offset is not finite or too far"};
+    }
+  }
+  for (const auto& e : m.delta.edges) {
+    if (!std::isfinite(e.cost) || e.cost < 0) {
+      Reject("bad delta");
+      return Error{"subgraph delta of " + m.robot + " " + std::to_string(m.delta.seq) + ": edge cost must be finite and >= 0"};
+    }
+  }
+  if (!replaying_) records_.push_back(m);
+  fused_.Offer(m.robot, m.delta, Anchors(), EdgeChecker());
+  // Ask once per few keyframes for what a gap is missing.
+  for (const auto& [robot, range] : fused_.MissingRanges()) {
+    const auto r = Index(robot);
+    if (!r.ok()) continue;
+    auto& asked = gap_requested_[{*r, range.first}];
+    if (asked != 0 && asked + 5 > own_.size() + 1) continue;
+    asked = static_cast<std::uint32_t>(own_.size() + 1);
+    Send(SubgraphRequest{robot_, robot, range.first, range.second});
+  }
+  return Ok();
+}
+
+Result<void> Mapper::Handle(const SubgraphRequest& m) {
+  if (m.owner != robot_) return Ok();
+  if (const auto r = Index(m.requester); !r.ok()) {
+    Reject("unknown robot");
+    return Error{"subgraph request: " + r.error()};
+  }
+  if (m.from_seq == 0 || (m.to_seq != 0 && m.to_seq < m.from_seq)) {
+    Reject("bad request");
+    return Error{"subgraph request from " + m.requester + ": range [" + std::to_string(m.from_seq) + ", " + std::to_string(m.to_seq) + "] is empty"};
+  }
+  for (const auto& d : own_deltas_) {
+    if (d.seq >= m.from_seq && (m.to_seq == 0 || d.seq <= m.to_seq)) Send(SubgraphUpdate{robot_, d});
+  }
+  return Ok();
+}
+
+Result<void> Mapper::Replay(const Record& r) {
+  replaying_ = true;
+  Result<void> out = Ok();
+  if (const auto* o = std::get_if<KeyframeOdometry>(&r)) {
+    if (o->robot != robot_) {
+      out = Handle(*o);
+    } else if (o->keyframe != own_.size()) {
+      out = Error{"replay: own keyframe " + std::to_string(o->keyframe) + " out of order (have " + std::to_string(own_.size()) + ")"};
+    } else {
+      OwnKeyframe kf;
+      kf.odometry = *o;
+      own_.push_back(std::move(kf));  // completed by its descriptor and cloud records
+      own_.back().odometry.keyframe = o->keyframe;
+    }
+  } else if (const auto* d = std::get_if<KeyframeDescriptor>(&r)) {
+    if (d->robot == robot_) {
+      if (own_.empty() || d->keyframe + 1 != own_.size()) {
+        out = Error{"replay: descriptor of own keyframe " + std::to_string(d->keyframe) + " without its odometry"};
+      } else {
+        own_.back().descriptor = d->descriptor;
+      }
+    }
+  } else if (const auto* c = std::get_if<KeyframeCloud>(&r)) {
+    if (c->owner == robot_) {
+      if (own_.empty() || c->keyframe + 1 != own_.size()) {
+        out = Error{"replay: cloud of own keyframe " + std::to_string(c->keyframe) + " without its odometry"};
+      } else {
+        OwnKeyframe kf = std::move(own_.back());
+        own_.pop_back();
+        kf.map_cloud = c->points;
+        kf.cloud = ToFloat(registration::VoxelDownsample(ToDouble(c->points), config_.cloud_voxel_m));
+        AddKeyframe(std::move(kf), true);
+      }
+    }
+  } else if (const auto* l = std::get_if<LoopClosure>(&r)) {
+    if (AddLoop(*l)) {
+      if (l->robot_a == robot_ && l->robot_b == robot_) ++stats_.loops_intra;
+      else if (l->robot_a == robot_) ++stats_.loops_inter_verified;
+      else ++stats_.loops_received;
+    }
+    if (dirty_) Optimize();
+  } else if (const auto* s = std::get_if<SubgraphUpdate>(&r)) {
+    if (s->robot == robot_) {
+      builder_.Apply(s->delta);
+      own_deltas_.push_back(s->delta);
+      fused_.Offer(robot_, s->delta, Anchors(), EdgeChecker());
+    } else {
+      out = Handle(*s);
+    }
+  }
+  replaying_ = false;
+  return out;
+}
+
+geometry::Trajectory Mapper::Trajectory(const std::string& robot) const {
+  geometry::Trajectory out;
+  const auto i = Index(robot);
+  if (!i.ok() || !Tied(robot)) return out;
+  if (*i == self_) {
+    for (const auto& kf : own_) {
+      if (const auto T = Estimate(self_, kf.odometry.keyframe)) out.push_back({kf.odometry.stamp_ns * 1e-9, *T});
+    }
+    return out;
+  }
+  const auto p = peers_.find(*i);
+  if (p == peers_.end()) return out;
+  for (const auto& [k, o] : p->second.odometry) {
+    if (const auto T = Estimate(*i, k)) out.push_back({o.stamp_ns * 1e-9, *T});
+  }
+  return out;
+}
+
+Eigen::Isometry3d Mapper::CurrentPose() const {
+  if (own_.empty()) return T_odom_now_;
+  return *Estimate(self_, own_.back().odometry.keyframe) * T_odom_last_kf_.inverse() * T_odom_now_;
+}
+
+frontier::FrontierResult Mapper::Frontiers() const {
+  if (!grid_) return {};
+  return frontier::FindFrontiers(*grid_, fused_, config_.frontier);
+}
+
+}  // namespace cairn::mapper
