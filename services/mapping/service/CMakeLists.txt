@@ -1,0 +1,10 @@
+# cairn-mapping: the stateful per-robot mapping service over cairn_mapper, with the record store.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(cairn_mapping_convert convert.cpp)
+target_include_directories(cairn_mapping_convert PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cairn_mapping_convert PUBLIC cairn::mapper cairn::store cairn::proto PRIVATE PkgConfig::ZSTD)
+cairn_warnings(cairn_mapping_convert)
+add_executable(cairn-mapping main.cpp mapping_node.cpp)
+target_link_libraries(cairn-mapping PRIVATE cairn_mapping_convert cairn::mesh spdlog::spdlog CLI11::CLI11)
+cairn_warnings(cairn-mapping)

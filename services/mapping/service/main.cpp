@@ -1,0 +1,43 @@
+// cairn-mapping: one robot's stateful mapping service (keyframes, distributed loop closure, the
+// replicated pose graph, the topological map and its fusion, frontiers) on the mission clock.
+// State survives a restart through the store (--store).
+#include <CLI/CLI.hpp>
+
+#include "cairn/mesh/names.hpp"
+#include "mapping_node.hpp"
+
+int main(int argc, char** argv) {
+  using cairn::mesh::ConfigError;
+  cairn::mesh::ShutdownSignals signals;
+  CLI::App app{"cairn-mapping: one robot's mapping service (keyframes, loop closure, pose graph, topological map)"};
+  cairn::mapping_service::NodeOptions options;
+  cairn::mapper::MapperConfig config;
+  std::vector<std::string> team;
+  bool realtime = false, direct = false;
+  double sensor_height = 0.75;
+  app.add_option("--robot", options.robot, "this robot's id")->required();
+  app.add_option("--team", team, "every robot's id, the same list on every robot (comma separated)")->required()->delimiter(',');
+  app.add_option("--store", options.store_path, "the robot's record store (SQLite); recovered on start");
+  app.add_option("--descriptor", config.descriptor, "place descriptor: sga or sc++")->capture_default_str()->check(CLI::IsMember({"sga", "sc++"}));
+  app.add_option("--kf-dist", config.kf_dist_m, "keyframe spacing [m]")->capture_default_str()->check(CLI::Range(0.1, 20.0));
+  app.add_option("--kf-yaw", config.kf_yaw_deg, "keyframe turn [deg]")->capture_default_str()->check(CLI::Range(1.0, 180.0));
+  app.add_option("--horizon", config.subgraph.horizon_m, "L, the topological map's update horizon [m]")->capture_default_str()->check(CLI::Range(5.0, 200.0));
+  app.add_option("--merge-radius", config.fusion.merge_radius_m, "subgraph fusion merge radius [m]")->capture_default_str()->check(CLI::Range(0.05, 5.0));
+  app.add_option("--sensor-height", sensor_height, "LiDAR above the base [m]")->capture_default_str()->check(CLI::Range(0.0, 5.0));
+  app.add_flag("--dense-baseline", config.dense_baseline, "also broadcast every keyframe cloud (DCL-SLAM style, for comparison)");
+  app.add_flag("--direct", direct, "team messages straight on cairn/team/* (real robots) instead of through the radio relay");
+  app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
+  CLI11_PARSE(app, argc, argv);
+  return cairn::mesh::ServiceMain("mapping", [&](cairn::mesh::Domain& domain) {
+    if (auto ok = cairn::mesh::ValidateRobotIds(team); !ok) throw ConfigError("--team: " + ok.error());
+    if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
+    config.team = team;
+    config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, sensor_height));
+    options.lockstep = !realtime;
+    options.team_mode = direct ? cairn::mesh::TeamMode::kDirect : cairn::mesh::TeamMode::kRelay;
+    cairn::mesh::ServiceHost host(domain, {"mapping", options.robot, "", false}, {.serialize_handlers = true});
+    auto node = cairn::mapping_service::MappingNode::Create(host, options, config);
+    if (!node) throw ConfigError(node.error());
+    return host.Run(&signals);
+  });
+}

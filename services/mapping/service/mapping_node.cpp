@@ -1,0 +1,290 @@
+#include "mapping_node.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <mutex>
+
+#include "cairn/mesh/names.hpp"
+#include "cairn/wire/sample.hpp"
+#include "convert.hpp"
+
+namespace cairn::mapping_service {
+namespace {
+
+std::int64_t Nanoseconds(const builtin_interfaces_msg_dds__Time_& t) { return static_cast<std::int64_t>(t.sec) * 1'000'000'000 + t.nanosec; }
+
+void SetStamp(builtin_interfaces_msg_dds__Time_& t, std::int64_t ns) {
+  t.sec = static_cast<std::int32_t>(ns / 1'000'000'000);
+  t.nanosec = static_cast<std::uint32_t>(ns % 1'000'000'000);
+}
+
+constexpr std::size_t kOdometryKept = 200;  ///< ticks of odometry kept to pair with scans
+constexpr std::size_t kScansKept = 20;
+constexpr std::chrono::milliseconds kMarkerTimeout{2000};
+
+}  // namespace
+
+Result<std::unique_ptr<MappingNode>> MappingNode::Create(mesh::ServiceHost& host, NodeOptions options, mapper::MapperConfig config) {
+  std::unique_ptr<MappingNode> node(new MappingNode(host, std::move(options), std::move(config)));
+  if (node->options_.store_path.empty()) {
+    node->JoinClock();
+    return node;
+  }
+  auto store = store::RecordStore::Open(node->options_.store_path, node->options_.robot);
+  if (!store) return Error{store.error()};
+  node->store_ = std::move(*store);
+  // Recovery: every record through the Mapper again, in order.
+  auto n = node->store_->ForEach([&](std::string_view channel, std::span<const std::uint8_t> bytes) -> Result<void> {
+    auto record = Decode(channel, bytes);
+    if (!record) return Error{record.error()};
+    if (std::holds_alternative<mapper::LoopClosure>(*record)) ++node->recovered_.loops;
+    if (std::holds_alternative<mapper::SubgraphUpdate>(*record)) ++node->recovered_.deltas;
+    return node->mapper_.Replay(*record);
+  });
+  if (!n) return Error{node->options_.store_path + ": recovery failed at " + n.error()};
+  node->recovered_.records = *n;
+  node->recovered_.keyframes = node->mapper_.keyframe_count();
+  node->mapper_.TakeOutbox();
+  node->mapper_.TakeRecords();
+  if (*n > 0) {
+    spdlog::info("recovered {} records from {}: {} keyframes, {} loops, {} subgraph deltas", *n, node->options_.store_path,
+                 node->recovered_.keyframes, node->recovered_.loops, node->recovered_.deltas);
+  }
+  node->JoinClock();
+  return node;
+}
+
+MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::MapperConfig config)
+    : host_(host),
+      options_(std::move(options)),
+      mapper_(options_.robot, std::move(config)),
+      team_(host.participant(), options_.robot, options_.team_mode),
+      points_(host.participant(), mesh::RosTopic(options_.robot, "points"), mesh::QosProfile::kSensorStream),
+      odom_(host.participant(), mesh::RosTopic(options_.robot, "odom"), mesh::QosProfile::kSensorStream),
+      trajectory_(host.participant(), mesh::RosTopic(options_.robot, "trajectory"), mesh::QosProfile::kReliableState) {
+  host.rpc().SetCounterSource([this] {
+    std::lock_guard<std::mutex> lock(counters_mutex_);
+    return counters_;
+  });
+  for (mesh::RawReader* r : team_.readers()) {
+    host.executor().Watch(*r, [this] {
+      TakeTeam();
+      Pump();
+    });
+  }
+}
+
+void MappingNode::JoinClock() {
+  // The radio must reach us before we take part in a tick: a reader that matches late misses
+  // the tick's deliveries and its end marker, and the lockstep would wait for us forever.
+  if (options_.team_mode == mesh::TeamMode::kRelay) {
+    bool up = team_.WaitConnected(std::chrono::seconds(30));
+    for (mesh::RawReader* r : team_.readers()) up = up && r->WaitForWriters(1, std::chrono::seconds(30));
+    if (!up) spdlog::warn("the radio relay is not reachable yet; joining the clock anyway");
+  }
+  clock_ = std::make_unique<mesh::ClockFollower>(host_.participant(), host_.identity().instance(), mesh::stage::kRobots, options_.lockstep);
+  // A tick is worked once the radio closed its deliveries for it (relay + lockstep: the packets
+  // and the tick come from different writers, so either may arrive first).
+  host_.executor().Watch(clock_->reader(), [this] {
+    while (auto tick = clock_->Next()) {
+      if (pending_.empty()) waiting_since_ = std::chrono::steady_clock::now();
+      pending_.push_back(*tick);
+      Pump();
+    }
+  });
+  host_.executor().Every(std::chrono::milliseconds(100), [this] { Pump(); });
+}
+
+void MappingNode::Pump() {
+  while (!pending_.empty()) {
+    const cairn_clock_Tick& tick = pending_.front();
+    const bool wait = options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep;
+    if (wait && team_.delivered_tick() < tick.number) {
+      // A radio marker that never comes (we joined mid-mission and its writer had not matched
+      // our reader yet) must not stop the team: after a while the tick goes on without it.
+      if (std::chrono::steady_clock::now() - waiting_since_ < kMarkerTimeout) return;
+      spdlog::warn("no delivery marker from the radio for tick {} within {} ms: going on without it", tick.number, kMarkerTimeout.count());
+    }
+    const cairn_clock_Tick t = tick;
+    pending_.pop_front();
+    waiting_since_ = std::chrono::steady_clock::now();
+    OnTick(t);
+  }
+}
+
+void MappingNode::Count(const std::string& what, const std::string& error) {
+  // Bad input is counted and logged (the first time, then every 100th), never applied.
+  const std::size_t n = ++errors_[what];
+  if (n == 1 || n % 100 == 0) spdlog::warn("{}: refused ({} so far): {}", what, n, error);
+}
+
+void MappingNode::TakeSensors() {
+  odom_.Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) {
+    auto T = FromOdometry(o);
+    if (!T) return Count("odometry", T.error());
+    odometry_[Nanoseconds(o.header.stamp)] = *T;
+    while (odometry_.size() > kOdometryKept) odometry_.erase(odometry_.begin());
+  });
+  points_.Take([&](const sensor_msgs_msg_dds__PointCloud2_& c, const dds_sample_info_t&) {
+    auto scan = FromPointCloud2(c);
+    if (!scan) return Count("scan", scan.error());
+    scans_.emplace_back(Nanoseconds(c.header.stamp), std::move(*scan));
+    while (scans_.size() > kScansKept) scans_.pop_front();
+  });
+  // A scan goes in with the odometry of its stamp (the simulator stamps both with the tick).
+  while (!scans_.empty()) {
+    const auto it = odometry_.find(scans_.front().first);
+    if (it == odometry_.end()) {
+      if (!odometry_.empty() && odometry_.rbegin()->first > scans_.front().first + 1'000'000'000) {
+        Count("scan", "no odometry at its stamp");  // older than a second: it will not come
+        scans_.pop_front();
+        continue;
+      }
+      break;
+    }
+    const auto made = mapper_.AddScan(scans_.front().first, scans_.front().second, it->second);
+    if (!made) Count("scan", made.error());
+    scans_.pop_front();
+  }
+}
+
+void MappingNode::TakeTeam() {
+  team_.Receive([&](const mesh::TeamChannel& channel, const void* message) {
+    const std::string_view name = channel.name;
+    auto handle = [&](auto&& converted) {
+      if (!converted) return Count(std::string(name), converted.error());
+      if (auto ok = mapper_.Handle(*converted); !ok) Count(std::string(name), ok.error());
+    };
+    if (name == "keyframe_odom") handle(FromWire(*static_cast<const cairn_team_KeyframeOdometry*>(message)));
+    else if (name == "descriptor") handle(FromWire(*static_cast<const cairn_team_Descriptor*>(message)));
+    else if (name == "cloud_request") handle(FromWire(*static_cast<const cairn_team_CloudRequest*>(message)));
+    else if (name == "cloud_reply") handle(FromWire(*static_cast<const cairn_team_CloudReply*>(message)));
+    else if (name == "loop_closure") handle(FromWire(*static_cast<const cairn_team_LoopClosure*>(message)));
+    else if (name == "subgraph_delta") handle(FromWire(*static_cast<const cairn_team_SubgraphDelta*>(message)));
+    else if (name == "subgraph_request") handle(FromWire(*static_cast<const cairn_team_SubgraphRequest*>(message)));
+  });
+}
+
+void MappingNode::Flush() {
+  // Persist first: what was said must survive a crash right after saying it.
+  if (store_) {
+    std::vector<store::StoredRecord> batch;
+    for (const auto& r : mapper_.TakeRecords()) {
+      auto stored = Encode(r, options_.robot);
+      if (!stored) {
+        Count("store", stored.error());
+        continue;
+      }
+      batch.push_back(std::move(*stored));
+    }
+    if (auto ok = store_->Append(batch); !ok) Count("store", ok.error());
+  } else {
+    mapper_.TakeRecords();
+  }
+  for (const auto& m : mapper_.TakeOutbox()) {
+    std::visit(
+        [&](const auto& msg) {
+          using M = std::decay_t<decltype(msg)>;
+          Result<void> sent = Ok();
+          if constexpr (std::is_same_v<M, mapper::KeyframeOdometry>) {
+            wire::Owned<cairn_team_KeyframeOdometry> w;
+            ToWire(msg, *w);
+            sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::KeyframeDescriptor>) {
+            wire::Owned<cairn_team_Descriptor> w;
+            sent = ToWire(msg, *w);
+            if (sent) sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::CloudRequest>) {
+            wire::Owned<cairn_team_CloudRequest> w;
+            ToWire(msg, *w);
+            sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::KeyframeCloud>) {
+            wire::Owned<cairn_team_CloudReply> w;
+            sent = ToWire(msg, *w);
+            if (sent) sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::LoopClosure>) {
+            wire::Owned<cairn_team_LoopClosure> w;
+            ToWire(msg, *w);
+            sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::SubgraphUpdate>) {
+            wire::Owned<cairn_team_SubgraphDelta> w;
+            ToWire(msg, *w);
+            sent = team_.Send(*w);
+          } else if constexpr (std::is_same_v<M, mapper::SubgraphRequest>) {
+            wire::Owned<cairn_team_SubgraphRequest> w;
+            ToWire(msg, *w);
+            sent = team_.Send(*w);
+          }
+          if (!sent) Count("send", sent.error());
+        },
+        m);
+  }
+}
+
+void MappingNode::PublishTrajectory(std::int64_t stamp_ns) {
+  const auto& s = mapper_.stats();
+  if (s.keyframes == published_keyframes_ && s.optimizations == published_solves_) return;
+  published_keyframes_ = s.keyframes;
+  published_solves_ = s.optimizations;
+  const geometry::Trajectory t = mapper_.Trajectory(options_.robot);
+  wire::Owned<nav_msgs_msg_dds__Path_> path;
+  SetStamp(path->header.stamp, stamp_ns);
+  wire::SetString(path->header.frame_id, options_.robot + "/odom");
+  auto poses = wire::Resize(path->poses, static_cast<std::uint32_t>(t.size()));
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    SetStamp(poses[i].header.stamp, static_cast<std::int64_t>(std::llround(t[i].t * 1e9)));
+    const Eigen::Quaterniond q(t[i].T.linear());
+    poses[i].pose.position = {t[i].T.translation().x(), t[i].T.translation().y(), t[i].T.translation().z()};
+    poses[i].pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  }
+  if (auto ok = trajectory_.Write(*path); !ok) Count("trajectory", ok.error());
+}
+
+void MappingNode::UpdateCounters() {
+  const auto& s = mapper_.stats();
+  const auto& g = mapper_.graph();
+  std::vector<std::pair<std::string, double>> c = {
+      {"keyframes", static_cast<double>(s.keyframes)},
+      {"loops_intra", static_cast<double>(s.loops_intra)},
+      {"loops_inter_verified", static_cast<double>(s.loops_inter_verified)},
+      {"loops_received", static_cast<double>(s.loops_received)},
+      {"loop_candidates", static_cast<double>(s.candidates)},
+      {"cloud_requests_sent", static_cast<double>(s.requests_sent)},
+      {"cloud_requests_answered", static_cast<double>(s.requests_answered)},
+      {"optimizations", static_cast<double>(s.optimizations)},
+      {"reintegrated_keyframes", static_cast<double>(s.reintegrated)},
+      {"keyframe_ms_mean", s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) : 0.0},
+      {"graph_nodes", static_cast<double>(g.node_count())},
+      {"graph_edges", static_cast<double>(g.edge_count())},
+      {"graph_vertices_merged", static_cast<double>(g.stats().vertices_merged)},
+      {"graph_deltas_waiting", static_cast<double>(g.stats().waiting)},
+      {"subgraph_vertices", static_cast<double>(mapper_.subgraph().vertex_count())},
+      {"subgraph_deltas", static_cast<double>(mapper_.subgraph().last_seq())},
+      {"store_records", store_ ? static_cast<double>(store_->count()) : 0.0},
+      {"recovered_records", static_cast<double>(recovered_.records)},
+      {"recovered_keyframes", static_cast<double>(recovered_.keyframes)},
+  };
+  for (const auto& [gate, n] : s.refused) c.emplace_back("loops_refused_" + gate, static_cast<double>(n));
+  for (const auto& [why, n] : s.rejected) c.emplace_back("rejected " + why, static_cast<double>(n));
+  for (const auto& [what, n] : errors_) c.emplace_back("refused_input_" + what, static_cast<double>(n));
+  for (const auto& robot : mapper_.config().team) c.emplace_back("tied_" + robot, mapper_.Tied(robot) ? 1.0 : 0.0);
+  std::lock_guard<std::mutex> lock(counters_mutex_);
+  counters_ = std::move(c);
+}
+
+void MappingNode::OnTick(const cairn_clock_Tick& tick) {
+  const auto begin = std::chrono::steady_clock::now();
+  team_.SetTime(tick.time_ns);
+  TakeTeam();
+  TakeSensors();
+  Flush();
+  PublishTrajectory(tick.time_ns);
+  UpdateCounters();
+  if (options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep) {
+    if (auto ok = team_.EndTick(tick.number); !ok) Count("send", ok.error());
+  }
+  clock_->Ack(tick.number, std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - begin).count());
+}
+
+}  // namespace cairn::mapping_service

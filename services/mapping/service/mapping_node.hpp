@@ -1,0 +1,77 @@
+// cairn-mapping's DDS adapter: one robot's Mapper on the mission clock (lockstep stage 2).
+// Per tick: the robot's scans and odometry in (rt/<robot>/points, rt/<robot>/odom), the team's
+// messages in (TeamLink), the Mapper's records appended to the store before anything it says
+// goes out, its messages sent, and its trajectory estimate published (rt/<robot>/trajectory)
+// when it changed. On start the store is replayed, so a restarted service continues where it
+// stopped (kill -9 included).
+#pragma once
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "cairn/mapper/mapper.hpp"
+#include "cairn/mesh/clock.hpp"
+#include "cairn/mesh/service_host.hpp"
+#include "cairn/mesh/team.hpp"
+#include "cairn/store/record_store.hpp"
+#include "nav_msgs/msg/Odometry.reflect.hpp"
+#include "nav_msgs/msg/Path.reflect.hpp"
+#include "sensor_msgs/msg/PointCloud2.reflect.hpp"
+
+namespace cairn::mapping_service {
+
+struct NodeOptions {
+  std::string robot;
+  bool lockstep = true;
+  mesh::TeamMode team_mode = mesh::TeamMode::kRelay;
+  std::string store_path;  ///< empty: nothing persisted
+};
+
+struct RecoveryStats {
+  std::size_t records = 0, keyframes = 0, loops = 0, deltas = 0;
+};
+
+class MappingNode {
+ public:
+  /// Opens the store and replays it; an error (bad store, another robot's) stops the service.
+  static Result<std::unique_ptr<MappingNode>> Create(mesh::ServiceHost& host, NodeOptions options, mapper::MapperConfig config);
+
+  const RecoveryStats& recovered() const { return recovered_; }
+
+ private:
+  MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::MapperConfig config);
+  void JoinClock();
+  void Pump();
+  void OnTick(const cairn_clock_Tick& tick);
+  void TakeSensors();
+  void TakeTeam();
+  void Flush();
+  void PublishTrajectory(std::int64_t stamp_ns);
+  void Count(const std::string& what, const std::string& error);
+  void UpdateCounters();
+
+  mesh::ServiceHost& host_;
+  NodeOptions options_;
+  mapper::Mapper mapper_;
+  std::unique_ptr<store::RecordStore> store_;
+  mesh::TeamLink team_;
+  std::unique_ptr<mesh::ClockFollower> clock_;  ///< joined last: after recovery and once the team link is up
+  mesh::Reader<sensor_msgs_msg_dds__PointCloud2_> points_;
+  mesh::Reader<nav_msgs_msg_dds__Odometry_> odom_;
+  mesh::Writer<nav_msgs_msg_dds__Path_> trajectory_;
+  std::map<std::int64_t, Eigen::Isometry3d> odometry_;                       ///< recent odometry by stamp [ns]
+  std::deque<std::pair<std::int64_t, place_recognition::OrganizedScan>> scans_;  ///< waiting for their odometry
+  std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the radio's deliveries
+  std::chrono::steady_clock::time_point waiting_since_;
+  std::size_t published_keyframes_ = 0;
+  std::size_t published_solves_ = 0;
+  std::map<std::string, std::size_t> errors_;
+  RecoveryStats recovered_;
+  std::mutex counters_mutex_;  ///< Metrics runs on the RPC dispatch thread
+  std::vector<std::pair<std::string, double>> counters_;
+};
+
+}  // namespace cairn::mapping_service
