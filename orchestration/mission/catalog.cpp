@@ -42,6 +42,9 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
     if (!m.time.lockstep) args.push_back("--realtime");
   } else if (e.service == "recorder") {
     args = {"--robots", RobotList(m), "--out", out_dir};
+  } else if (e.service == "mapping") {
+    args = {"--robot", robot, "--team", RobotList(m), "--store", out_dir + "/state/" + robot + "-mapping.db"};
+    if (!m.time.lockstep) args.push_back("--realtime");
   } else if (!robot.empty()) {
     args = {"--robot", robot};
   }
@@ -56,6 +59,7 @@ const std::vector<CatalogEntry>& Catalog() {
       {"radio", "cairn-radio", false, false, true, "simulated inter-robot radio (range, loss, bandwidth, delay)"},
       {"recorder", "cairn-recorder", false, false, false, "writes metrics.json, trajectories and plots"},
       {"diag", "cairn-diag", true, true, false, "mesh diagnostics responder (echo)"},
+      {"mapping", "cairn-mapping", true, false, true, "keyframes, distributed loop closure, pose graph, topological map, frontiers (stateful)"},
       {"allocator", "cairn-allocator", true, true, false, "global task allocation: MDVRP / mTSP (stateless)"},
       {"loop_selector", "cairn-loop-selector", true, true, false, "cross-robot loop-closure selection (stateless)"},
       {"tsp_refiner", "cairn-tsp-refiner", true, true, false, "loop-aware local path: TSP, FCL checks, OMPL smoothing (stateless)"},

@@ -81,6 +81,10 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
   if (m.out_dir.empty()) m.out_dir = DefaultOutDir(m);
   result.out_dir = m.out_dir;
   std::error_code ec;
+  // A mission starts from nothing: stateful services' stores of an earlier run are removed (a
+  // service restarted within this run recovers from its own).
+  fs::remove_all(fs::path(m.out_dir) / "state", ec);
+  fs::create_directories(fs::path(m.out_dir) / "state", ec);
   fs::create_directories(fs::path(m.out_dir) / "logs", ec);
   if (ec) {
     result.exit_code = 1;

@@ -261,6 +261,7 @@ void MappingNode::UpdateCounters() {
       {"graph_deltas_waiting", static_cast<double>(g.stats().waiting)},
       {"subgraph_vertices", static_cast<double>(mapper_.subgraph().vertex_count())},
       {"subgraph_deltas", static_cast<double>(mapper_.subgraph().last_seq())},
+      {"task_viewpoints", static_cast<double>(tasks_)},
       {"store_records", store_ ? static_cast<double>(store_->count()) : 0.0},
       {"recovered_records", static_cast<double>(recovered_.records)},
       {"recovered_keyframes", static_cast<double>(recovered_.keyframes)},
@@ -273,12 +274,33 @@ void MappingNode::UpdateCounters() {
   counters_ = std::move(c);
 }
 
+void MappingNode::PublishTasks(std::int64_t now_ns) {
+  // V_task, the best viewpoint per frontier cluster, to every robot at 1 Hz (paper Sec. IV-A).
+  if (now_ns < next_tasks_ns_ || mapper_.keyframe_count() == 0) return;
+  next_tasks_ns_ = now_ns + 1'000'000'000;
+  const frontier::FrontierResult f = mapper_.Frontiers();
+  wire::Owned<cairn_team_TaskViewpoints> msg;
+  auto v = wire::Resize(msg->viewpoints, static_cast<std::uint32_t>(f.viewpoints.size()));
+  for (std::size_t i = 0; i < f.viewpoints.size(); ++i) {
+    const auto& p = f.viewpoints[i];
+    v[i].id = static_cast<std::uint32_t>(i);
+    v[i].position = {p.position.x(), p.position.y(), p.position.z()};
+    v[i].yaw = static_cast<float>(p.yaw);
+    v[i].gain = static_cast<float>(p.gain_m3);
+    const auto member = mapper_.graph().FirstMember(p.node);
+    v[i].node = member && member->first == options_.robot ? member->second : 0xffffffffu;
+  }
+  tasks_ = f.viewpoints.size();
+  if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
+}
+
 void MappingNode::OnTick(const cairn_clock_Tick& tick) {
   const auto begin = std::chrono::steady_clock::now();
   team_.SetTime(tick.time_ns);
   TakeTeam();
   TakeSensors();
   Flush();
+  PublishTasks(tick.time_ns);
   PublishTrajectory(tick.time_ns);
   UpdateCounters();
   if (options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep) {

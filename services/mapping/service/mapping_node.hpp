@@ -2,7 +2,7 @@
 // Per tick: the robot's scans and odometry in (rt/<robot>/points, rt/<robot>/odom), the team's
 // messages in (TeamLink), the Mapper's records appended to the store before anything it says
 // goes out, its messages sent, and its trajectory estimate published (rt/<robot>/trajectory)
-// when it changed. On start the store is replayed, so a restarted service continues where it
+// when it changed; its frontier viewpoints (V_task) go to the team at 1 Hz. On start the store is replayed, so a restarted service continues where it
 // stopped (kill -9 included).
 #pragma once
 
@@ -50,6 +50,7 @@ class MappingNode {
   void TakeTeam();
   void Flush();
   void PublishTrajectory(std::int64_t stamp_ns);
+  void PublishTasks(std::int64_t now_ns);
   void Count(const std::string& what, const std::string& error);
   void UpdateCounters();
 
@@ -66,6 +67,8 @@ class MappingNode {
   std::deque<std::pair<std::int64_t, place_recognition::OrganizedScan>> scans_;  ///< waiting for their odometry
   std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the radio's deliveries
   std::chrono::steady_clock::time_point waiting_since_;
+  std::int64_t next_tasks_ns_ = 0;
+  std::size_t tasks_ = 0;
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;
   std::map<std::string, std::size_t> errors_;

@@ -74,6 +74,12 @@ class FusedGraph {
   const Eigen::Vector3d& Position(int node) const { return nodes_[static_cast<std::size_t>(node)].position; }
   const std::unordered_map<int, double>& Adjacent(int node) const { return nodes_[static_cast<std::size_t>(node)].adjacent; }
   int node_capacity() const { return static_cast<int>(nodes_.size()); }
+  /// The robot and vertex id that place a node (its first name), if it is alive.
+  std::optional<std::pair<std::string, std::uint32_t>> FirstMember(int node) const {
+    if (!Alive(node)) return std::nullopt;
+    const Member& m = nodes_[static_cast<std::size_t>(node)].members.front();
+    return std::pair{m.robot, m.vertex.id};
+  }
   const FusionStats& stats() const { return stats_; }
 
  private:
