@@ -32,3 +32,10 @@ add_library(cairn::evaluation ALIAS cairn_evaluation)
 target_include_directories(cairn_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cairn_evaluation PUBLIC cairn::proto PRIVATE cairn::sim cairn::place_recognition cairn::report TBB::tbb)
 cairn_warnings(cairn_evaluation)
+
+# A scripted team mapping run (mapping tests, cairn-bench-mapping).
+add_library(cairn_team_run evaluation/team_run.cpp)
+add_library(cairn::team_run ALIAS cairn_team_run)
+target_include_directories(cairn_team_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/evaluation)
+target_link_libraries(cairn_team_run PUBLIC cairn::mapper cairn::sim PRIVATE cairn_mapping_convert)
+cairn_warnings(cairn_team_run)

@@ -3,124 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <deque>
 #include <random>
 
-#include "cairn/sim/simulator.hpp"
+#include "team_run.hpp"
 
 namespace cairn::mapper {
 namespace {
 
-// A block in the middle of an 80 m yard with a ring road 15 m out, and buildings of many sizes
-// outside the ring so that places look different. The block is not symmetric: a square block at
-// the centre would make opposite sides of the ring one place turned by 180 deg.
-sim::World Ring() {
-  sim::World w;
-  w.name = "ring";
-  w.min = {-40, -40};
-  w.max = {40, 40};
-  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 2.0);
-  w.boxes.push_back({{-2, 1, 2}, {16, 18, 4}, 0, sim::Material::kBuilding});
-  w.boxes.push_back({{7.5, -6, 1.5}, {4, 6, 3}, 0.3, sim::Material::kBuilding});
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(-36, 36), size(1.5, 6), height(1, 6), yaw(0, 3);
-  while (w.boxes.size() < 45) {
-    const Eigen::Vector2d c(u(rng), u(rng));
-    if (c.cwiseAbs().maxCoeff() < 21) continue;  // outside the ring road
-    const double h = height(rng);
-    w.boxes.push_back({{c.x(), c.y(), h / 2}, {size(rng), size(rng), h}, yaw(rng), sim::Material::kBuilding});
-  }
-  for (int i = 0; i < 12; ++i) {  // poles inside the ring's corners
-    const double s = i % 2 ? 1 : -1, t = i % 4 < 2 ? 1 : -1;
-    w.cylinders.push_back({{s * (11 + i * 0.3), t * (11.5 + i * 0.2)}, 0.15, 0, 3, sim::Material::kPole});
-  }
-  return w;
-}
-
-struct Team {
-  sim::Simulator sim;
-  std::vector<std::unique_ptr<Mapper>> mappers;
-  std::vector<geometry::Trajectory> truth, odometry;
-  std::vector<Eigen::Isometry3d> last_kf_odom;
-  std::vector<std::deque<std::vector<Eigen::Vector2d>>> legs;  ///< per robot, driven one after the other
-  std::size_t delivered = 0;
-  std::uint64_t path_id = 0;
-
-  Team(std::vector<sim::SimRobotSpec> specs, MapperConfig config) : sim(Ring(), sim::SimConfig{}, specs) {
-    for (const auto& s : specs) config.team.push_back(s.id);
-    for (const auto& s : specs) {
-      config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, s.vehicle.sensor_height_m));
-      mappers.push_back(std::make_unique<Mapper>(s.id, config));
-    }
-    truth.resize(specs.size());
-    odometry.resize(specs.size());
-    last_kf_odom.assign(specs.size(), Eigen::Isometry3d::Identity());
-    legs.resize(specs.size());
-  }
-
-  /// Every message of every mapper to every other one, in order, until none is left.
-  void Exchange() {
-    bool any = true;
-    while (any) {
-      any = false;
-      for (std::size_t i = 0; i < mappers.size(); ++i) {
-        for (auto& m : mappers[i]->TakeOutbox()) {
-          any = true;
-          for (std::size_t j = 0; j < mappers.size(); ++j) {
-            if (j == i) continue;
-            std::visit([&](const auto& msg) { const auto r = mappers[j]->Handle(msg); ASSERT_TRUE(r.ok()) << r.error(); }, m);
-            ++delivered;
-          }
-        }
-      }
-    }
-  }
-
-  /// Drives for `seconds`, scanning whenever a robot's odometry moved a keyframe's distance.
-  void Run(double seconds) {
-    const double dt = 0.1;
-    for (double t = 0; t < seconds; t += dt) {
-      for (std::size_t i = 0; i < legs.size(); ++i) {
-        const auto mode = sim.vehicle(i).state().mode;
-        if (legs[i].empty() || (mode != sim::DriveMode::kIdle && mode != sim::DriveMode::kArrived)) continue;
-        std::vector<Eigen::Vector2d> path = legs[i].front();  // a path starts where the robot is
-        path.insert(path.begin(), Eigen::Vector2d(sim.vehicle(i).state().x, sim.vehicle(i).state().y));
-        sim.SetPath(i, std::move(path), ++path_id);
-        legs[i].pop_front();
-      }
-      sim.Step(dt);
-      for (std::size_t i = 0; i < mappers.size(); ++i) {
-        const Eigen::Isometry3d T_odom = sim.odometry(i).T_odom_base();
-        const Eigen::Isometry3d d = last_kf_odom[i].inverse() * T_odom;
-        if (mappers[i]->keyframe_count() > 0 && d.translation().norm() < 1.0 && Eigen::AngleAxisd(d.linear()).angle() < 15 * M_PI / 180) continue;
-        const auto stamp = static_cast<std::int64_t>(std::llround(sim.time_s() * 1e9));
-        const auto made = mappers[i]->AddScan(stamp, place_recognition::ToOrganizedScan(sim.TakeScan(i)), T_odom);
-        ASSERT_TRUE(made.ok()) << made.error();
-        if (*made) {
-          last_kf_odom[i] = T_odom;
-          truth[i].push_back({sim.time_s(), sim.vehicle(i).T_world_base()});
-          odometry[i].push_back({sim.time_s(), T_odom});
-        }
-      }
-      Exchange();
-    }
-  }
-};
-
-// Odometry that drifts mostly in heading, as LiDAR-inertial odometry does (ranging keeps the
-// scale within a few tenths of a percent): loops can correct heading drift, no relative
-// measurement can correct a scale error.
-sim::SimRobotSpec Robot(const std::string& id, sim::Pose2 start, double yaw_drift_scale) {
-  sim::SimRobotSpec s;
-  s.id = id;
-  s.start = start;
-  s.lidar = *sim::LidarPreset("vlp16");
-  s.drift.scale_sigma = 0.002;
-  s.drift.yaw_bias_sigma *= yaw_drift_scale;
-  s.drift.yaw_bias_walk *= yaw_drift_scale;
-  s.drift.yaw_noise *= yaw_drift_scale;
-  return s;
-}
+using evaluation::HeadingDriftRobot;
+using evaluation::RingWorld;
+using evaluation::TeamRun;
 
 double Ate(const geometry::Trajectory& truth, const geometry::Trajectory& estimate) {
   const auto r = geometry::AbsoluteTrajectoryError(truth, estimate, 1e-3);
@@ -135,27 +27,29 @@ double Ate(const geometry::Trajectory& truth, const geometry::Trajectory& estima
 TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
   MapperConfig config;
   config.subgraph.horizon_m = 30;
-  Team team({Robot("a", {-15, -15, 0}, 10), Robot("b", {15, 15, M_PI}, 10)}, config);
-  // Legs one after the other (a path that passes its own start confuses pure pursuit).
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}, config);
   team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}}, {{-15, -15}, {-3, -15}}};
   team.legs[1] = {{{-15, 15}, {-15, -15}, {15, -15}}, {{15, 15}, {15, 3}}};
-  team.Run(120);
-  for (std::size_t i = 0; i < 2; ++i) ASSERT_EQ(team.sim.vehicle(i).state().mode, sim::DriveMode::kArrived) << team.sim.vehicle(i).state().reason;
-  for (const auto& m : team.mappers) {
+  const auto ran = team.Run(120);
+  ASSERT_TRUE(ran.ok()) << ran.error();
+  ASSERT_TRUE(team.AllArrived());
+  for (std::size_t r = 0; r < team.size(); ++r) {
+    const Mapper* m = &team.mapper(r);
     std::printf("%s: %u keyframes, loops %zu intra / %zu verified / %zu received, %zu candidates, %zu solves, %.1f ms per keyframe\n",
                 m->robot().c_str(), m->keyframe_count(), m->stats().loops_intra, m->stats().loops_inter_verified, m->stats().loops_received,
                 m->stats().candidates, m->stats().optimizations, m->stats().keyframe_ms_total / m->stats().keyframes);
     EXPECT_TRUE(m->stats().rejected.empty()) << m->stats().rejected.begin()->first;
   }
   // Every loop edge in each robot's graph against the truth.
-  for (const auto& m : team.mappers) {
+  for (std::size_t r = 0; r < team.size(); ++r) {
+    const Mapper* m = &team.mapper(r);
     std::size_t good = 0, all = 0;
     double sum_t = 0, max_t = 0, sum_r = 0;
     for (const auto& e : m->pose_graph().edges) {
       if (e.kind != pose_graph::EdgeKind::kLoop) continue;
       const auto ra = static_cast<std::size_t>(e.from >> 32), rb = static_cast<std::size_t>(e.to >> 32);
       const auto ka = static_cast<std::size_t>(e.from & 0xffffffff), kb = static_cast<std::size_t>(e.to & 0xffffffff);
-      const Eigen::Isometry3d truth = team.truth[ra][ka].T.inverse() * team.truth[rb][kb].T;
+      const Eigen::Isometry3d truth = team.truth(ra)[ka].T.inverse() * team.truth(rb)[kb].T;
       const auto d = geometry::Difference(truth, e.T_from_to);
       ++all;
       sum_t += d.translation;
@@ -167,8 +61,8 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
     EXPECT_EQ(good, all);  // the gates and PCM let no wrong loop through here
     EXPECT_GT(all, 20u);
   }
-  Mapper& a = *team.mappers[0];
-  Mapper& b = *team.mappers[1];
+  Mapper& a = team.mapper(0);
+  Mapper& b = team.mapper(1);
   EXPECT_GT(a.keyframe_count(), 100u);
   EXPECT_GT(b.keyframe_count(), 100u);
   EXPECT_GE(a.stats().loops_inter_verified + b.stats().loops_inter_verified, 3u);
@@ -177,17 +71,18 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
   EXPECT_TRUE(b.Tied("a"));
   // Loops make both trajectories better than odometry (each aligned to the truth, evo style).
   for (std::size_t i = 0; i < 2; ++i) {
-    const auto& m = *team.mappers[i];
-    const double ate_odom = Ate(team.truth[i], team.odometry[i]);
-    const double ate_est = Ate(team.truth[i], m.Trajectory(m.robot()));
+    const auto& m = team.mapper(i);
+    const double ate_odom = Ate(team.truth(i), team.odometry(i));
+    const double ate_est = Ate(team.truth(i), m.Trajectory(m.robot()));
     std::printf("%s: ATE estimate %.3f m, odometry %.3f m\n", m.robot().c_str(), ate_est, ate_odom);
     EXPECT_LT(ate_est, 0.8 * ate_odom) << m.robot() << ": estimate " << ate_est << " m, odometry " << ate_odom << " m";
     // A peer's trajectory is known in our frame too, and agrees with its own estimate's shape.
     const std::string peer = i == 0 ? "b" : "a";
-    EXPECT_EQ(m.Trajectory(peer).size(), team.mappers[1 - i]->keyframe_count());
+    EXPECT_EQ(m.Trajectory(peer).size(), team.mapper(1 - i).keyframe_count());
   }
   // Fusion: both robots' subgraphs in each fused graph, no two nodes within the merge radius.
-  for (const auto& m : team.mappers) {
+  for (std::size_t r = 0; r < team.size(); ++r) {
+    const Mapper* m = &team.mapper(r);
     const auto& g = m->graph();
     EXPECT_GT(g.node_count(), 500u);
     EXPECT_GT(g.stats().vertices_merged, 100u);
@@ -208,15 +103,15 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
 TEST(Mapper, ReplayingTheRecordsRebuildsTheState) {
   MapperConfig config;
   config.subgraph.horizon_m = 30;
-  Team team({Robot("a", {-15, -15, 0}, 10), Robot("b", {15, 15, M_PI}, 10)}, config);
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}, config);
   team.legs[0] = {{{15, -15}, {15, 15}}};
   team.legs[1] = {{{-15, 15}, {-15, -15}}};
   std::vector<Record> records;
   for (int round = 0; round < 6; ++round) {
-    team.Run(5);
-    for (auto& r : team.mappers[0]->TakeRecords()) records.push_back(std::move(r));
+    ASSERT_TRUE(team.Run(5).ok());
+    for (auto& r : team.mapper(0).TakeRecords()) records.push_back(std::move(r));
   }
-  const Mapper& live = *team.mappers[0];
+  const Mapper& live = team.mapper(0);
   MapperConfig restart_config = config;
   restart_config.team = {"a", "b"};
   restart_config.T_base_sensor = live.config().T_base_sensor;

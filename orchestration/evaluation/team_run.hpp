@@ -1,0 +1,69 @@
+// A scripted team mapping run in one process: the simulator drives the robots along legs of
+// waypoints, each robot's Mapper gets a scan whenever its odometry moved a keyframe's distance,
+// and every message goes through team.idl (quantized and compressed as the service sends it,
+// its CDR size counted per channel) to every other robot at once (an ideal radio). For the mapping tests
+// and the communication / CPU figures (cairn-bench-mapping).
+#pragma once
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cairn/geometry/trajectory.hpp"
+#include "cairn/mapper/mapper.hpp"
+#include "cairn/result.hpp"
+#include "cairn/sim/simulator.hpp"
+
+namespace cairn::evaluation {
+
+/// The ring yard: an 80 m square with an off-centre block inside a ring road 15 m out and
+/// buildings of many sizes beyond it (a square block at the centre would make opposite sides of
+/// the ring one place turned by 180 deg).
+sim::World RingWorld();
+
+/// A robot with odometry that drifts mostly in heading, as LiDAR-inertial odometry does (scale
+/// within 0.2 %): loops correct heading drift, nothing relative corrects scale.
+sim::SimRobotSpec HeadingDriftRobot(const std::string& id, sim::Pose2 start, double yaw_drift_scale);
+
+struct ChannelBytes {
+  std::size_t messages = 0;
+  std::size_t bytes = 0;  ///< CDR payload as sent (sum over messages, before copies to each peer)
+};
+
+class TeamRun {
+ public:
+  TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config);
+
+  /// Waypoint legs per robot, driven one after another (a path that passes its own start
+  /// confuses pure pursuit).
+  std::vector<std::deque<std::vector<Eigen::Vector2d>>> legs;
+
+  /// Drives for `seconds` of sim time; an error names a message a mapper refused.
+  Result<void> Run(double seconds);
+  bool AllArrived() const;
+
+  std::size_t size() const { return mappers_.size(); }
+  mapper::Mapper& mapper(std::size_t i) { return *mappers_[i]; }
+  const sim::Simulator& sim() const { return sim_; }
+  sim::Simulator& sim() { return sim_; }
+  const geometry::Trajectory& truth(std::size_t i) const { return truth_[i]; }
+  const geometry::Trajectory& odometry(std::size_t i) const { return odometry_[i]; }
+  /// Per channel (team.idl names), what all robots sent.
+  const std::map<std::string, ChannelBytes>& traffic() const { return traffic_; }
+  std::size_t keyframes() const;
+
+ private:
+  Result<void> Exchange();
+
+  sim::Simulator sim_;
+  std::vector<std::unique_ptr<mapper::Mapper>> mappers_;
+  std::vector<geometry::Trajectory> truth_, odometry_;
+  std::vector<Eigen::Isometry3d> last_kf_odom_;
+  std::map<std::string, ChannelBytes> traffic_;
+  std::uint64_t path_id_ = 0;
+  double kf_dist_m_, kf_yaw_deg_;
+};
+
+}  // namespace cairn::evaluation
