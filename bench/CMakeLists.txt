@@ -18,3 +18,7 @@ target_compile_options(cairn-bench-localization PRIVATE -Wno-array-bounds)  # in
 add_executable(cairn-bench-planning planning_bench.cpp)
 target_link_libraries(cairn-bench-planning PRIVATE cairn::tsp cairn::mdvrp cairn::refiner CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_warnings(cairn-bench-planning)
+
+add_executable(cairn-bench-mapping mapping_bench.cpp)
+target_link_libraries(cairn-bench-mapping PRIVATE cairn::team_run cairn::report cairn::mesh CLI11::CLI11 nlohmann_json::nlohmann_json)
+cairn_warnings(cairn-bench-mapping)

@@ -49,6 +49,13 @@ Sent ThroughTheWire(const mapper::Outgoing& m, const std::string& sender) {
       m);
 }
 
+// Who a message is for: a request or a reply goes to one robot, the rest to every other.
+std::size_t Recipients(const mapper::Outgoing& m, std::size_t team) {
+  if (std::holds_alternative<mapper::CloudRequest>(m) || std::holds_alternative<mapper::SubgraphRequest>(m)) return 1;
+  if (const auto* c = std::get_if<mapper::KeyframeCloud>(&m); c && !c->requester.empty()) return 1;
+  return team - 1;
+}
+
 }  // namespace
 
 sim::World RingWorld() {
@@ -124,6 +131,7 @@ Result<void> TeamRun::Exchange() {
         ChannelBytes& c = traffic_[sent.channel];
         ++c.messages;
         c.bytes += sent.wire->first;
+        c.delivered_bytes += sent.wire->first * Recipients(m, mappers_.size());
         for (std::size_t j = 0; j < mappers_.size(); ++j) {
           if (j == i) continue;
           const Result<void> r = std::visit([&](const auto& msg) { return mappers_[j]->Handle(msg); }, sent.wire->second);

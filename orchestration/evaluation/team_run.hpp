@@ -29,7 +29,8 @@ sim::SimRobotSpec HeadingDriftRobot(const std::string& id, sim::Pose2 start, dou
 
 struct ChannelBytes {
   std::size_t messages = 0;
-  std::size_t bytes = 0;  ///< CDR payload as sent (sum over messages, before copies to each peer)
+  std::size_t bytes = 0;            ///< CDR payload as sent (sum over messages, before copies to each peer)
+  std::size_t delivered_bytes = 0;  ///< ... times the robots it is for (a broadcast reaches every other robot)
 };
 
 class TeamRun {

@@ -177,10 +177,13 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   records_.push_back(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
   records_.push_back(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.map_cloud_voxel_m, kf.map_cloud});
   Send(kf.odometry);
-  Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
+  // Dense baseline: the cloud goes ahead of the descriptor, so that a peer's match finds it.
   if (config_.dense_baseline) Send(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.cloud_voxel_m, kf.cloud});
+  Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
   AddKeyframe(std::move(kf), false);
-  stats_.keyframe_ms_total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  stats_.keyframe_ms_total += ms;
+  stats_.keyframe_ms_max = std::max(stats_.keyframe_ms_max, ms);
   return true;
 }
 
@@ -294,6 +297,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   if (matches.empty()) return;
   ++stats_.candidates;
   const auto target = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
+  if (NearAcceptedLoop(self_, target, self_, keyframe)) return;
   registration::LoopCandidate c;
   c.descriptor_distance = matches[0].distance;
   // The clouds are in the sensor frames; the loop is between the base frames.
@@ -390,7 +394,7 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
   const auto matches = db_->Query(m.descriptor, 1, accept, config_.verify.max_descriptor_distance);
   if (matches.empty()) return Ok();
   const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
-  if (tried_.count({*peer, m.keyframe, own}) || loops_.count({Node(self_, own), Node(*peer, m.keyframe)})) return Ok();
+  if (tried_.count({*peer, m.keyframe, own}) || NearAcceptedLoop(self_, own, *peer, m.keyframe)) return Ok();
   ++stats_.candidates;
   PeerState& st = peers_[*peer];
   st.descriptors[m.keyframe] = m.descriptor;
@@ -489,6 +493,16 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
     Optimize();
     RetryPending();
   }
+}
+
+bool Mapper::NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const {
+  const auto near = [&](NodeId n, int robot, std::uint32_t kf) {
+    return static_cast<int>(n >> 32) == robot && std::abs(static_cast<long>(n & 0xffffffff) - static_cast<long>(kf)) <= config_.loop_spacing;
+  };
+  for (const auto& [x, y] : loops_) {
+    if ((near(x, robot_a, keyframe_a) && near(y, robot_b, keyframe_b)) || (near(y, robot_a, keyframe_a) && near(x, robot_b, keyframe_b))) return true;
+  }
+  return false;
 }
 
 bool Mapper::AddLoop(const LoopClosure& in) {

@@ -66,6 +66,7 @@ struct MapperConfig {
   int intra_exclusion = 30;               ///< own keyframes this recent are no loop candidates
   double intra_max_distance_m = 20.0;     ///< own candidates farther than this from the estimate are skipped [m]
   std::size_t max_pending_requests = 8;   ///< cloud requests in flight at once
+  int loop_spacing = 5;                   ///< no new loop candidate within this many keyframes (both sides) of an accepted loop
   double loop_sigma_m = 0.1;              ///< loop edge noise [m] ...
   double loop_sigma_rad = 0.01;           ///< ... [rad]
   double tied_sigma_m = 2.0;              ///< prediction noise between tied frames [m] (gate 6) ...
@@ -100,6 +101,7 @@ struct MapperStats {
   double last_solve_ms = 0;
   bool last_solve_converged = true;
   double keyframe_ms_total = 0;                 ///< wall time spent making keyframes
+  double keyframe_ms_max = 0;
 };
 
 class Mapper {
@@ -171,6 +173,8 @@ class Mapper {
   void Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
               const place_recognition::Descriptor* peer_descriptor, double distance);
   bool AddLoop(const LoopClosure& loop);
+  /// An accepted loop already ties keyframes this near to both (the candidate adds little).
+  bool NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
   void Reintegrate();
   void RetryPending();
