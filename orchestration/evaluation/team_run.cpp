@@ -133,7 +133,7 @@ Result<void> TeamRun::Exchange() {
         c.bytes += sent.wire->first;
         c.delivered_bytes += sent.wire->first * Recipients(m, mappers_.size());
         for (std::size_t j = 0; j < mappers_.size(); ++j) {
-          if (j == i) continue;
+          if (j == i || (deliver && !deliver(i, j, m))) continue;
           const Result<void> r = std::visit([&](const auto& msg) { return mappers_[j]->Handle(msg); }, sent.wire->second);
           if (!r) return Error{mappers_[j]->robot() + " refused a " + sent.channel + ": " + r.error()};
         }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -40,6 +41,10 @@ class TeamRun {
   /// Waypoint legs per robot, driven one after another (a path that passes its own start
   /// confuses pure pursuit).
   std::vector<std::deque<std::vector<Eigen::Vector2d>>> legs;
+
+  /// Whether robot `to` receives `message` from robot `from` (default: always): a link outage or
+  /// loss in the tests.
+  std::function<bool(std::size_t from, std::size_t to, const mapper::Outgoing& message)> deliver;
 
   /// Drives for `seconds` of sim time; an error names a message a mapper refused.
   Result<void> Run(double seconds);

@@ -136,6 +136,31 @@ TEST(Mapper, ReplayingTheRecordsRebuildsTheState) {
   EXPECT_NE(fresh.Replay(KeyframeDescriptor{"a", 5, {}}).error().find("without its odometry"), std::string::npos);
 }
 
+// A link outage loses a's subgraph deltas to b; the next delta that gets through shows b the gap,
+// b asks for it, a sends it again, and b's fused graph ends with all of a's deltas.
+TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
+  MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}, config);
+  team.legs[0] = {{{15, -15}}};
+  team.legs[1] = {{{15, -15}}};
+  bool outage = true;
+  std::size_t dropped = 0;
+  team.deliver = [&](std::size_t from, std::size_t, const mapper::Outgoing& m) {
+    const bool lost = outage && from == 0 && std::holds_alternative<SubgraphUpdate>(m);
+    dropped += lost;
+    return !lost;
+  };
+  ASSERT_TRUE(team.Run(8).ok());
+  outage = false;
+  ASSERT_TRUE(team.Run(12).ok());
+  EXPECT_GT(dropped, 3u);
+  EXPECT_TRUE(team.mapper(1).Tied("a"));
+  EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
+  EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
+  EXPECT_TRUE(team.mapper(1).graph().MissingRanges().empty());
+}
+
 TEST(Mapper, BadInputIsRefusedAndCounted) {
   MapperConfig config;
   config.team = {"a", "b"};
