@@ -13,22 +13,6 @@ namespace {
 
 // A core message as the mapping service sends it: to team.idl (quantized, compressed), its CDR
 // size, and back, as the receiving service would see it.
-template <class Wire, class Core>
-Result<std::pair<std::size_t, mapper::Outgoing>> RoundTrip(const Core& m, const std::string& sender) {
-  wire::Owned<Wire> w;
-  if constexpr (std::is_same_v<decltype(mapping_service::ToWire(m, *w)), void>) {
-    mapping_service::ToWire(m, *w);
-  } else {
-    if (auto ok = mapping_service::ToWire(m, *w); !ok) return Error{ok.error()};
-  }
-  (void)wire::SetString(w->header.source, sender);  // TeamLink's part
-  const auto n = wire::SerializedSize(wire::Reflect<Wire>::Info(), w.get());
-  if (!n) return Error{n.error()};
-  auto back = mapping_service::FromWire(*w);
-  if (!back) return Error{back.error()};
-  return std::pair<std::size_t, mapper::Outgoing>{*n, mapper::Outgoing(std::move(*back))};
-}
-
 struct Sent {
   const char* channel;
   Result<std::pair<std::size_t, mapper::Outgoing>> wire;
@@ -37,14 +21,16 @@ struct Sent {
 Sent ThroughTheWire(const mapper::Outgoing& m, const std::string& sender) {
   return std::visit(
       [&](const auto& msg) -> Sent {
-        using M = std::decay_t<decltype(msg)>;
-        if constexpr (std::is_same_v<M, mapper::KeyframeOdometry>) return {"keyframe_odom", RoundTrip<cairn_team_KeyframeOdometry>(msg, sender)};
-        else if constexpr (std::is_same_v<M, mapper::KeyframeDescriptor>) return {"descriptor", RoundTrip<cairn_team_Descriptor>(msg, sender)};
-        else if constexpr (std::is_same_v<M, mapper::CloudRequest>) return {"cloud_request", RoundTrip<cairn_team_CloudRequest>(msg, sender)};
-        else if constexpr (std::is_same_v<M, mapper::KeyframeCloud>) return {"cloud_reply", RoundTrip<cairn_team_CloudReply>(msg, sender)};
-        else if constexpr (std::is_same_v<M, mapper::LoopClosure>) return {"loop_closure", RoundTrip<cairn_team_LoopClosure>(msg, sender)};
-        else if constexpr (std::is_same_v<M, mapper::SubgraphUpdate>) return {"subgraph_delta", RoundTrip<cairn_team_SubgraphDelta>(msg, sender)};
-        else return {"subgraph_request", RoundTrip<cairn_team_SubgraphRequest>(msg, sender)};
+        using Wire = mapping_service::WireOf<std::decay_t<decltype(msg)>>;
+        const char* channel = Wire::channel;
+        wire::Owned<typename Wire::type> w;
+        if (auto ok = mapping_service::Convert(msg, *w); !ok) return {channel, Error{ok.error()}};
+        (void)wire::SetString(w->header.source, sender);  // TeamLink's part
+        const auto n = wire::SerializedSize(wire::Reflect<typename Wire::type>::Info(), w.get());
+        if (!n) return {channel, Error{n.error()}};
+        auto back = mapping_service::FromWire(*w);
+        if (!back) return {channel, Error{back.error()}};
+        return {channel, std::pair<std::size_t, mapper::Outgoing>{*n, mapper::Outgoing(std::move(*back))}};
       },
       m);
 }

@@ -361,32 +361,13 @@ Result<store::StoredRecord> Encode(const mapper::Record& record, const std::stri
   return std::visit(
       [&](const auto& r) -> Result<store::StoredRecord> {
         using R = std::decay_t<decltype(r)>;
-        if constexpr (std::is_same_v<R, mapper::KeyframeOdometry>) {
-          wire::Owned<cairn_team_KeyframeOdometry> m;
-          SetRobot(m->header.source, r.robot);
-          ToWire(r, *m);
-          return Stored("keyframe_odom", *m);
-        } else if constexpr (std::is_same_v<R, mapper::KeyframeDescriptor>) {
-          wire::Owned<cairn_team_Descriptor> m;
-          SetRobot(m->header.source, r.robot);
-          if (auto ok = ToWire(r, *m); !ok) return Error{ok.error()};
-          return Stored("descriptor", *m);
-        } else if constexpr (std::is_same_v<R, mapper::KeyframeCloud>) {
-          wire::Owned<cairn_team_CloudReply> m;
-          if (auto ok = ToWire(r, *m); !ok) return Error{ok.error()};
-          SetRobot(m->header.source, r.owner);
-          return Stored("cloud_reply", *m);
-        } else if constexpr (std::is_same_v<R, mapper::LoopClosure>) {
-          wire::Owned<cairn_team_LoopClosure> m;
-          SetRobot(m->header.source, robot);
-          ToWire(r, *m);
-          return Stored("loop_closure", *m);
-        } else {
-          wire::Owned<cairn_team_SubgraphDelta> m;
-          SetRobot(m->header.source, r.robot);
-          ToWire(r, *m);
-          return Stored("subgraph_delta", *m);
-        }
+        wire::Owned<typename WireOf<R>::type> m;
+        if (auto ok = Convert(r, *m); !ok) return Error{ok.error()};
+        // The envelope's source says whose record it is (a loop: the robot that stored it).
+        if constexpr (std::is_same_v<R, mapper::KeyframeCloud>) SetRobot(m->header.source, r.owner);
+        else if constexpr (std::is_same_v<R, mapper::LoopClosure>) SetRobot(m->header.source, robot);
+        else SetRobot(m->header.source, r.robot);
+        return Stored(WireOf<R>::channel, *m);
       },
       record);
 }

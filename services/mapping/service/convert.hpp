@@ -41,6 +41,27 @@ Result<mapper::LoopClosure> FromWire(const cairn_team_LoopClosure& m);
 Result<mapper::SubgraphUpdate> FromWire(const cairn_team_SubgraphDelta& m);
 Result<mapper::SubgraphRequest> FromWire(const cairn_team_SubgraphRequest& m);
 
+/// The team.idl type and channel of each core message, and one way to convert any of them.
+template <class Core>
+struct WireOf;
+template <> struct WireOf<mapper::KeyframeOdometry> { using type = cairn_team_KeyframeOdometry; static constexpr const char* channel = "keyframe_odom"; };
+template <> struct WireOf<mapper::KeyframeDescriptor> { using type = cairn_team_Descriptor; static constexpr const char* channel = "descriptor"; };
+template <> struct WireOf<mapper::CloudRequest> { using type = cairn_team_CloudRequest; static constexpr const char* channel = "cloud_request"; };
+template <> struct WireOf<mapper::KeyframeCloud> { using type = cairn_team_CloudReply; static constexpr const char* channel = "cloud_reply"; };
+template <> struct WireOf<mapper::LoopClosure> { using type = cairn_team_LoopClosure; static constexpr const char* channel = "loop_closure"; };
+template <> struct WireOf<mapper::SubgraphUpdate> { using type = cairn_team_SubgraphDelta; static constexpr const char* channel = "subgraph_delta"; };
+template <> struct WireOf<mapper::SubgraphRequest> { using type = cairn_team_SubgraphRequest; static constexpr const char* channel = "subgraph_request"; };
+
+template <class Core>
+Result<void> Convert(const Core& m, typename WireOf<Core>::type& out) {
+  if constexpr (std::is_same_v<decltype(ToWire(m, out)), void>) {
+    ToWire(m, out);
+    return Ok();
+  } else {
+    return ToWire(m, out);
+  }
+}
+
 /// A record as the store keeps it, and back.
 Result<store::StoredRecord> Encode(const mapper::Record& record, const std::string& robot);
 Result<mapper::Record> Decode(std::string_view channel, std::span<const std::uint8_t> bytes);

@@ -185,37 +185,9 @@ void MappingNode::Flush() {
   for (const auto& m : mapper_.TakeOutbox()) {
     std::visit(
         [&](const auto& msg) {
-          using M = std::decay_t<decltype(msg)>;
-          Result<void> sent = Ok();
-          if constexpr (std::is_same_v<M, mapper::KeyframeOdometry>) {
-            wire::Owned<cairn_team_KeyframeOdometry> w;
-            ToWire(msg, *w);
-            sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::KeyframeDescriptor>) {
-            wire::Owned<cairn_team_Descriptor> w;
-            sent = ToWire(msg, *w);
-            if (sent) sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::CloudRequest>) {
-            wire::Owned<cairn_team_CloudRequest> w;
-            ToWire(msg, *w);
-            sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::KeyframeCloud>) {
-            wire::Owned<cairn_team_CloudReply> w;
-            sent = ToWire(msg, *w);
-            if (sent) sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::LoopClosure>) {
-            wire::Owned<cairn_team_LoopClosure> w;
-            ToWire(msg, *w);
-            sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::SubgraphUpdate>) {
-            wire::Owned<cairn_team_SubgraphDelta> w;
-            ToWire(msg, *w);
-            sent = team_.Send(*w);
-          } else if constexpr (std::is_same_v<M, mapper::SubgraphRequest>) {
-            wire::Owned<cairn_team_SubgraphRequest> w;
-            ToWire(msg, *w);
-            sent = team_.Send(*w);
-          }
+          wire::Owned<typename WireOf<std::decay_t<decltype(msg)>>::type> w;
+          Result<void> sent = Convert(msg, *w);
+          if (sent) sent = team_.Send(*w);
           if (!sent) Count("send", sent.error());
         },
         m);

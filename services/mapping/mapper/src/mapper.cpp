@@ -97,6 +97,15 @@ Mapper::Mapper(std::string robot, MapperConfig config)
 
 Mapper::~Mapper() = default;
 
+Result<int> Mapper::Sender(const std::string& robot, const char* what) {
+  auto i = Index(robot);
+  if (!i.ok()) {
+    Reject("unknown robot");
+    return Error{std::string(what) + ": " + i.error()};
+  }
+  return i;
+}
+
 Result<int> Mapper::Index(const std::string& robot) const {
   const auto it = std::find(config_.team.begin(), config_.team.end(), robot);
   if (it == config_.team.end()) return Error{"unknown robot '" + robot + "'"};
@@ -320,11 +329,8 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
 }
 
 Result<void> Mapper::Handle(const KeyframeOdometry& m) {
-  const auto peer = Index(m.robot);
-  if (!peer.ok()) {
-    Reject("unknown robot");
-    return Error{"keyframe odometry: " + peer.error()};
-  }
+  const auto peer = Sender(m.robot, "keyframe odometry");
+  if (!peer.ok()) return Error{peer.error()};
   if (*peer == self_) return Ok();  // our own, echoed
   for (const auto& [T, name] : {std::pair{&m.T_odom_keyframe, "T_odom_keyframe"}, std::pair{&m.T_previous_keyframe, "T_previous_keyframe"}}) {
     if (auto e = CheckIsometry(*T, name); !e.empty()) {
@@ -372,11 +378,8 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
 }
 
 Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
-  const auto peer = Index(m.robot);
-  if (!peer.ok()) {
-    Reject("unknown robot");
-    return Error{"descriptor: " + peer.error()};
-  }
+  const auto peer = Sender(m.robot, "descriptor");
+  if (!peer.ok()) return Error{peer.error()};
   if (*peer == self_) return Ok();
   if (m.descriptor.key.size() != method_->key_size()) {
     Reject("bad descriptor");
@@ -428,11 +431,8 @@ Result<void> Mapper::Handle(const CloudRequest& m) {
 }
 
 Result<void> Mapper::Handle(const KeyframeCloud& m) {
-  const auto peer = Index(m.owner);
-  if (!peer.ok()) {
-    Reject("unknown robot");
-    return Error{"keyframe cloud: " + peer.error()};
-  }
+  const auto peer = Sender(m.owner, "keyframe cloud");
+  if (!peer.ok()) return Error{peer.error()};
   if (*peer == self_) return Ok();
   std::size_t finite = 0;
   for (const auto& p : m.points) finite += p.allFinite();
@@ -579,11 +579,8 @@ void Mapper::Optimize() {
 }
 
 Result<void> Mapper::Handle(const SubgraphUpdate& m) {
-  const auto peer = Index(m.robot);
-  if (!peer.ok()) {
-    Reject("unknown robot");
-    return Error{"subgraph delta: " + peer.error()};
-  }
+  const auto peer = Sender(m.robot, "subgraph delta");
+  if (!peer.ok()) return Error{peer.error()};
   if (*peer == self_) return Ok();
   if (m.delta.seq == 0) {
     Reject("bad delta");

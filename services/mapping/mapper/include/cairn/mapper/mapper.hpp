@@ -164,6 +164,8 @@ class Mapper {
   };
 
   Result<int> Index(const std::string& robot) const;
+  /// The index of a message's robot; an unknown one is counted and named with `what`.
+  Result<int> Sender(const std::string& robot, const char* what);
   pose_graph::NodeId Node(int robot, std::uint32_t keyframe) const { return (static_cast<pose_graph::NodeId>(robot) << 32) | keyframe; }
   std::optional<Eigen::Isometry3d> Estimate(int robot, std::uint32_t keyframe) const;
   void AddKeyframe(OwnKeyframe kf, bool replaying);
