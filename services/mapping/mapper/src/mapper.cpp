@@ -17,14 +17,14 @@ using pose_graph::NodeId;
 constexpr std::size_t kPreparedCache = 64;   ///< own keyframes kept ready for GICP
 constexpr std::size_t kPeerCloudCache = 256; ///< broadcast peer clouds kept (dense mode)
 
-std::vector<Eigen::Vector3f> ToFloat(const registration::Points& p) {
+std::vector<Eigen::Vector3f> AsFloat(const registration::Points& p) {
   std::vector<Eigen::Vector3f> out;
   out.reserve(p.size());
   for (const auto& q : p) out.push_back(q.cast<float>());
   return out;
 }
 
-registration::Points ToDouble(const std::vector<Eigen::Vector3f>& p) {
+registration::Points AsDouble(const std::vector<Eigen::Vector3f>& p) {
   registration::Points out;
   out.reserve(p.size());
   for (const auto& q : p) out.push_back(q.cast<double>());
@@ -180,8 +180,8 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   kf.odometry.T_previous_keyframe = own_.empty() ? Eigen::Isometry3d::Identity() : Normalized(T_odom_last_kf_.inverse() * T_odom_now_);
   kf.odometry.covariance = OdometryCovariance(kf.odometry.T_previous_keyframe);
   kf.descriptor = method_->Describe(scan);
-  kf.map_cloud = ToFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
-  kf.cloud = ToFloat(registration::VoxelDownsample(ToDouble(kf.map_cloud), config_.cloud_voxel_m));  // as a replay makes it
+  kf.map_cloud = AsFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
+  kf.cloud = AsFloat(registration::VoxelDownsample(AsDouble(kf.map_cloud), config_.cloud_voxel_m));  // as a replay makes it
   records_.push_back(kf.odometry);
   records_.push_back(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
   records_.push_back(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.map_cloud_voxel_m, kf.map_cloud});
@@ -291,7 +291,7 @@ std::shared_ptr<const registration::PreparedScan> Mapper::Prepared(std::uint32_t
     prepared_order_.pop_front();
   }
   prepared_order_.push_back(keyframe);
-  return prepared_.emplace(keyframe, std::make_shared<const registration::PreparedScan>(ToDouble(own_[keyframe].cloud), config_.gicp)).first->second;
+  return prepared_.emplace(keyframe, std::make_shared<const registration::PreparedScan>(AsDouble(own_[keyframe].cloud), config_.gicp)).first->second;
 }
 
 void Mapper::TryIntraLoop(std::uint32_t keyframe) {
@@ -658,7 +658,7 @@ Result<void> Mapper::Replay(const Record& r) {
         OwnKeyframe kf = std::move(own_.back());
         own_.pop_back();
         kf.map_cloud = c->points;
-        kf.cloud = ToFloat(registration::VoxelDownsample(ToDouble(c->points), config_.cloud_voxel_m));
+        kf.cloud = AsFloat(registration::VoxelDownsample(AsDouble(c->points), config_.cloud_voxel_m));
         AddKeyframe(std::move(kf), true);
       }
     }
