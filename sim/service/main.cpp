@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   std::string size = "S";
   std::vector<std::string> robots;
   std::string starts, lidar = "vlp16";
-  double scan_hz = 10, drift_scale = 1.0, nav_cell = 0;
+  double scan_hz = 10, drift_scale = 1.0, nav_cell = 0, scale_sigma = -1;
   bool realtime = false, no_noise = false;
   std::uint64_t seed = 1;
   app.add_option("--world", world.name, "world (cairn sim worlds)")->capture_default_str();
@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--scan-hz", scan_hz, "scans per second per robot")->capture_default_str()->check(CLI::Range(0.1, 100.0));
   app.add_option("--drift-scale", drift_scale, "odometry drift relative to the default (0 = perfect)")->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  app.add_option("--odom-scale-sigma", scale_sigma, "odometry distance scale error, 1 sigma (default: 0.008 x --drift-scale)")
+      ->check(CLI::Range(0.0, 0.5));
   app.add_option("--nav-cell", nav_cell, "navigation grid cell [m] (default 0.1, 0.2 for L)")->check(CLI::Range(0.05, 1.0));
   app.add_flag("--no-noise", no_noise, "exact LiDAR ranges");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
@@ -75,6 +77,7 @@ int main(int argc, char** argv) {
     drift.yaw_noise *= drift_scale;
     drift.xy_noise *= drift_scale;
     drift.z_rate_sigma *= drift_scale;
+    if (scale_sigma >= 0) drift.scale_sigma = scale_sigma;  // LiDAR-inertial odometry keeps its scale; its heading drifts
     for (std::size_t i = 0; i < robots.size(); ++i) specs.push_back({robots[i], poses[i], *model, {}, drift});
     cairn::sim::SimConfig config;
     config.seed = seed;

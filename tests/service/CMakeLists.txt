@@ -13,5 +13,5 @@ cairn_test(cli_files_test SOURCES cli_files_test.cpp DEPS cairn::pose_graph nloh
 add_dependencies(cli_files_test cairn)
 cairn_test(planning_service_test SOURCES planning_service_test.cpp DEPS cairn::mesh nlohmann_json::nlohmann_json LABELS service TIMEOUT 300)
 add_dependencies(planning_service_test cairn cairn-allocator cairn-loop-selector cairn-tsp-refiner)
-cairn_test(mapping_service_test SOURCES mapping_service_test.cpp DEPS cairn::mesh cairn::store LABELS service TIMEOUT 600)
+cairn_test(mapping_service_test SOURCES mapping_service_test.cpp DEPS cairn::mesh cairn::store cairn::geometry LABELS service TIMEOUT 600)
 add_dependencies(mapping_service_test cairn-mapping cairn-sim cairn-radio)

@@ -11,12 +11,14 @@
 #include <random>
 #include <thread>
 
+#include "cairn/geometry/trajectory.hpp"
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/names.hpp"
 #include "cairn/mesh/rpc.hpp"
 #include "cairn/rpc.reflect.hpp"
 #include "cairn/store/record_store.hpp"
 #include "cairn/wire/sample.hpp"
+#include "nav_msgs/msg/Odometry.reflect.hpp"
 #include "nav_msgs/msg/Path.reflect.hpp"
 #include "sensor_msgs/msg/PointCloud2.reflect.hpp"
 #include "support/mesh_env.hpp"
@@ -52,11 +54,13 @@ std::string WriteWorld(const fs::path& dir) {
 
 class MappingHarness {
  public:
-  MappingHarness() : dir_(fs::temp_directory_path() / testing::UniqueName("mapping")) {
+  explicit MappingHarness(std::vector<std::string> sim_flags = {}) : dir_(fs::temp_directory_path() / testing::UniqueName("mapping")) {
     fs::remove_all(dir_);  // no store of an earlier run
     fs::create_directories(dir_);
     world_ = WriteWorld(dir_);
-    sim_ = Start({testing::BinaryPath("cairn-sim"), "--world", "file", "--file", world_, "--robots", "r1,r2", "--seed", "3"}, "sim");
+    std::vector<std::string> sim = {testing::BinaryPath("cairn-sim"), "--world", "file", "--file", world_, "--robots", "r1,r2", "--seed", "3"};
+    sim.insert(sim.end(), sim_flags.begin(), sim_flags.end());
+    sim_ = Start(sim, "sim");
     radio_ = Start({testing::BinaryPath("cairn-radio"), "--robots", "r1,r2", "--seed", "3"}, "radio");
     for (const char* r : {"r1", "r2"}) StartMapping(r);
     p_ = std::make_unique<Participant>(testing::TestDomain(), "harness");
@@ -64,6 +68,8 @@ class MappingHarness {
     for (const char* r : {"r1", "r2"}) {
       plans_[r] = std::make_unique<Writer<nav_msgs_msg_dds__Path_>>(*p_, RosTopic(r, "plan"), QosProfile::kReliableState);
       trajectories_[r] = std::make_unique<Reader<nav_msgs_msg_dds__Path_>>(*p_, RosTopic(r, "trajectory"), QosProfile::kReliableState);
+      truth_readers_[r] = std::make_unique<Reader<nav_msgs_msg_dds__Odometry_>>(*p_, EvalTopic(r, "ground_truth"), QosProfile::kSensorStream);
+      odom_readers_[r] = std::make_unique<Reader<nav_msgs_msg_dds__Odometry_>>(*p_, RosTopic(r, "odom"), QosProfile::kSensorStream);
     }
     bad_points_ = std::make_unique<Writer<sensor_msgs_msg_dds__PointCloud2_>>(*p_, RosTopic("r1", "points"), QosProfile::kSensorStream);
   }
@@ -98,12 +104,13 @@ class MappingHarness {
     ASSERT_TRUE(plans_[robot]->Write(*path).ok());
   }
 
-  /// Runs `ticks` lockstep ticks.
+  /// Runs `ticks` lockstep ticks, keeping the ground truth and odometry.
   bool Drive(int ticks) {
     for (int k = 0; k < ticks;) {
       const auto step = clock_->Advance(10s);
       if (step.complete) {
         ++k;
+        Collect();
         continue;
       }
       std::string waiting;
@@ -123,6 +130,48 @@ class MappingHarness {
     EXPECT_TRUE(st.ok()) << st.ToString();
     for (const auto& c : wire::Elements(rep->counters)) out[std::string(wire::View(c.name))] = c.value;
     return out;
+  }
+
+  void Collect() {
+    auto pose = [](const nav_msgs_msg_dds__Odometry_& o) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      const auto& p = o.pose.pose;
+      T.linear() = Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z).normalized().toRotationMatrix();
+      T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+      return geometry::StampedPose{o.header.stamp.sec + o.header.stamp.nanosec * 1e-9, T};
+    };
+    for (auto& [r, reader] : truth_readers_) reader->Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) { truth_[r].push_back(pose(o)); });
+    for (auto& [r, reader] : odom_readers_) reader->Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) { odom_[r].push_back(pose(o)); });
+  }
+
+  /// The last published trajectory estimate.
+  geometry::Trajectory Estimate(const std::string& robot) {
+    trajectories_[robot]->Take([&](const nav_msgs_msg_dds__Path_& p, const dds_sample_info_t&) {
+      estimate_[robot].clear();
+      for (const auto& ps : wire::Elements(p.poses)) {
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.linear() = Eigen::Quaterniond(ps.pose.orientation.w, ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z).normalized().toRotationMatrix();
+        T.translation() = Eigen::Vector3d(ps.pose.position.x, ps.pose.position.y, ps.pose.position.z);
+        estimate_[robot].push_back({ps.header.stamp.sec + ps.header.stamp.nanosec * 1e-9, T});
+      }
+      last_length_[robot] = p.poses._length;
+    });
+    return estimate_[robot];
+  }
+
+  /// ATE of the estimate and of the odometry at the estimate's keyframes.
+  std::pair<double, double> Ate(const std::string& robot) {
+    const geometry::Trajectory est = Estimate(robot);
+    geometry::Trajectory odom_at_keyframes;
+    for (const auto& e : est) {
+      for (const auto& o : odom_[robot]) {
+        if (std::abs(o.t - e.t) < 1e-6) odom_at_keyframes.push_back(o);
+      }
+    }
+    const auto a = geometry::AbsoluteTrajectoryError(truth_[robot], est, 1e-3);
+    const auto b = geometry::AbsoluteTrajectoryError(truth_[robot], odom_at_keyframes, 1e-3);
+    EXPECT_TRUE(a.ok() && b.ok()) << (a.ok() ? "" : a.error()) << (b.ok() ? "" : b.error());
+    return {a.ok() ? a->rmse : 1e9, b.ok() ? b->rmse : 0};
   }
 
   std::size_t TrajectoryLength(const std::string& robot) {
@@ -149,6 +198,8 @@ class MappingHarness {
   std::map<std::string, std::unique_ptr<Reader<nav_msgs_msg_dds__Path_>>> trajectories_;
   std::unique_ptr<Writer<sensor_msgs_msg_dds__PointCloud2_>> bad_points_;
   std::map<std::string, std::size_t> last_length_;
+  std::map<std::string, std::unique_ptr<Reader<nav_msgs_msg_dds__Odometry_>>> truth_readers_, odom_readers_;
+  std::map<std::string, geometry::Trajectory> truth_, odom_, estimate_;
   int plan_id_ = 0;
 };
 
@@ -187,6 +238,26 @@ TEST(MappingService, LoopsAcrossTheRadioRecoveryAfterKillNineAndBadInput) {
   EXPECT_GT(m1["keyframes"], before);
   EXPECT_EQ(m1["tied_r2"], 1) << "the recovered loops did not tie r2 again";
   EXPECT_NE(h.Log("r1-mapping-2").find("recovered"), std::string::npos);
+}
+
+// Both robots drive the whole ring road one behind the other, with odometry whose heading drifts
+// (10x the default; scale error 0.2 %): the loops they find and share over the radio make both
+// trajectory estimates better than their odometry.
+TEST(MappingService, SharedLoopsImproveBothRobotsTrajectories) {
+  MappingHarness h({"--drift-scale", "10", "--odom-scale-sigma", "0.002"});
+  ASSERT_TRUE(h.Ready()) << "services did not join; logs in " << h.dir_;
+  h.Plan("r1", {{-15, -15}, {15, -15}, {15, 15}, {-15, 15}, {-15, -8}});
+  h.Plan("r2", {{-11, -15}, {15, -15}, {15, 15}, {-15, 15}, {-15, -11}});
+  ASSERT_TRUE(h.Drive(1100));
+  for (const char* r : {"r1", "r2"}) {
+    const auto m = h.Metrics(r);
+    EXPECT_GT(m.at("keyframes"), 80) << r;
+    EXPECT_GT(m.at("loops_inter_verified") + m.at("loops_received"), 5) << r;
+    const auto [est, odom] = h.Ate(r);
+    std::printf("%s: ATE estimate %.3f m, odometry %.3f m, %.0f keyframes, %.0f loops verified, %.0f received\n", r, est, odom, m.at("keyframes"),
+                m.at("loops_inter_verified") + m.at("loops_intra"), m.at("loops_received"));
+    EXPECT_LT(est, 0.8 * odom) << r;
+  }
 }
 
 TEST(MappingService, BadFlagsAndAnotherRobotsStoreAreRefused) {

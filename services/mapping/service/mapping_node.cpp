@@ -114,9 +114,10 @@ void MappingNode::Pump() {
 }
 
 void MappingNode::Count(const std::string& what, const std::string& error) {
-  // Bad input is counted and logged (the first time, then every 100th), never applied.
+  // Bad input is counted and logged (each new reason once, then every 100th), never applied.
   const std::size_t n = ++errors_[what];
-  if (n == 1 || n % 100 == 0) spdlog::warn("{}: refused ({} so far): {}", what, n, error);
+  const bool fresh = reasons_.size() < 64 && reasons_.insert(what + ": " + error).second;
+  if (fresh || n % 100 == 0) spdlog::warn("{}: refused ({} so far): {}", what, n, error);
 }
 
 void MappingNode::TakeSensors() {
@@ -132,18 +133,34 @@ void MappingNode::TakeSensors() {
     scans_.emplace_back(Nanoseconds(c.header.stamp), std::move(*scan));
     while (scans_.size() > kScansKept) scans_.pop_front();
   });
-  // A scan goes in with the odometry of its stamp (the simulator stamps both with the tick).
+  // A scan goes in with the odometry at its stamp: the sample of that stamp (the simulator stamps
+  // both with the tick) or, on a real robot whose sensors do not share stamps, the pose
+  // interpolated between the samples either side (at most 0.25 s apart).
   while (!scans_.empty()) {
-    const auto it = odometry_.find(scans_.front().first);
-    if (it == odometry_.end()) {
-      if (!odometry_.empty() && odometry_.rbegin()->first > scans_.front().first + 1'000'000'000) {
+    const std::int64_t stamp = scans_.front().first;
+    std::optional<Eigen::Isometry3d> T;
+    const auto after = odometry_.lower_bound(stamp);
+    if (after != odometry_.end() && after->first == stamp) {
+      T = after->second;
+    } else if (after != odometry_.end() && after != odometry_.begin()) {
+      const auto before = std::prev(after);
+      if (after->first - before->first <= 250'000'000) {
+        const double s = static_cast<double>(stamp - before->first) / static_cast<double>(after->first - before->first);
+        Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+        I.linear() = Eigen::Quaterniond(before->second.linear()).slerp(s, Eigen::Quaterniond(after->second.linear())).toRotationMatrix();
+        I.translation() = (1 - s) * before->second.translation() + s * after->second.translation();
+        T = I;
+      }
+    }
+    if (!T) {
+      if (!odometry_.empty() && odometry_.rbegin()->first > stamp + 1'000'000'000) {
         Count("scan", "no odometry at its stamp");  // older than a second: it will not come
         scans_.pop_front();
         continue;
       }
       break;
     }
-    const auto made = mapper_.AddScan(scans_.front().first, scans_.front().second, it->second);
+    const auto made = mapper_.AddScan(stamp, scans_.front().second, *T);
     if (!made) Count("scan", made.error());
     scans_.pop_front();
   }

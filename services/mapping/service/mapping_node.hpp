@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 
 #include "cairn/mapper/mapper.hpp"
@@ -72,6 +73,7 @@ class MappingNode {
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;
   std::map<std::string, std::size_t> errors_;
+  std::set<std::string> reasons_;  ///< refusal messages logged already
   RecoveryStats recovered_;
   std::mutex counters_mutex_;  ///< Metrics runs on the RPC dispatch thread
   std::vector<std::pair<std::string, double>> counters_;
