@@ -1,0 +1,48 @@
+// The global step of the exploration tick (paper Sec. IV-A, Eq. 8-14) on the fused topological
+// graph: the robots' current nodes are the depots, the team's task viewpoints the tasks, and the
+// costs between them the shortest paths on the graph (Dijkstra from every depot and task, the
+// paper's A* costs for all pairs at once). A task no robot can reach is left out and named; a
+// robot off the graph is an error naming it.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cairn/mdvrp/mdvrp.hpp"
+#include "cairn/result.hpp"
+#include "cairn/topo/fused_graph.hpp"
+
+namespace cairn::explore {
+
+struct TeamTask {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< the viewpoint (a graph node's position)
+  double gain_m3 = 0;
+  std::string owner;  ///< the robot that found it
+};
+
+struct AllocationOptions {
+  double snap_m = 2.0;   ///< a robot or task at most this far from a graph node [m]
+  double lambda = 1.0;   ///< weight of L_max (Eq. 8)
+  bool closed = false;   ///< mTSP baseline: closed tours
+};
+
+struct Allocation {
+  mdvrp::Problem problem;               ///< nodes 0..R-1 the robots, R..R+T-1 the reachable tasks
+  std::vector<int> robot_nodes;         ///< graph node of each robot
+  std::vector<int> task_nodes;          ///< graph node of each problem task
+  std::vector<std::size_t> task_index;  ///< problem task -> input task
+  std::vector<std::size_t> unreachable; ///< input tasks off the graph or reached by no robot
+};
+
+Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& robots, const std::vector<TeamTask>& tasks,
+                                   const AllocationOptions& options = {});
+
+/// Tasks within `radius_m` of a higher-gain one are the same place seen by two robots: dropped.
+std::vector<TeamTask> MergeTasks(std::vector<TeamTask> tasks, double radius_m);
+
+/// The graph path from the node nearest `from` to the node nearest `to`, as node positions.
+Result<std::vector<Eigen::Vector3d>> GraphPath(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                               double snap_m = 2.0);
+
+}  // namespace cairn::explore

@@ -1,0 +1,93 @@
+#include "cairn/explore/allocation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cairn::explore {
+namespace {
+
+std::string Where(const Eigen::Vector3d& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.1f, %.1f, %.1f)", p.x(), p.y(), p.z());
+  return buf;
+}
+
+}  // namespace
+
+std::vector<TeamTask> MergeTasks(std::vector<TeamTask> tasks, double radius_m) {
+  std::stable_sort(tasks.begin(), tasks.end(), [](const TeamTask& a, const TeamTask& b) { return a.gain_m3 > b.gain_m3; });
+  std::vector<TeamTask> kept;
+  for (const TeamTask& t : tasks) {
+    const bool near = std::any_of(kept.begin(), kept.end(), [&](const TeamTask& k) { return (k.position - t.position).norm() < radius_m; });
+    if (!near) kept.push_back(t);
+  }
+  return kept;
+}
+
+Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& robots, const std::vector<TeamTask>& tasks,
+                                   const AllocationOptions& options) {
+  if (robots.empty()) return Error{"allocation: no robots"};
+  Allocation a;
+  for (std::size_t k = 0; k < robots.size(); ++k) {
+    if (!robots[k].allFinite()) return Error{"allocation: robot " + std::to_string(k) + " position is not finite"};
+    const int n = graph.Nearest(robots[k], options.snap_m);
+    if (n < 0) return Error{"allocation: robot " + std::to_string(k) + " at " + Where(robots[k]) + " is farther than " + std::to_string(options.snap_m) + " m from the graph"};
+    a.robot_nodes.push_back(n);
+  }
+  // Distances from every robot; a task reached by none is left out.
+  std::vector<std::vector<double>> from_robot;
+  for (int n : a.robot_nodes) from_robot.push_back(graph.Distances(n));
+  std::vector<int> candidates;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const int n = tasks[t].position.allFinite() ? graph.Nearest(tasks[t].position, options.snap_m) : -1;
+    const bool reached = n >= 0 && std::any_of(from_robot.begin(), from_robot.end(), [&](const std::vector<double>& d) {
+                           return std::isfinite(d[static_cast<std::size_t>(n)]);
+                         });
+    if (!reached) {
+      a.unreachable.push_back(t);
+      continue;
+    }
+    a.task_nodes.push_back(n);
+    a.task_index.push_back(t);
+  }
+  const std::size_t R = robots.size(), T = a.task_nodes.size(), N = R + T;
+  std::vector<int> nodes = a.robot_nodes;
+  nodes.insert(nodes.end(), a.task_nodes.begin(), a.task_nodes.end());
+  // A robot that cannot reach a task pays a cost no route takes (1e6 m: still finite for the solver).
+  constexpr double kNoWay = 1e6;
+  std::vector<double> costs(N * N, 0.0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::vector<double> d = i < R ? from_robot[i] : graph.Distances(nodes[i]);
+    for (std::size_t j = 0; j < N; ++j) {
+      const double c = d[static_cast<std::size_t>(nodes[j])];
+      costs[i * N + j] = std::isfinite(c) ? c : kNoWay;
+    }
+  }
+  // Shortest paths on an undirected graph are symmetric up to rounding: make them exactly so.
+  for (std::size_t i = 0; i < N; ++i) {
+    for (std::size_t j = i + 1; j < N; ++j) costs[i * N + j] = costs[j * N + i] = std::min(costs[i * N + j], costs[j * N + i]);
+  }
+  auto matrix = tsp::CostMatrix::FromFlat(N, std::move(costs));
+  if (!matrix) return Error{"allocation: " + matrix.error()};
+  mdvrp::Problem& p = a.problem;
+  p.costs = std::move(*matrix);
+  for (std::size_t k = 0; k < R; ++k) p.vehicles.push_back({static_cast<int>(k)});
+  for (std::size_t t = 0; t < T; ++t) p.tasks.push_back(static_cast<int>(R + t));
+  p.closed = options.closed;
+  p.max_weight = options.closed ? 0.0 : options.lambda;
+  return a;
+}
+
+Result<std::vector<Eigen::Vector3d>> GraphPath(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double snap_m) {
+  const int a = graph.Nearest(from, snap_m), b = graph.Nearest(to, snap_m);
+  if (a < 0) return Error{"path: start " + Where(from) + " is off the graph"};
+  if (b < 0) return Error{"path: goal " + Where(to) + " is off the graph"};
+  const auto path = graph.ShortestPath(a, b);
+  if (!path) return Error{"path: no way on the graph from " + Where(from) + " to " + Where(to)};
+  std::vector<Eigen::Vector3d> out;
+  for (int n : path->nodes) out.push_back(graph.Position(n));
+  return out;
+}
+
+}  // namespace cairn::explore

@@ -1,0 +1,110 @@
+#include "cairn/explore/allocation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace cairn::explore {
+namespace {
+
+// A 10 x 10 lattice of 1 m with a wall between x = 4 and x = 5 below y = 8, and an island of
+// three vertices at x = 20 that nothing joins.
+struct Lattice {
+  topo::SubgraphDelta delta;
+  std::vector<Eigen::Vector3d> at;
+  std::vector<std::vector<double>> floyd;
+
+  Lattice() {
+    delta.seq = 1;
+    auto add = [&](double x, double y) {
+      const auto id = static_cast<std::uint32_t>(at.size());
+      delta.vertices.push_back({id, 0, {x, y, 0}});
+      at.emplace_back(x, y, 0);
+      return id;
+    };
+    for (int y = 0; y < 10; ++y) {
+      for (int x = 0; x < 10; ++x) add(x, y);
+    }
+    for (int y = 0; y < 10; ++y) {
+      for (int x = 0; x < 10; ++x) {
+        const auto id = static_cast<std::uint32_t>(y * 10 + x);
+        if (x + 1 < 10 && !(x == 4 && y < 8)) delta.edges.push_back({id, id + 1, 1.0});
+        if (y + 1 < 10) delta.edges.push_back({id, id + 10, 1.0});
+      }
+    }
+    const auto i0 = add(20, 0), i1 = add(21, 0), i2 = add(22, 0);
+    delta.edges.push_back({i0, i1, 1.0});
+    delta.edges.push_back({i1, i2, 1.0});
+    // Brute force: Floyd-Warshall over the same edges.
+    const std::size_t n = at.size();
+    floyd.assign(n, std::vector<double>(n, std::numeric_limits<double>::infinity()));
+    for (std::size_t i = 0; i < n; ++i) floyd[i][i] = 0;
+    for (const auto& e : delta.edges) floyd[e.a][e.b] = floyd[e.b][e.a] = (at[e.a] - at[e.b]).norm();
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = 0; j < n; ++j) floyd[i][j] = std::min(floyd[i][j], floyd[i][k] + floyd[k][j]);
+      }
+    }
+  }
+  topo::FusedGraph Fused() const {
+    topo::FusedGraph g;
+    g.Offer("a", delta, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+    return g;
+  }
+  std::size_t Id(double x, double y) const {
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      if ((at[i] - Eigen::Vector3d(x, y, 0)).norm() < 1e-9) return i;
+    }
+    return 0;
+  }
+};
+
+TEST(Allocation, CostsAreGraphShortestPathsAndUnreachableTasksAreNamed) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  const std::vector<Eigen::Vector3d> robots = {{0.2, 0.1, 0}, {9, 0, 0}};
+  const std::vector<TeamTask> tasks = {{{2, 5, 0}, 10, "a"}, {{7, 2, 0}, 5, "b"}, {{21, 0, 0}, 8, "a"}, {{50, 50, 0}, 3, "b"}};
+  const auto a = BuildAllocation(g, robots, tasks);
+  ASSERT_TRUE(a.ok()) << a.error();
+  EXPECT_EQ(a->unreachable, (std::vector<std::size_t>{2, 3}));  // the island, and off the graph
+  ASSERT_EQ(a->task_index, (std::vector<std::size_t>{0, 1}));
+  // Against Floyd-Warshall: robot 0 at (0, 0) to the task at (7, 2) goes round the wall.
+  const std::vector<std::size_t> ids = {l.Id(0, 0), l.Id(9, 0), l.Id(2, 5), l.Id(7, 2)};
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    for (std::size_t j = 0; j < ids.size(); ++j) EXPECT_NEAR(a->problem.costs(i, j), l.floyd[ids[i]][ids[j]], 1e-9) << i << " " << j;
+  }
+  EXPECT_NEAR(a->problem.costs(0, 3), 7 + 2 + 2 * (8 - 2), 1e-9);  // up to y = 8, across, back down
+  // The problem is one the allocator solves: each task to one robot.
+  const auto s = mdvrp::Solve(a->problem);
+  ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_TRUE(s->unassigned.empty());
+  std::size_t assigned = 0;
+  for (const auto& r : s->routes) assigned += r.size();
+  EXPECT_EQ(assigned, 2u);
+  // A robot off the graph is an error naming it.
+  EXPECT_NE(BuildAllocation(g, {{0, 0, 0}, {40, 40, 0}}, tasks).error().find("robot 1 at (40.0, 40.0, 0.0)"), std::string::npos);
+  EXPECT_EQ(BuildAllocation(g, {}, tasks).error(), "allocation: no robots");
+}
+
+TEST(Allocation, PathsFollowTheGraphAndTasksMerge) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  const auto path = GraphPath(g, {0, 0, 0}, {7, 2, 0});
+  ASSERT_TRUE(path.ok()) << path.error();
+  EXPECT_EQ(path->front(), Eigen::Vector3d(0, 0, 0));
+  EXPECT_EQ(path->back(), Eigen::Vector3d(7, 2, 0));
+  double length = 0;
+  for (std::size_t i = 0; i + 1 < path->size(); ++i) {
+    length += ((*path)[i + 1] - (*path)[i]).norm();
+    EXPECT_FALSE((*path)[i].y() < 8 && (*path)[i].x() <= 4 && (*path)[i + 1].x() >= 5) << "through the wall";
+  }
+  EXPECT_NEAR(length, l.floyd[l.Id(0, 0)][l.Id(7, 2)], 1e-9);
+  EXPECT_FALSE(GraphPath(g, {0, 0, 0}, {21, 0, 0}).ok());
+  const auto merged = MergeTasks({{{0, 0, 0}, 1, "a"}, {{0.5, 0, 0}, 3, "b"}, {{5, 5, 0}, 2, "a"}}, 1.0);
+  ASSERT_EQ(merged.size(), 2u);
+  EXPECT_EQ(merged[0].owner, "b");  // the higher gain stays
+  EXPECT_EQ(merged[1].position, Eigen::Vector3d(5, 5, 0));
+}
+
+}  // namespace
+}  // namespace cairn::explore
