@@ -640,7 +640,6 @@ Result<void> Mapper::Replay(const Record& r) {
       OwnKeyframe kf;
       kf.odometry = *o;
       own_.push_back(std::move(kf));  // completed by its descriptor and cloud records
-      own_.back().odometry.keyframe = o->keyframe;
     }
   } else if (const auto* d = std::get_if<KeyframeDescriptor>(&r)) {
     if (d->robot == robot_) {
