@@ -161,6 +161,27 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
   EXPECT_TRUE(team.mapper(1).graph().MissingRanges().empty());
 }
 
+// Frontier tasks found early stay in V_task when the robot drives on and they leave its horizon.
+TEST(Mapper, TasksLeftBehindStayUntilSeenAgain) {
+  MapperConfig config;
+  config.subgraph.horizon_m = 20;
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1)}, config);
+  team.legs[0] = {{{15, -15}, {15, 5}}};
+  ASSERT_TRUE(team.Run(6).ok());
+  const auto early = team.mapper(0).UpdateTasks();
+  ASSERT_FALSE(early.empty());
+  ASSERT_TRUE(team.Run(40).ok());
+  const auto late = team.mapper(0).UpdateTasks();
+  const Eigen::Vector3d here = team.mapper(0).CurrentPose().translation();
+  std::size_t far_and_early = 0;
+  for (const auto& t : late) {
+    EXPECT_TRUE(team.mapper(0).graph().Alive(t.node));
+    if ((t.position - here).head<2>().lpNorm<Eigen::Infinity>() < 0.5 * config.subgraph.horizon_m + 5) continue;
+    for (const auto& e : early) far_and_early += (e.position - t.position).norm() < 0.5;
+  }
+  EXPECT_GT(far_and_early, 0u) << early.size() << " early tasks, " << late.size() << " now";
+}
+
 TEST(Mapper, BadInputIsRefusedAndCounted) {
   MapperConfig config;
   config.team = {"a", "b"};

@@ -267,11 +267,11 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   // V_task, the best viewpoint per frontier cluster, to every robot at 1 Hz (paper Sec. IV-A).
   if (now_ns < next_tasks_ns_ || mapper_.keyframe_count() == 0) return;
   next_tasks_ns_ = now_ns + 1'000'000'000;
-  const frontier::FrontierResult f = mapper_.Frontiers();
+  const std::vector<frontier::Viewpoint> tasks = mapper_.UpdateTasks();
   wire::Owned<cairn_team_TaskViewpoints> msg;
-  auto v = wire::Resize(msg->viewpoints, static_cast<std::uint32_t>(f.viewpoints.size()));
-  for (std::size_t i = 0; i < f.viewpoints.size(); ++i) {
-    const auto& p = f.viewpoints[i];
+  auto v = wire::Resize(msg->viewpoints, static_cast<std::uint32_t>(tasks.size()));
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    const auto& p = tasks[i];
     v[i].id = static_cast<std::uint32_t>(i);
     v[i].position = {p.position.x(), p.position.y(), p.position.z()};
     v[i].yaw = static_cast<float>(p.yaw);
@@ -279,7 +279,7 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
     const auto member = mapper_.graph().FirstMember(p.node);
     v[i].node = member && member->first == options_.robot ? member->second : 0xffffffffu;
   }
-  tasks_ = f.viewpoints.size();
+  tasks_ = tasks.size();
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 

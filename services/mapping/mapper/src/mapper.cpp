@@ -704,6 +704,26 @@ Eigen::Isometry3d Mapper::CurrentPose() const {
   return *Estimate(self_, own_.back().odometry.keyframe) * T_odom_last_kf_.inverse() * T_odom_now_;
 }
 
+std::vector<frontier::Viewpoint> Mapper::UpdateTasks() {
+  if (!grid_) return tasks_;
+  const frontier::FrontierResult now = Frontiers();
+  const topo::TraversabilityGrid& g = *grid_;
+  const Eigen::Vector2d lo = g.origin, hi = g.origin + Eigen::Vector2d(g.nx, g.ny) * g.resolution_m;
+  std::vector<frontier::Viewpoint> kept;
+  for (frontier::Viewpoint v : tasks_) {
+    if (!fused_.Alive(v.node)) continue;
+    v.position = fused_.Position(v.node);
+    const bool inside = (v.position.head<2>().array() >= lo.array()).all() && (v.position.head<2>().array() < hi.array()).all();
+    if (!inside) kept.push_back(v);  // inside, this horizon's frontiers say what is left there
+  }
+  for (frontier::Viewpoint v : now.viewpoints) {
+    v.cluster = -1;  // cluster indices are this computation's only
+    kept.push_back(v);
+  }
+  tasks_ = std::move(kept);
+  return tasks_;
+}
+
 frontier::FrontierResult Mapper::Frontiers() const {
   if (!grid_) return {};
   return frontier::FindFrontiers(*grid_, fused_, config_.frontier);

@@ -137,6 +137,10 @@ class Mapper {
   bool Tied(const std::string& robot) const;
   /// Frontier viewpoints in the horizon of the last keyframe.
   frontier::FrontierResult Frontiers() const;
+  /// The robot's tasks (V_task): the horizon's frontier viewpoints now, and those found earlier
+  /// outside it, which stay until the robot comes back and sees them gone. Positions follow the
+  /// graph nodes they sit on (a correction moves them; a node that goes takes its task along).
+  std::vector<frontier::Viewpoint> UpdateTasks();
 
   const std::string& robot() const { return robot_; }
   const MapperConfig& config() const { return config_; }
@@ -214,6 +218,7 @@ class Mapper {
   topo::FusedGraph fused_;
   std::vector<topo::SubgraphDelta> own_deltas_;
   std::optional<topo::TraversabilityGrid> grid_;
+  std::vector<frontier::Viewpoint> tasks_;
   std::map<std::pair<int, std::uint64_t>, std::uint32_t> gap_requested_;  ///< (robot, from_seq) -> keyframe count when asked
   std::vector<Outgoing> outbox_;
   std::vector<Record> records_;
