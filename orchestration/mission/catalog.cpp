@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 
 namespace cairn::orchestration {
@@ -45,6 +46,8 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
   } else if (e.service == "mapping") {
     args = {"--robot", robot, "--team", RobotList(m), "--store", out_dir + "/state/" + robot + "-mapping.db"};
     if (!m.time.lockstep) args.push_back("--realtime");
+    // With an allocator beside it, the mapping service runs the exploration tick.
+    if (std::find(m.robot_services.begin(), m.robot_services.end(), "allocator") != m.robot_services.end()) args.push_back("--explore");
   } else if (!robot.empty()) {
     args = {"--robot", robot};
   }

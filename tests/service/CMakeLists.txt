@@ -5,7 +5,7 @@ cairn_test(mission_service_test SOURCES mission_service_test.cpp DEPS cairn::orc
 cairn_test(cli_test SOURCES cli_test.cpp DEPS cairn::mesh nlohmann_json::nlohmann_json LABELS service TIMEOUT 300)
 add_dependencies(radio_service_test cairn-radio)
 add_dependencies(supervisor_test cairn-diag cairn-radio)
-add_dependencies(mission_service_test cairn-diag cairn-radio cairn-recorder cairn-sim)
+add_dependencies(mission_service_test cairn-diag cairn-radio cairn-recorder cairn-sim cairn-mapping cairn-allocator)
 add_dependencies(cli_test cairn cairn-diag)
 cairn_test(sim_service_test SOURCES sim_service_test.cpp DEPS cairn::mesh LABELS service TIMEOUT 300)
 add_dependencies(sim_service_test cairn-sim)

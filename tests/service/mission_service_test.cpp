@@ -62,6 +62,33 @@ TEST(MissionService, DefaultMissionRunsToItsLimitAndWritesResults) {
   }
 }
 
+// With a mapping service and an allocator per robot, the robots explore: the mapping services
+// allocate their frontier tasks and drive to them, and the team covers more than it sees from
+// its deployment area.
+TEST(MissionService, MappingAndAllocatorsExplore) {
+  setenv("CAIRN_LEASE_S", "2", 1);
+  MissionSpec idle = ShortMission(30.0);
+  idle.robot_services = {"mapping"};
+  MissionSpec explore = ShortMission(30.0);
+  explore.out_dir += "-explore";
+  fs::remove_all(explore.out_dir);
+  explore.robot_services = {"mapping", "allocator"};
+  RunOptions o;
+  o.bin_dir = BinDir();
+  const MissionResult a = RunMission(idle, testing::TestDomain(), o);
+  ASSERT_EQ(a.exit_code, 0) << a.error;
+  const MissionResult b = RunMission(explore, testing::TestDomain(), o);
+  ASSERT_EQ(b.exit_code, 0) << b.error;
+  const double idle_covered = a.summary["metrics"]["coverage"]["covered_m2"].get<double>();
+  const double explored = b.summary["metrics"]["coverage"]["covered_m2"].get<double>();
+  EXPECT_GT(explored, 1.3 * idle_covered) << "idle " << idle_covered << " m^2, exploring " << explored << " m^2";
+  for (const char* r : {"r1/mapping", "r2/mapping", "r3/mapping"}) {
+    const auto& c = b.summary["metrics"]["services"][r]["counters"];
+    EXPECT_GT(c["plans_sent"].get<double>(), 5) << r;
+    EXPECT_GT(c["keyframes"].get<double>(), 10) << r;
+  }
+}
+
 TEST(MissionService, StopFromOutsideEndsItCleanly) {
   setenv("CAIRN_LEASE_S", "2", 1);
   const MissionSpec m = ShortMission(100000.0);

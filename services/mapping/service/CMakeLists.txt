@@ -6,5 +6,5 @@ target_include_directories(cairn_mapping_convert PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(cairn_mapping_convert PUBLIC cairn::mapper cairn::store cairn::proto PRIVATE PkgConfig::ZSTD)
 cairn_warnings(cairn_mapping_convert)
 add_executable(cairn-mapping main.cpp mapping_node.cpp)
-target_link_libraries(cairn-mapping PRIVATE cairn_mapping_convert cairn::mesh spdlog::spdlog CLI11::CLI11)
+target_link_libraries(cairn-mapping PRIVATE cairn_mapping_convert cairn::explore cairn::mesh spdlog::spdlog CLI11::CLI11)
 cairn_warnings(cairn-mapping)

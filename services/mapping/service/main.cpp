@@ -24,6 +24,9 @@ int main(int argc, char** argv) {
   app.add_option("--horizon", config.subgraph.horizon_m, "L, the topological map's update horizon [m]")->capture_default_str()->check(CLI::Range(5.0, 200.0));
   app.add_option("--merge-radius", config.fusion.merge_radius_m, "subgraph fusion merge radius [m]")->capture_default_str()->check(CLI::Range(0.05, 5.0));
   app.add_option("--sensor-height", sensor_height, "LiDAR above the base [m]")->capture_default_str()->check(CLI::Range(0.0, 5.0));
+  app.add_flag("--explore", options.explore, "run the exploration tick: allocate the team's tasks (allocator service), drive to ours");
+  app.add_option("--allocator", options.allocator, "allocator instance to call (default <robot>/allocator)");
+  app.add_option("--lambda", options.lambda, "weight of the longest route in the allocation (Eq. 8)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   app.add_flag("--dense-baseline", config.dense_baseline, "also broadcast every keyframe cloud (DCL-SLAM style, for comparison)");
   app.add_flag("--direct", direct, "team messages straight on cairn/team/* (real robots) instead of through the radio relay");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
     config.team = team;
     config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, sensor_height));
     options.lockstep = !realtime;
+    if (options.allocator.empty()) options.allocator = options.robot + "/allocator";
     options.team_mode = direct ? cairn::mesh::TeamMode::kDirect : cairn::mesh::TeamMode::kRelay;
     cairn::mesh::ServiceHost host(domain, {"mapping", options.robot, "", false}, {.serialize_handlers = true});
     auto node = cairn::mapping_service::MappingNode::Create(host, options, config);

@@ -10,10 +10,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 
+#include "cairn/explore/allocation.hpp"
 #include "cairn/mapper/mapper.hpp"
+#include "cairn/mesh/rpc.hpp"
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/mesh/team.hpp"
@@ -29,6 +32,9 @@ struct NodeOptions {
   bool lockstep = true;
   mesh::TeamMode team_mode = mesh::TeamMode::kRelay;
   std::string store_path;  ///< empty: nothing persisted
+  bool explore = false;    ///< run the exploration tick: allocate the team's tasks, drive to ours
+  std::string allocator;   ///< the allocator instance to call (default <robot>/allocator)
+  double lambda = 1.0;     ///< weight of the longest route (Eq. 8)
 };
 
 struct RecoveryStats {
@@ -52,6 +58,7 @@ class MappingNode {
   void Flush();
   void PublishTrajectory(std::int64_t stamp_ns);
   void PublishTasks(std::int64_t now_ns);
+  void Explore(std::int64_t now_ns);
   void Count(const std::string& what, const std::string& error);
   void UpdateCounters();
 
@@ -69,6 +76,12 @@ class MappingNode {
   std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the radio's deliveries
   std::chrono::steady_clock::time_point waiting_since_;
   std::int64_t next_tasks_ns_ = 0;
+  std::vector<frontier::Viewpoint> own_tasks_;
+  std::map<std::string, std::vector<explore::TeamTask>> peer_tasks_;  ///< in each sender's frame
+  std::unique_ptr<mesh::RpcClient> allocator_;
+  std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;
+  std::uint64_t plans_ = 0;
+  std::optional<Eigen::Vector3d> goal_;  ///< the task we drive to
   std::size_t tasks_ = 0;
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;

@@ -117,6 +117,22 @@ bool Mapper::Tied(const std::string& robot) const {
   return i.ok() && tied_[static_cast<std::size_t>(*i)];
 }
 
+std::optional<Eigen::Isometry3d> Mapper::LatestPose(const std::string& robot) const {
+  if (robot == robot_) return CurrentPose();
+  const auto i = Index(robot);
+  if (!i.ok() || !Tied(robot)) return std::nullopt;
+  const auto p = peers_.find(*i);
+  if (p == peers_.end() || p->second.odometry.empty()) return std::nullopt;
+  return Estimate(*i, p->second.odometry.rbegin()->first);
+}
+
+std::optional<Eigen::Isometry3d> Mapper::FrameOf(const std::string& robot) const {
+  if (robot == robot_) return Eigen::Isometry3d::Identity();
+  const auto i = Index(robot);
+  if (!i.ok() || !Tied(robot)) return std::nullopt;
+  return Estimate(*i, 0);
+}
+
 std::optional<Eigen::Isometry3d> Mapper::Estimate(int robot, std::uint32_t keyframe) const {
   const auto& nodes = optimizer_.graph().nodes;
   const auto it = nodes.find(Node(robot, keyframe));

@@ -134,7 +134,13 @@ class Mapper {
   geometry::Trajectory Trajectory(const std::string& robot) const;
   /// The base now: the last keyframe's estimate and the odometry since.
   Eigen::Isometry3d CurrentPose() const;
+  /// The base now in the odometry frame (the last odometry pose given).
+  const Eigen::Isometry3d& OdometryPose() const { return T_odom_now_; }
   bool Tied(const std::string& robot) const;
+  /// A tied robot's latest pose in this robot's frame (its last keyframe; ours: CurrentPose).
+  std::optional<Eigen::Isometry3d> LatestPose(const std::string& robot) const;
+  /// A tied robot's world frame (its first keyframe) in this robot's frame.
+  std::optional<Eigen::Isometry3d> FrameOf(const std::string& robot) const;
   /// Frontier viewpoints in the horizon of the last keyframe.
   frontier::FrontierResult Frontiers() const;
   /// The robot's tasks (V_task): the horizon's frontier viewpoints now, and those found earlier
