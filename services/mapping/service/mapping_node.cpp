@@ -337,7 +337,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   req->task_count = static_cast<std::uint32_t>(alloc->problem.tasks.size());
   AssignCosts(alloc->problem.costs.flat(), req->cost);
   req->lambda = options_.lambda;
-  req->budget_ms = 50;
+  req->budget_ms = 50;  // wall time: runs differ between machines (an iteration budget would repeat)
   req->seed = 1;
   if (!allocator_) allocator_ = std::make_unique<mesh::RpcClient>(host_.participant(), options_.allocator);
   const mesh::Status st = allocator_->Call("Allocate", *req, rep, std::chrono::seconds(2));
