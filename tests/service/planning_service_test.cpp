@@ -2,6 +2,8 @@
 // called with JSON through `cairn call`, answers checked, bad requests refused by field name.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "support/mesh_env.hpp"
@@ -70,6 +72,29 @@ TEST_F(PlanningServices, AllocateSplitsTheTasksBetweenTheRobots) {
   const auto m = Cairn({"call", "r1/allocator", "Allocate", "--json", mtsp.dump()});
   ASSERT_EQ(m.exit_code, 0) << m.err;
   EXPECT_NEAR(json::parse(m.out)["objective"].get<double>(), 20 + 20, 1e-9);  // closed tours, min-sum
+}
+
+// An iteration budget and no time budget: the same request, the same answer, every time.
+TEST_F(PlanningServices, AllocateWithAnIterationBudgetRepeats) {
+  json q = {{"mode", "MDVRP"}, {"robots", {"r1", "r2", "r3"}}, {"task_count", 30}, {"coordinate_dims", 2}, {"lambda", 1.0},
+            {"budget_ms", 0}, {"max_iterations", 200}, {"seed", 3}};
+  json xy = json::array();
+  for (int i = 0; i < 33; ++i) xy.push_back(std::fmod(i * 37.0, 101.0)), xy.push_back(std::fmod(i * 53.0, 97.0));
+  q["coordinates"] = xy;
+  std::string first;
+  for (int k = 0; k < 2; ++k) {
+    const auto r = Cairn({"call", "r1/allocator", "Allocate", "--json", q.dump()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    json j = json::parse(r.out);
+    EXPECT_EQ(j["iterations"], 200);
+    const std::string routes = j["routes"].dump() + j["objective"].dump();
+    if (k == 0) first = routes;
+    else EXPECT_EQ(routes, first);
+  }
+  q["max_iterations"] = 2000000;
+  const auto bad = Cairn({"call", "r1/allocator", "Allocate", "--json", q.dump()});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE((bad.out + bad.err).find("max_iterations"), std::string::npos) << bad.out << bad.err;
 }
 
 TEST_F(PlanningServices, AllocateRefusesBadRequestsByField) {

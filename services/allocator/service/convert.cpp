@@ -94,7 +94,11 @@ Result<Call> FromRequest(const cairn_planning_AllocateRequest& q) {
       c.problem.warm_start.push_back(std::move(r));
     }
   }
-  c.options.budget_ms = q.budget_ms == 0 ? 50 : q.budget_ms;
+  // budget_ms 0 with an iteration count: no clock at all, so the same request gives the same plan
+  // on any machine (lockstep missions repeat); budget_ms 0 alone keeps the 50 ms default.
+  if (q.max_iterations > 1'000'000) return Error{"max_iterations: " + N(q.max_iterations) + " exceeds 1000000"};
+  c.options.max_iterations = q.max_iterations;
+  c.options.budget_ms = q.budget_ms == 0 ? (q.max_iterations > 0 ? 0.0 : 50.0) : q.budget_ms;
   c.options.seed = q.seed;
   return c;
 }

@@ -80,6 +80,8 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
       Pump();
     });
   }
+  host.executor().Watch(odom_, [this] { Pump(); });
+  host.executor().Watch(points_, [this] { Pump(); });
 }
 
 void MappingNode::JoinClock() {
@@ -107,11 +109,16 @@ void MappingNode::Pump() {
   while (!pending_.empty()) {
     const cairn_clock_Tick& tick = pending_.front();
     const bool wait = options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep;
-    if (wait && team_.delivered_tick() < tick.number) {
-      // A radio marker that never comes (we joined mid-mission and its writer had not matched
-      // our reader yet) must not stop the team: after a while the tick goes on without it.
+    DrainSensors();
+    const bool radio_done = !wait || team_.delivered_tick() >= tick.number;
+    const bool sensors_done = !tick.lockstep || SensorsComplete(tick.time_ns);
+    if (!radio_done || !sensors_done) {
+      // A marker or a sample that never comes (we joined mid-mission and a writer had not matched
+      // our reader yet; a robot without a simulator) must not stop the team: after a while the
+      // tick goes on without it.
       if (std::chrono::steady_clock::now() - waiting_since_ < kMarkerTimeout) return;
-      spdlog::warn("no delivery marker from the radio for tick {} within {} ms: going on without it", tick.number, kMarkerTimeout.count());
+      spdlog::warn("tick {}: no {} within {} ms: going on without it", tick.number, radio_done ? "sensor data" : "delivery marker from the radio",
+                   kMarkerTimeout.count());
     }
     const cairn_clock_Tick t = tick;
     pending_.pop_front();
@@ -127,7 +134,7 @@ void MappingNode::Count(const std::string& what, const std::string& error) {
   if (fresh || n % 100 == 0) spdlog::warn("{}: refused ({} so far): {}", what, n, error);
 }
 
-void MappingNode::TakeSensors() {
+void MappingNode::DrainSensors() {
   odom_.Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) {
     auto T = FromOdometry(o);
     if (!T) return Count("odometry", T.error());
@@ -137,9 +144,25 @@ void MappingNode::TakeSensors() {
   points_.Take([&](const sensor_msgs_msg_dds__PointCloud2_& c, const dds_sample_info_t&) {
     auto scan = FromPointCloud2(c);
     if (!scan) return Count("scan", scan.error());
-    scans_.emplace_back(Nanoseconds(c.header.stamp), std::move(*scan));
+    const std::int64_t stamp = Nanoseconds(c.header.stamp);
+    if (last_scan_ns_ >= 0 && stamp > last_scan_ns_) scan_period_ns_ = scan_period_ns_ > 0 ? std::min(scan_period_ns_, stamp - last_scan_ns_) : stamp - last_scan_ns_;
+    last_scan_ns_ = std::max(last_scan_ns_, stamp);
+    scans_.emplace_back(stamp, std::move(*scan));
     while (scans_.size() > kScansKept) scans_.pop_front();
   });
+}
+
+bool MappingNode::SensorsComplete(std::int64_t tick_ns) const {
+  // In lockstep the simulator published this tick's odometry (and its scan, when one is due)
+  // before the tick reached us, but on other topics: they may still be on their way. Waiting for
+  // them makes the run repeat exactly.
+  if (odometry_.empty() || odometry_.rbegin()->first < tick_ns) return false;
+  if (scan_period_ns_ > 0 && last_scan_ns_ + scan_period_ns_ <= tick_ns) return false;
+  return true;
+}
+
+void MappingNode::TakeSensors() {
+  DrainSensors();
   // A scan goes in with the odometry at its stamp: the sample of that stamp (the simulator stamps
   // both with the tick) or, on a real robot whose sensors do not share stamps, the pose
   // interpolated between the samples either side (at most 0.25 s apart).
@@ -337,7 +360,8 @@ void MappingNode::Explore(std::int64_t now_ns) {
   req->task_count = static_cast<std::uint32_t>(alloc->problem.tasks.size());
   AssignCosts(alloc->problem.costs.flat(), req->cost);
   req->lambda = options_.lambda;
-  req->budget_ms = 50;  // wall time: runs differ between machines (an iteration budget would repeat)
+  req->budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine (lockstep repeats)
+  req->max_iterations = 300;
   req->seed = 1;
   if (!allocator_) allocator_ = std::make_unique<mesh::RpcClient>(host_.participant(), options_.allocator);
   const mesh::Status st = allocator_->Call("Allocate", *req, rep, std::chrono::seconds(2));

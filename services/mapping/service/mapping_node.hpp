@@ -54,6 +54,8 @@ class MappingNode {
   void Pump();
   void OnTick(const cairn_clock_Tick& tick);
   void TakeSensors();
+  void DrainSensors();
+  bool SensorsComplete(std::int64_t tick_ns) const;
   void TakeTeam();
   void Flush();
   void PublishTrajectory(std::int64_t stamp_ns);
@@ -73,7 +75,8 @@ class MappingNode {
   mesh::Writer<nav_msgs_msg_dds__Path_> trajectory_;
   std::map<std::int64_t, Eigen::Isometry3d> odometry_;                       ///< recent odometry by stamp [ns]
   std::deque<std::pair<std::int64_t, place_recognition::OrganizedScan>> scans_;  ///< waiting for their odometry
-  std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the radio's deliveries
+  std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the radio's deliveries and the sensors
+  std::int64_t last_scan_ns_ = -1, scan_period_ns_ = 0;  ///< the scans' cadence, as seen
   std::chrono::steady_clock::time_point waiting_since_;
   std::int64_t next_tasks_ns_ = 0;
   std::vector<frontier::Viewpoint> own_tasks_;
