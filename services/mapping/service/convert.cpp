@@ -90,12 +90,6 @@ std::vector<float> Dequantize(const Seq& in, const Affine& a) {
   return v;
 }
 
-template <class Seq, class T>
-void AssignSeq(Seq& seq, const std::vector<T>& values) {
-  auto e = wire::Resize(seq, static_cast<std::uint32_t>(values.size()));
-  std::copy(values.begin(), values.end(), e.begin());
-}
-
 template <class Msg>
 Result<store::StoredRecord> Stored(const char* channel, Msg& msg) {
   auto bytes = wire::Serialize(msg);
@@ -155,10 +149,10 @@ Result<void> ToWire(const mapper::KeyframeDescriptor& m, cairn_team_Descriptor& 
   out.scale = a.scale;
   Quantize(d.data, a, out.data);
   if (!d.alternate_data.empty()) Quantize(d.alternate_data.front(), a, out.alternate);
-  if (!sga) AssignSeq(out.ring_key, d.key);
+  if (!sga) wire::Assign(out.ring_key, std::span<const float>(d.key));
   std::vector<std::uint16_t> alignment;
   for (float v : d.aux) alignment.push_back(static_cast<std::uint16_t>(std::clamp(v, 0.0f, 65535.0f)));
-  AssignSeq(out.alignment, alignment);
+  wire::Assign(out.alignment, std::span<const std::uint16_t>(alignment));
   return Ok();
 }
 
@@ -228,7 +222,7 @@ Result<void> ToWire(const mapper::KeyframeCloud& m, cairn_team_CloudReply& out) 
   if (ZSTD_isError(n)) return Error{std::string("cloud: zstd: ") + ZSTD_getErrorName(n)};
   z.resize(n);
   out.compression = cairn_team_ZSTD;
-  AssignSeq(out.data, z);
+  wire::Assign(out.data, std::span<const std::uint8_t>(z));
   return Ok();
 }
 
@@ -312,7 +306,7 @@ void ToWire(const mapper::SubgraphUpdate& m, cairn_team_SubgraphDelta& out) {
   };
   edges(d.edges, out.edges);
   edges(d.removed_edges, out.removed_edges);
-  AssignSeq(out.removed, d.removed);
+  wire::Assign(out.removed, std::span<const std::uint32_t>(d.removed));
 }
 
 Result<mapper::SubgraphUpdate> FromWire(const cairn_team_SubgraphDelta& m) {

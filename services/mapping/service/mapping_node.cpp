@@ -20,12 +20,6 @@ void SetStamp(builtin_interfaces_msg_dds__Time_& t, std::int64_t ns) {
   t.nanosec = static_cast<std::uint32_t>(ns % 1'000'000'000);
 }
 
-template <class Seq>
-void AssignCosts(const std::vector<double>& values, Seq& seq) {
-  auto e = wire::Resize(seq, static_cast<std::uint32_t>(values.size()));
-  std::copy(values.begin(), values.end(), e.begin());
-}
-
 constexpr std::size_t kOdometryKept = 200;  ///< ticks of odometry kept to pair with scans
 constexpr std::size_t kScansKept = 20;
 constexpr std::chrono::milliseconds kMarkerTimeout{2000};
@@ -291,7 +285,7 @@ void MappingNode::UpdateCounters() {
       {"graph_deltas_waiting", static_cast<double>(g.stats().waiting)},
       {"subgraph_vertices", static_cast<double>(mapper_.subgraph().vertex_count())},
       {"subgraph_deltas", static_cast<double>(mapper_.subgraph().last_seq())},
-      {"task_viewpoints", static_cast<double>(tasks_)},
+      {"task_viewpoints", static_cast<double>(own_tasks_.size())},
       {"plans_sent", static_cast<double>(plans_)},
       {"store_records", store_ ? static_cast<double>(store_->count()) : 0.0},
       {"recovered_records", static_cast<double>(recovered_.records)},
@@ -321,7 +315,6 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
     const auto member = mapper_.graph().FirstMember(p.node);
     v[i].node = member && member->first == options_.robot ? member->second : 0xffffffffu;
   }
-  tasks_ = tasks.size();
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 
@@ -358,7 +351,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   auto names = wire::Resize(req->robots, static_cast<std::uint32_t>(robots.size()));
   for (std::size_t i = 0; i < robots.size(); ++i) (void)wire::SetString(names[i], robots[i]);
   req->task_count = static_cast<std::uint32_t>(alloc->problem.tasks.size());
-  AssignCosts(alloc->problem.costs.flat(), req->cost);
+  wire::Assign(req->cost, std::span<const double>(alloc->problem.costs.flat()));
   req->lambda = options_.lambda;
   req->budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine (lockstep repeats)
   req->max_iterations = 300;

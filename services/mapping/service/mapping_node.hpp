@@ -85,7 +85,6 @@ class MappingNode {
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;
   std::uint64_t plans_ = 0;
   std::optional<Eigen::Vector3d> goal_;  ///< the task we drive to
-  std::size_t tasks_ = 0;
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;
   std::map<std::string, std::size_t> errors_;

@@ -89,8 +89,6 @@ Mapper::Mapper(std::string robot, MapperConfig config)
   } else {
     self_ = static_cast<int>(it - config_.team.begin());
   }
-  tie_.resize(config_.team.size());
-  for (std::size_t i = 0; i < tie_.size(); ++i) tie_[i] = static_cast<int>(i);
   tied_.assign(config_.team.size(), 0);
   tied_[static_cast<std::size_t>(self_)] = 1;
 }
@@ -239,8 +237,11 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
   OwnKeyframe& k = own_.back();
   Integrate(k, *Estimate(self_, id) * config_.T_base_sensor, +1);
   if (!replaying) TryIntraLoop(id);
-  if (dirty_) Optimize();
-  Reintegrate();
+  if (dirty_) {
+    Optimize();  // re-places what moved
+  } else {
+    Reintegrate();  // keyframes corrected earlier that came back into range
+  }
   UpdateLocalMap(id, replaying);
   RetryPending();
 }
@@ -581,15 +582,15 @@ void Mapper::Optimize() {
   stats_.last_solve_ms = r.seconds * 1e3;
   stats_.last_solve_converged = r.converged;
   // Robots tied by loops the solve kept.
-  for (std::size_t i = 0; i < tie_.size(); ++i) tie_[i] = static_cast<int>(i);
+  std::vector<int> tie(config_.team.size());
+  for (std::size_t i = 0; i < tie.size(); ++i) tie[i] = static_cast<int>(i);
   const auto& edges = optimizer_.graph().edges;
   for (std::size_t e : loop_edges_) {
     if (optimizer_.rejected(e)) continue;
     const int a = static_cast<int>(edges[e].from >> 32), b = static_cast<int>(edges[e].to >> 32);
-    tie_[static_cast<std::size_t>(Find(tie_, a))] = Find(tie_, b);
+    tie[static_cast<std::size_t>(Find(tie, a))] = Find(tie, b);
   }
-  for (std::size_t i = 0; i < tie_.size(); ++i) tied_[i] = Find(tie_, static_cast<int>(i)) == Find(tie_, self_);
-  (void)r;
+  for (std::size_t i = 0; i < tie.size(); ++i) tied_[i] = Find(tie, static_cast<int>(i)) == Find(tie, self_);
   Reintegrate();
   fused_.Refresh(Anchors());
 }

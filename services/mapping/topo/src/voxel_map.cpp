@@ -36,13 +36,13 @@ Voxel& VoxelMap::At(const Key& k) {
     last_block_ = slot.get();
     last_key_ = b;
   }
-  return last_block_->voxels[static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7))];
+  return last_block_->voxels[Offset(k)];
 }
 
 const Voxel* VoxelMap::Find(const Key& k) const {
   const auto it = blocks_.find(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3));
   if (it == blocks_.end()) return nullptr;
-  const Voxel& v = it->second->voxels[static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7))];
+  const Voxel& v = it->second->voxels[Offset(k)];
   return (v.hits == 0 && v.misses == 0) ? nullptr : &v;
 }
 

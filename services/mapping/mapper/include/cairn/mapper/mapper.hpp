@@ -207,8 +207,7 @@ class Mapper {
   pose_graph::IncrementalOptimizer optimizer_;
   std::vector<OwnKeyframe> own_;
   std::map<int, PeerState> peers_;
-  std::vector<int> tie_;                      ///< union-find over robots by the loops the last solve kept
-  std::vector<char> tied_;                    ///< per robot: in our frame
+  std::vector<char> tied_;                    ///< per robot: tied to our frame by loops the last solve kept
   std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> loops_;
   std::vector<LoopClosure> pending_loops_;    ///< waiting for their keyframes' odometry
   std::vector<std::size_t> loop_edges_;       ///< optimizer edge indices of loops

@@ -118,6 +118,8 @@ class VoxelMap {
   struct KeyEqual {
     bool operator()(const Key& a, const Key& b) const { return a == b; }
   };
+  /// Index of voxel k within its block.
+  static std::size_t Offset(const Key& k) { return static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7)); }
   Voxel& At(const Key& k);
   void Miss(const Key& k, int weight);
 
