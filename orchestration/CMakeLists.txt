@@ -22,7 +22,7 @@ add_library(cairn_orchestration mission/mission.cpp mission/catalog.cpp mission/
 add_library(cairn::orchestration ALIAS cairn_orchestration)
 target_include_directories(cairn_orchestration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cairn_orchestration PUBLIC cairn::radio_model cairn::mesh nlohmann_json::nlohmann_json
-                      PRIVATE cairn::yaml yaml-cpp spdlog::spdlog)
+                      PRIVATE cairn::yaml cairn::sim yaml-cpp spdlog::spdlog)
 cairn_warnings(cairn_orchestration)
 
 # The paper's evaluations on the simulator (cairn bench ...): descriptor recall.

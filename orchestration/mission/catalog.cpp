@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "cairn/sim/navgrid.hpp"
+
 namespace cairn::orchestration {
 namespace {
 
@@ -44,7 +46,12 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
   } else if (e.service == "recorder") {
     args = {"--robots", RobotList(m), "--out", out_dir};
   } else if (e.service == "mapping") {
-    args = {"--robot", robot, "--team", RobotList(m), "--store", out_dir + "/state/" + robot + "-mapping.db"};
+    // The simulated vehicle's limits (its navigation grid's) are the mapping service's robot model,
+    // else the graph leads over steps the vehicle refuses.
+    const sim::NavParams nav;
+    args = {"--robot", robot, "--team", RobotList(m), "--store", out_dir + "/state/" + robot + "-mapping.db",
+            "--max-step", Num(nav.max_step_m), "--max-slope", Num(nav.max_slope_deg), "--robot-radius", Num(nav.radius_m),
+            "--robot-height", Num(nav.height_m)};
     if (!m.time.lockstep) args.push_back("--realtime");
     // With an allocator beside it, the mapping service runs the exploration tick.
     if (std::find(m.robot_services.begin(), m.robot_services.end(), "allocator") != m.robot_services.end()) args.push_back("--explore");

@@ -23,6 +23,12 @@ int main(int argc, char** argv) {
   app.add_option("--kf-yaw", config.kf_yaw_deg, "keyframe turn [deg]")->capture_default_str()->check(CLI::Range(1.0, 180.0));
   app.add_option("--horizon", config.subgraph.horizon_m, "L, the topological map's update horizon [m]")->capture_default_str()->check(CLI::Range(5.0, 200.0));
   app.add_option("--merge-radius", config.fusion.merge_radius_m, "subgraph fusion merge radius [m]")->capture_default_str()->check(CLI::Range(0.05, 5.0));
+  double max_step = config.traversability.max_step_m, max_slope = config.traversability.max_slope_deg;
+  double radius = config.subgraph.robot.radius_m, height = config.traversability.robot_height_m;
+  app.add_option("--max-step", max_step, "highest step the vehicle climbs [m]")->capture_default_str()->check(CLI::Range(0.01, 1.0));
+  app.add_option("--max-slope", max_slope, "steepest ground the vehicle drives [deg]")->capture_default_str()->check(CLI::Range(1.0, 60.0));
+  app.add_option("--robot-radius", radius, "footprint radius [m]")->capture_default_str()->check(CLI::Range(0.05, 5.0));
+  app.add_option("--robot-height", height, "body height above the ground [m]")->capture_default_str()->check(CLI::Range(0.1, 5.0));
   app.add_option("--sensor-height", sensor_height, "LiDAR above the base [m]")->capture_default_str()->check(CLI::Range(0.0, 5.0));
   app.add_flag("--explore", options.explore, "run the exploration tick: allocate the team's tasks (allocator service), drive to ours");
   app.add_option("--allocator", options.allocator, "allocator instance to call (default <robot>/allocator)");
@@ -35,6 +41,12 @@ int main(int argc, char** argv) {
     if (auto ok = cairn::mesh::ValidateRobotIds(team); !ok) throw ConfigError("--team: " + ok.error());
     if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
     config.team = team;
+    // The vehicle's limits decide what is traversable and which edges the graph gets; the FCL
+    // clearance is a step plus a voxel (the ground voxel under a vertex reaches one voxel up).
+    config.traversability.max_step_m = max_step;
+    config.traversability.max_slope_deg = max_slope;
+    config.traversability.robot_height_m = height;
+    config.subgraph.robot = {radius, height, max_step + config.map.resolution_m};
     config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, sensor_height));
     options.lockstep = !realtime;
     if (options.allocator.empty()) options.allocator = options.robot + "/allocator";
