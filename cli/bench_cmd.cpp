@@ -5,6 +5,7 @@
 
 #include "context.hpp"
 #include "evaluation/recall.hpp"
+#include "exploration_trial.hpp"
 
 namespace cairn::cli {
 
@@ -55,6 +56,27 @@ void AddBenchCommands(CLI::App& app, Context&) {
       std::ofstream(json_path) << Dump({{"rows", rows}, {"revisit_radius_m", o.revisit_radius_m}}) << "\n";
     }
     if (!svg_path.empty()) std::ofstream(svg_path) << recall::RecallChart(*report);
+  });
+
+  static evaluation::TrialSpec t;
+  static std::string size = "S";
+  auto* ex = bench->add_subcommand("explore", "one closed-loop exploration trial in one process: the shared metrics");
+  ex->add_option("--world", t.world, "urban, campus, industrial, suburban, open")->capture_default_str();
+  ex->add_option("--size", size, "S, M, L")->capture_default_str()->check(CLI::IsMember({"S", "M", "L"}));
+  ex->add_option("--world-seed", t.world_seed, "world generator seed")->capture_default_str();
+  ex->add_option("--robots", t.robots, "team size")->capture_default_str()->check(CLI::Range(1, 16));
+  ex->add_option("--planner", t.planner, "mtsp, mtsp+loop, mdvrp, mdvrp+loop")->capture_default_str()->check(CLI::IsMember(evaluation::PlannerVariants()));
+  ex->add_option("--localization", t.localization, "ours, ours-scpp, ours-iris, dense")->capture_default_str()->check(CLI::IsMember(evaluation::LocalizationVariants()));
+  ex->add_option("--seed", t.seed, "odometry drift and LiDAR noise")->capture_default_str();
+  ex->add_option("--limit", t.limit_s, "sim time at most [s]")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
+  ex->add_option("--coverage-goal", t.coverage_goal, "stop at this explored share")->capture_default_str()->check(CLI::Range(0.05, 1.0));
+  ex->add_flag("-q,--quiet", quiet, "no progress lines");
+  ex->callback([] {
+    t.size = size[0];
+    auto progress = [](const std::string& line) { if (!quiet) std::fprintf(stderr, "%s\n", line.c_str()); };
+    auto r = evaluation::RunTrial(t, progress);
+    if (!r) throw Failure(r.error(), 2);
+    std::printf("%s\n", Dump(evaluation::ToJson(*r)).c_str());
   });
 }
 

@@ -13,8 +13,16 @@ add_library(cairn::report ALIAS cairn_report)
 target_include_directories(cairn_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 cairn_warnings(cairn_report)
 
+# The shared mission metrics (overlap, balance, exploration time): pure.
+find_package(Eigen3 CONFIG REQUIRED)
+add_library(cairn_metrics evaluation/metrics.cpp)
+add_library(cairn::metrics ALIAS cairn_metrics)
+target_include_directories(cairn_metrics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/evaluation)
+target_link_libraries(cairn_metrics PUBLIC Eigen3::Eigen)
+cairn_warnings(cairn_metrics)
+
 add_executable(cairn-recorder recorder/main.cpp recorder/recorder_node.cpp)
-target_link_libraries(cairn-recorder PRIVATE cairn::report cairn::mesh spdlog::spdlog CLI11::CLI11)
+target_link_libraries(cairn-recorder PRIVATE cairn::metrics cairn::geometry cairn::report cairn::mesh spdlog::spdlog CLI11::CLI11)
 cairn_warnings(cairn-recorder)
 
 # Missions: schema, service catalog, supervisor, runner (used by the CLI and the tests).
@@ -34,8 +42,8 @@ target_link_libraries(cairn_evaluation PUBLIC cairn::proto PRIVATE cairn::sim ca
 cairn_warnings(cairn_evaluation)
 
 # A scripted team mapping run (mapping tests, cairn-bench-mapping).
-add_library(cairn_team_run evaluation/team_run.cpp)
+add_library(cairn_team_run evaluation/team_run.cpp evaluation/exploration_trial.cpp)
 add_library(cairn::team_run ALIAS cairn_team_run)
 target_include_directories(cairn_team_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/evaluation)
-target_link_libraries(cairn_team_run PUBLIC cairn::mapper cairn::sim PRIVATE cairn_mapping_convert)
+target_link_libraries(cairn_team_run PUBLIC cairn::mapper cairn::explore cairn::sim cairn::metrics cairn::geometry nlohmann_json::nlohmann_json PRIVATE cairn_mapping_convert)
 cairn_warnings(cairn_team_run)

@@ -79,8 +79,8 @@ sim::SimRobotSpec HeadingDriftRobot(const std::string& id, sim::Pose2 start, dou
   return s;
 }
 
-TeamRun::TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config)
-    : sim_(std::move(world), sim::SimConfig{}, specs), kf_dist_m_(config.kf_dist_m), kf_yaw_deg_(config.kf_yaw_deg) {
+TeamRun::TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config, sim::SimConfig sim_config)
+    : sim_(std::move(world), sim_config, specs), kf_dist_m_(config.kf_dist_m), kf_yaw_deg_(config.kf_yaw_deg) {
   config.team.clear();
   for (const auto& s : specs) config.team.push_back(s.id);
   for (const auto& s : specs) {
@@ -91,6 +91,81 @@ TeamRun::TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper:
   odometry_.resize(specs.size());
   last_kf_odom_.assign(specs.size(), Eigen::Isometry3d::Identity());
   legs.resize(specs.size());
+  tracks_.resize(specs.size());
+}
+
+void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) {
+  explorers_.assign(mappers_.size(), explore::Explorer(options));
+  peer_tasks_.assign(mappers_.size(), {});
+  plans_.assign(mappers_.size(), {});
+  next_mark_s_.assign(mappers_.size(), 0.0);
+  tick_s_ = tick_s;
+}
+
+void TeamRun::MarkRefusals() {
+  // The vehicle stopped at an obstacle (not at another robot): the mapper learns the place, and
+  // the robot plans again at once.
+  for (std::size_t i = 0; i < mappers_.size(); ++i) {
+    const auto& st = sim_.vehicle(i).state();
+    if (st.mode != sim::DriveMode::kBlocked || st.reason.rfind("obstacle", 0) != 0 || sim_.time_s() < next_mark_s_[i]) continue;
+    const double radius = sim_.nav().params().radius_m;
+    if (auto ok = mappers_[i]->MarkBlocked(radius + 0.2, 0.3); !ok) continue;
+    ++stats_.refusals;
+    next_mark_s_[i] = sim_.time_s() + 2.0;
+    next_tick_s_ = sim_.time_s();
+  }
+}
+
+void TeamRun::ExplorationTick() {
+  // V_task to the team, as the service sends it (TaskViewpoints, every robot at once).
+  std::vector<std::vector<frontier::Viewpoint>> own(mappers_.size());
+  for (std::size_t i = 0; i < mappers_.size(); ++i) {
+    if (mappers_[i]->keyframe_count() == 0) continue;
+    own[i] = mappers_[i]->UpdateTasks();
+    wire::Owned<cairn_team_TaskViewpoints> w;
+    mapping_service::ToWire(mappers_[i]->robot(), own[i], mappers_[i]->graph(), *w);
+    (void)wire::SetString(w->header.source, mappers_[i]->robot());
+    const auto n = wire::SerializedSize(wire::Reflect<cairn_team_TaskViewpoints>::Info(), w.get());
+    ChannelBytes& c = traffic_["task_viewpoints"];
+    ++c.messages;
+    c.bytes += n ? *n : 0;
+    c.delivered_bytes += (n ? *n : 0) * (mappers_.size() - 1);
+    auto tasks = mapping_service::FromWire(*w, mappers_[i]->robot());
+    for (std::size_t j = 0; j < mappers_.size(); ++j) {
+      if (j != i && tasks) peer_tasks_[j][mappers_[i]->robot()] = *tasks;
+    }
+  }
+  bool busy = false;
+  for (std::size_t i = 0; i < mappers_.size(); ++i) {
+    explore::TickInput in;
+    in.now_s = sim_.time_s();
+    in.own_tasks = own[i];
+    in.peer_tasks = peer_tasks_[i];
+    auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
+    if (!plan) {
+      ++stats_.errors;
+      stats_.last_error = mappers_[i]->robot() + ": " + plan.error();
+      continue;
+    }
+    stats_.allocate_ms += plan->allocate_ms;
+    stats_.select_ms += plan->select_ms;
+    stats_.refine_ms += plan->refine_ms;
+    if (plan->path.size() < 2) {
+      ++stats_.idle_ticks;
+      ++stats_.idle[plan->idle_reason];
+      continue;
+    }
+    busy = true;
+    ++stats_.plans;
+    stats_.refined += plan->refined ? 1 : 0;
+    stats_.loop_waypoints += plan->loop_waypoints.size();
+    // The robot's frame to its odometry frame (what the vehicle follows), as the service does.
+    const Eigen::Isometry3d T_odom_world = mappers_[i]->OdometryPose() * mappers_[i]->CurrentPose().inverse();
+    plans_[i].clear();
+    for (std::size_t k = 0; k < plan->path.size(); ++k) plans_[i].push_back(k == 0 ? mappers_[i]->OdometryPose().translation() : Eigen::Vector3d(T_odom_world * plan->path[k]));
+    ++path_id_;
+  }
+  if (busy || sim_.time_s() < 1.0) last_busy_s_ = sim_.time_s();
 }
 
 std::size_t TeamRun::keyframes() const {
@@ -131,8 +206,19 @@ Result<void> TeamRun::Exchange() {
 
 Result<void> TeamRun::Run(double seconds) {
   const double dt = 0.1;
-  for (double t = 0; t < seconds; t += dt) {
+  const bool exploring = !explorers_.empty();
+  finished_.clear();
+  const double end = sim_.time_s() + seconds;
+  while (sim_.time_s() < end - 1e-9) {
+    if (exploring && sim_.time_s() + 1e-9 >= next_tick_s_) {
+      next_tick_s_ = sim_.time_s() + tick_s_;
+      ExplorationTick();
+    }
     for (std::size_t i = 0; i < legs.size(); ++i) {
+      if (exploring) {
+        if (plans_[i].size() >= 2) sim_.SetOdomPath(i, plans_[i], path_id_);  // re-anchored as the odometry drifts
+        continue;
+      }
       const auto mode = sim_.vehicle(i).state().mode;
       if (legs[i].empty() || (mode != sim::DriveMode::kIdle && mode != sim::DriveMode::kArrived)) continue;
       std::vector<Eigen::Vector2d> path = legs[i].front();  // a path starts where the robot is
@@ -141,7 +227,9 @@ Result<void> TeamRun::Run(double seconds) {
       legs[i].pop_front();
     }
     sim_.Step(dt);
+    if (exploring) MarkRefusals();
     for (std::size_t i = 0; i < mappers_.size(); ++i) {
+      tracks_[i].push_back({sim_.time_s(), sim_.vehicle(i).T_world_base().translation()});
       const Eigen::Isometry3d T_odom = sim_.odometry(i).T_odom_base();
       const Eigen::Isometry3d d = last_kf_odom_[i].inverse() * T_odom;
       if (mappers_[i]->keyframe_count() > 0 && d.translation().norm() < kf_dist_m_ && Eigen::AngleAxisd(d.linear()).angle() < kf_yaw_deg_ * M_PI / 180) {
@@ -157,6 +245,16 @@ Result<void> TeamRun::Run(double seconds) {
       }
     }
     if (auto ok = Exchange(); !ok) return ok;
+    const double t = sim_.time_s();
+    if (coverage_.empty() || t + 1e-9 >= coverage_.back().first + 1.0) coverage_.emplace_back(t, sim_.Coverage());
+    if (coverage_goal > 0 && sim_.Coverage() >= coverage_goal) {
+      finished_ = "coverage goal";
+      break;
+    }
+    if (exploring && t - last_busy_s_ >= idle_end_s) {
+      finished_ = "no task left";
+      break;
+    }
   }
   return Ok();
 }

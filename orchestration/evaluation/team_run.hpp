@@ -12,10 +12,12 @@
 #include <string>
 #include <vector>
 
+#include "cairn/explore/explorer.hpp"
 #include "cairn/geometry/trajectory.hpp"
 #include "cairn/mapper/mapper.hpp"
 #include "cairn/result.hpp"
 #include "cairn/sim/simulator.hpp"
+#include "metrics.hpp"
 
 namespace cairn::evaluation {
 
@@ -34,9 +36,28 @@ struct ChannelBytes {
   std::size_t delivered_bytes = 0;  ///< ... times the robots it is for (a broadcast reaches every other robot)
 };
 
+struct ExplorationStats {
+  std::size_t plans = 0, refined = 0, loop_waypoints = 0, idle_ticks = 0;
+  std::size_t refusals = 0;  ///< the vehicle stopped at an obstacle the map did not show
+  double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< wall time, summed
+  std::size_t errors = 0;
+  std::string last_error;
+  std::map<std::string, std::size_t> idle;  ///< ticks without a path, by reason
+};
+
 class TeamRun {
  public:
-  TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config);
+  TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config, sim::SimConfig sim_config = {});
+
+  /// Closed-loop exploration, the in-process counterpart of a mission with mapping and the three
+  /// planners: every `tick_s` each robot's tasks go to the team (TaskViewpoints through the wire,
+  /// sizes counted) and its Explorer plans over direct calls into the planning cores; the plan
+  /// drives its vehicle in the odometry frame. Legs are then not used.
+  void EnableExploration(explore::ExploreOptions options, double tick_s = 1.0);
+  /// Run stops once the team's coverage reaches this (0: never early) ...
+  double coverage_goal = 0;
+  /// ... or once no robot has had a task for this long [s] (exploration only).
+  double idle_end_s = 10;
 
   /// Waypoint legs per robot, driven one after another (a path that passes its own start
   /// confuses pure pursuit).
@@ -59,9 +80,17 @@ class TeamRun {
   /// Per channel (team.idl names), what all robots sent.
   const std::map<std::string, ChannelBytes>& traffic() const { return traffic_; }
   std::size_t keyframes() const;
+  /// Ground-truth positions every step, per robot; coverage every second (t, fraction).
+  const std::vector<Track>& tracks() const { return tracks_; }
+  const std::vector<std::pair<double, double>>& coverage() const { return coverage_; }
+  const ExplorationStats& exploration() const { return stats_; }
+  /// Why Run stopped early ("coverage goal", "no task left"), empty when it ran its time.
+  const std::string& finished() const { return finished_; }
 
  private:
   Result<void> Exchange();
+  void ExplorationTick();
+  void MarkRefusals();
 
   sim::Simulator sim_;
   std::vector<std::unique_ptr<mapper::Mapper>> mappers_;
@@ -70,6 +99,16 @@ class TeamRun {
   std::map<std::string, ChannelBytes> traffic_;
   std::uint64_t path_id_ = 0;
   double kf_dist_m_, kf_yaw_deg_;
+  std::vector<explore::Explorer> explorers_;
+  explore::LocalPlanners planners_;
+  double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;
+  std::vector<std::map<std::string, std::vector<explore::TeamTask>>> peer_tasks_;  ///< per receiver
+  std::vector<std::vector<Eigen::Vector3d>> plans_;  ///< per robot, odometry frame
+  std::vector<double> next_mark_s_;                  ///< a refusal is marked at most every 2 s
+  std::vector<Track> tracks_;
+  std::vector<std::pair<double, double>> coverage_;
+  ExplorationStats stats_;
+  std::string finished_;
 };
 
 }  // namespace cairn::evaluation

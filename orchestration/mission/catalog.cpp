@@ -53,8 +53,14 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
             "--max-step", Num(nav.max_step_m), "--max-slope", Num(nav.max_slope_deg), "--robot-radius", Num(nav.radius_m),
             "--robot-height", Num(nav.height_m)};
     if (!m.time.lockstep) args.push_back("--realtime");
-    // With an allocator beside it, the mapping service runs the exploration tick.
-    if (std::find(m.robot_services.begin(), m.robot_services.end(), "allocator") != m.robot_services.end()) args.push_back("--explore");
+    // With an allocator beside it, the mapping service runs the exploration tick (with the loop
+    // selector and the refiner where the stack has them).
+    const auto has = [&](const char* s) { return std::find(m.robot_services.begin(), m.robot_services.end(), s) != m.robot_services.end(); };
+    if (has("allocator")) {
+      args.push_back("--explore");
+      if (!has("loop_selector")) args.push_back("--no-loop-selection");
+      if (!has("tsp_refiner")) args.push_back("--no-refiner");
+    }
   } else if (!robot.empty()) {
     args = {"--robot", robot};
   }

@@ -156,22 +156,18 @@ void SimNode::TakeCommands(std::size_t i, RobotIo& io) {
 }
 
 void SimNode::ApplyPlan(std::size_t i, RobotIo& io) {
-  // The vehicle's controller steers by what the robot believes: a waypoint in its odometry (or
-  // map) frame is where the true vehicle ends up when its belief says it is there.
-  const Eigen::Isometry3d T_world_base = sim_.vehicle(i).T_world_base();
-  const Eigen::Isometry3d T_odom_base = sim_.odometry(i).T_odom_base();
-  const Eigen::Isometry3d T_world_odom_belief = T_world_base * T_odom_base.inverse();
-  std::vector<Eigen::Vector2d> waypoints;
-  for (const auto& p : io.plan_points) {
-    Eigen::Vector3d w = p;
-    if (io.plan_frame == "map") {
-      w = T_world_odom_belief * (io.T_map_odom.inverse() * p);
-    } else if (io.plan_frame != "world") {
-      w = T_world_odom_belief * p;
-    }
-    waypoints.emplace_back(w.x(), w.y());
+  if (io.plan_frame == "world") {
+    std::vector<Eigen::Vector2d> waypoints;
+    for (const auto& p : io.plan_points) waypoints.emplace_back(p.x(), p.y());
+    sim_.SetPath(i, std::move(waypoints), io.plan_id);
+    return;
   }
-  sim_.SetPath(i, std::move(waypoints), io.plan_id);
+  // The map frame is the robot's odometry frame corrected by its mapping service (TF map -> odom).
+  std::vector<Eigen::Vector3d> odom = io.plan_points;
+  if (io.plan_frame == "map") {
+    for (auto& p : odom) p = io.T_map_odom.inverse() * p;
+  }
+  sim_.SetOdomPath(i, odom, io.plan_id);
 }
 
 void SimNode::OnTick(const cairn_clock_Tick& tick) {

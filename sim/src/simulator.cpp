@@ -50,6 +50,14 @@ void Simulator::SetPath(std::size_t robot, std::vector<Eigen::Vector2d> waypoint
   robots_.at(robot).vehicle.SetPath(std::move(waypoints), id);
 }
 
+void Simulator::SetOdomPath(std::size_t robot, const std::vector<Eigen::Vector3d>& waypoints_odom, std::uint64_t id) {
+  Robot& r = robots_.at(robot);
+  const Eigen::Isometry3d T_world_odom_belief = r.vehicle.T_world_base() * r.odometry.T_odom_base().inverse();
+  std::vector<Eigen::Vector2d> waypoints;
+  for (const auto& p : waypoints_odom) waypoints.push_back((T_world_odom_belief * p).head<2>());
+  r.vehicle.SetPath(std::move(waypoints), id);
+}
+
 Scan Simulator::TakeScan(std::size_t i) {
   Robot& r = robots_.at(i);
   const Eigen::Isometry3d T = r.vehicle.T_world_sensor();

@@ -56,6 +56,7 @@ void Vehicle::Step(double dt, const NavGrid& nav, const std::vector<Eigen::Vecto
 
 void Vehicle::SubStep(double dt, const NavGrid& nav, const std::vector<Eigen::Vector2d>& others) {
   double v_des = 0, w_des = 0;
+  double heading_error = 0;  // to the lookahead point [rad]
   if (s_.mode == DriveMode::kMoving || s_.mode == DriveMode::kBlocked) {
     const Eigen::Vector2d pos(s_.x, s_.y);
     // Progress: the nearest point on the path at or after the segment reached so far.
@@ -93,6 +94,7 @@ void Vehicle::SubStep(double dt, const NavGrid& nav, const std::vector<Eigen::Ve
       }
       const double dx = target.x() - s_.x, dy = target.y() - s_.y;
       const double alpha = Wrap(std::atan2(dy, dx) - s_.yaw);
+      heading_error = alpha;
       const double ld = std::max(std::hypot(dx, dy), 1e-3);
       if (std::abs(alpha) > kPi / 3) {
         w_des = std::copysign(p_.max_yaw_rate, alpha);  // turn on the spot
@@ -116,7 +118,8 @@ void Vehicle::SubStep(double dt, const NavGrid& nav, const std::vector<Eigen::Ve
   if (v != 0.0) {
     // The footprint must stay clear of obstacles and of the other robots.
     std::string why;
-    if (!nav.Drivable(x, y)) {
+    const bool obstacle = !nav.Drivable(x, y);
+    if (obstacle) {
       char buf[96];
       std::snprintf(buf, sizeof(buf), "obstacle ahead at (%.1f, %.1f)", x, y);
       why = buf;
@@ -132,6 +135,16 @@ void Vehicle::SubStep(double dt, const NavGrid& nav, const std::vector<Eigen::Ve
           break;
         }
       }
+    }
+    if (!why.empty() && obstacle && std::abs(heading_error) > 0.1) {
+      // The footprint is a disc: turning on the spot is always free. Face the path, then go on.
+      s_.v = 0;
+      s_.w = std::copysign(p_.max_yaw_rate, heading_error);
+      s_.yaw = Wrap(s_.yaw + s_.w * dt);
+      s_.mode = DriveMode::kMoving;
+      s_.reason.clear();
+      Settle(nav);
+      return;
     }
     if (!why.empty()) {
       s_.v = 0;

@@ -72,7 +72,7 @@ TEST(MissionService, MappingAndAllocatorsExplore) {
   MissionSpec explore = ShortMission(30.0);
   explore.out_dir += "-explore";
   fs::remove_all(explore.out_dir);
-  explore.robot_services = {"mapping", "allocator"};
+  explore.robot_services = {"mapping", "allocator", "loop_selector", "tsp_refiner"};
   RunOptions o;
   o.bin_dir = BinDir();
   const MissionResult a = RunMission(idle, testing::TestDomain(), o);

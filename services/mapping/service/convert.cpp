@@ -425,4 +425,27 @@ Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_d
 
 Result<Eigen::Isometry3d> FromOdometry(const nav_msgs_msg_dds__Odometry_& odom) { return FromPose(odom.pose.pose, "odometry pose"); }
 
+void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out) {
+  auto v = wire::Resize(out.viewpoints, static_cast<std::uint32_t>(tasks.size()));
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    const auto& p = tasks[i];
+    v[i].id = static_cast<std::uint32_t>(i);
+    v[i].position = {p.position.x(), p.position.y(), p.position.z()};
+    v[i].yaw = static_cast<float>(p.yaw);
+    v[i].gain = static_cast<float>(p.gain_m3);
+    const auto member = graph.FirstMember(p.node);
+    v[i].node = member && member->first == robot ? member->second : 0xffffffffu;
+  }
+}
+
+Result<std::vector<explore::TeamTask>> FromWire(const cairn_team_TaskViewpoints& m, const std::string& from) {
+  std::vector<explore::TeamTask> tasks;
+  for (const auto& v : wire::Elements(m.viewpoints)) {
+    const Eigen::Vector3d p(v.position.x, v.position.y, v.position.z);
+    if (!p.allFinite() || !std::isfinite(v.gain) || v.gain < 0) return Error{"viewpoint " + std::to_string(v.id) + " is not finite or has a negative gain"};
+    tasks.push_back({p, v.gain, from});
+  }
+  return tasks;
+}
+
 }  // namespace cairn::mapping_service

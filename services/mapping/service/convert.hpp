@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "cairn/explore/allocation.hpp"
 #include "cairn/mapper/mapper.hpp"
 #include "cairn/result.hpp"
 #include "cairn/store/record_store.hpp"
@@ -40,6 +41,11 @@ Result<mapper::KeyframeCloud> FromWire(const cairn_team_CloudReply& m);
 Result<mapper::LoopClosure> FromWire(const cairn_team_LoopClosure& m);
 Result<mapper::SubgraphUpdate> FromWire(const cairn_team_SubgraphDelta& m);
 Result<mapper::SubgraphRequest> FromWire(const cairn_team_SubgraphRequest& m);
+
+/// V_task at 1 Hz: a viewpoint's node is sent as the robot's own subgraph vertex under it (none:
+/// 0xffffffff). Received viewpoints are checked (finite, gain >= 0); `from` is the sender.
+void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out);
+Result<std::vector<explore::TeamTask>> FromWire(const cairn_team_TaskViewpoints& m, const std::string& from);
 
 /// The team.idl type and channel of each core message, and one way to convert any of them.
 template <class Core>

@@ -30,9 +30,22 @@ int main(int argc, char** argv) {
   app.add_option("--robot-radius", radius, "footprint radius [m]")->capture_default_str()->check(CLI::Range(0.05, 5.0));
   app.add_option("--robot-height", height, "body height above the ground [m]")->capture_default_str()->check(CLI::Range(0.1, 5.0));
   app.add_option("--sensor-height", sensor_height, "LiDAR above the base [m]")->capture_default_str()->check(CLI::Range(0.0, 5.0));
-  app.add_flag("--explore", options.explore, "run the exploration tick: allocate the team's tasks (allocator service), drive to ours");
+  app.add_flag("--explore", options.explore, "run the exploration tick: allocate the team's tasks, select loops, refine the local path, drive");
+  std::string planner = "mdvrp";
+  bool no_loops = false;
+  auto& x = options.exploration;
+  app.add_option("--planner", planner, "global allocation: mdvrp (open routes, sum + lambda L_max) or mtsp (closed tours, the baseline)")
+      ->capture_default_str()->check(CLI::IsMember({"mdvrp", "mtsp"}));
+  app.add_flag("--no-loop-selection", no_loops, "plan without the loop selector (no loop waypoints)");
+  bool no_refiner = false;
+  app.add_flag("--no-refiner", no_refiner, "drive the graph path, without the TSP refiner's local plan");
+  app.add_option("--lambda", x.lambda, "weight of the longest route in the allocation (Eq. 8)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  app.add_option("--region", x.region_half_m, "half side of the local planning region R_p [m]")->capture_default_str()->check(CLI::Range(3.0, 100.0));
+  app.add_option("--allocator-iterations", x.allocator_iterations, "the allocator's ruin-and-recreate rounds (no clock)")->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--absent-after", options.absent_after_s, "a peer silent this long [s] has its tasks shared out")->capture_default_str()->check(CLI::Range(1.0, 3600.0));
   app.add_option("--allocator", options.allocator, "allocator instance to call (default <robot>/allocator)");
-  app.add_option("--lambda", options.lambda, "weight of the longest route in the allocation (Eq. 8)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  app.add_option("--loop-selector", options.loop_selector, "loop selector instance to call (default <robot>/loop_selector)");
+  app.add_option("--refiner", options.refiner, "TSP refiner instance to call (default <robot>/tsp_refiner)");
   app.add_flag("--dense-baseline", config.dense_baseline, "also broadcast every keyframe cloud (DCL-SLAM style, for comparison)");
   app.add_flag("--direct", direct, "team messages straight on cairn/team/* (real robots) instead of through the radio relay");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
@@ -41,15 +54,15 @@ int main(int argc, char** argv) {
     if (auto ok = cairn::mesh::ValidateRobotIds(team); !ok) throw ConfigError("--team: " + ok.error());
     if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
     config.team = team;
-    // The vehicle's limits decide what is traversable and which edges the graph gets; the FCL
-    // clearance is a step plus a voxel (the ground voxel under a vertex reaches one voxel up).
-    config.traversability.max_step_m = max_step;
-    config.traversability.max_slope_deg = max_slope;
-    config.traversability.robot_height_m = height;
-    config.subgraph.robot = {radius, height, max_step + config.map.resolution_m};
+    cairn::mapper::SetVehicleLimits(config, max_step, max_slope, radius, height);
     config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, sensor_height));
     options.lockstep = !realtime;
     if (options.allocator.empty()) options.allocator = options.robot + "/allocator";
+    if (options.loop_selector.empty()) options.loop_selector = options.robot + "/loop_selector";
+    if (options.refiner.empty()) options.refiner = options.robot + "/tsp_refiner";
+    x.mdvrp = planner == "mdvrp";
+    x.loop_aware = !no_loops;
+    x.refine = !no_refiner;
     options.team_mode = direct ? cairn::mesh::TeamMode::kDirect : cairn::mesh::TeamMode::kRelay;
     cairn::mesh::ServiceHost host(domain, {"mapping", options.robot, "", false}, {.serialize_handlers = true});
     auto node = cairn::mapping_service::MappingNode::Create(host, options, config);

@@ -9,6 +9,7 @@
 #include "cairn/wire/sample.hpp"
 #include "cairn/planning.reflect.hpp"
 #include "convert.hpp"
+#include "planner_client.hpp"
 
 namespace cairn::mapping_service {
 namespace {
@@ -63,7 +64,8 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
       team_(host.participant(), options_.robot, options_.team_mode),
       points_(host.participant(), mesh::RosTopic(options_.robot, "points"), mesh::QosProfile::kSensorStream),
       odom_(host.participant(), mesh::RosTopic(options_.robot, "odom"), mesh::QosProfile::kSensorStream),
-      trajectory_(host.participant(), mesh::RosTopic(options_.robot, "trajectory"), mesh::QosProfile::kReliableState) {
+      trajectory_(host.participant(), mesh::RosTopic(options_.robot, "trajectory"), mesh::QosProfile::kReliableState),
+      explorer_(options_.exploration) {
   host.rpc().SetCounterSource([this] {
     std::lock_guard<std::mutex> lock(counters_mutex_);
     return counters_;
@@ -207,13 +209,10 @@ void MappingNode::TakeTeam() {
     else if (name == "task_viewpoints") {
       const auto& m = *static_cast<const cairn_team_TaskViewpoints*>(message);
       const std::string from(wire::View(m.header.source));
-      std::vector<explore::TeamTask> tasks;
-      for (const auto& v : wire::Elements(m.viewpoints)) {
-        const Eigen::Vector3d p(v.position.x, v.position.y, v.position.z);
-        if (!p.allFinite() || !std::isfinite(v.gain) || v.gain < 0) return Count("task_viewpoints", "a viewpoint is not finite");
-        tasks.push_back({p, v.gain, from});
-      }
-      peer_tasks_[from] = std::move(tasks);
+      auto tasks = FromWire(m, from);
+      if (!tasks) return Count("task_viewpoints", tasks.error());
+      peer_tasks_[from] = std::move(*tasks);
+      heard_ns_[from] = now_ns_;
     }
   });
 }
@@ -287,6 +286,11 @@ void MappingNode::UpdateCounters() {
       {"subgraph_deltas", static_cast<double>(mapper_.subgraph().last_seq())},
       {"task_viewpoints", static_cast<double>(own_tasks_.size())},
       {"plans_sent", static_cast<double>(plans_)},
+      {"plans_refined", static_cast<double>(plans_refined_)},
+      {"loop_waypoints_planned", static_cast<double>(loop_waypoints_)},
+      {"planning_ms_total", planning_ms_total_},
+      {"team_tasks", static_cast<double>(last_plan_.team_tasks)},
+      {"planned_depots", static_cast<double>(last_plan_.depots.size())},
       {"store_records", store_ ? static_cast<double>(store_->count()) : 0.0},
       {"recovered_records", static_cast<double>(recovered_.records)},
       {"recovered_keyframes", static_cast<double>(recovered_.keyframes)},
@@ -303,101 +307,54 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   // V_task, the best viewpoint per frontier cluster, to every robot at 1 Hz (paper Sec. IV-A).
   if (now_ns < next_tasks_ns_ || mapper_.keyframe_count() == 0) return;
   next_tasks_ns_ = now_ns + 1'000'000'000;
-  const std::vector<frontier::Viewpoint> tasks = own_tasks_ = mapper_.UpdateTasks();
+  own_tasks_ = mapper_.UpdateTasks();
   wire::Owned<cairn_team_TaskViewpoints> msg;
-  auto v = wire::Resize(msg->viewpoints, static_cast<std::uint32_t>(tasks.size()));
-  for (std::size_t i = 0; i < tasks.size(); ++i) {
-    const auto& p = tasks[i];
-    v[i].id = static_cast<std::uint32_t>(i);
-    v[i].position = {p.position.x(), p.position.y(), p.position.z()};
-    v[i].yaw = static_cast<float>(p.yaw);
-    v[i].gain = static_cast<float>(p.gain_m3);
-    const auto member = mapper_.graph().FirstMember(p.node);
-    v[i].node = member && member->first == options_.robot ? member->second : 0xffffffffu;
-  }
+  ToWire(options_.robot, own_tasks_, mapper_.graph(), *msg);
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 
 void MappingNode::Explore(std::int64_t now_ns) {
-  // The exploration tick's global step (paper Sec. IV-A): the team's tasks in our frame, the
-  // tied robots as depots, costs on the fused graph, the allocator's routes; we drive to the
-  // first task of ours along the graph. (Loop selection and the local TSP come next.)
   if (!options_.explore || mapper_.keyframe_count() == 0) return;
-  std::vector<std::string> robots;
-  std::vector<Eigen::Vector3d> positions;
+  explore::TickInput in;
+  in.now_s = static_cast<double>(now_ns) * 1e-9;
+  in.own_tasks = own_tasks_;
+  in.peer_tasks = peer_tasks_;
   for (const std::string& r : mapper_.config().team) {
-    if (const auto T = mapper_.LatestPose(r)) {
-      robots.push_back(r);
-      positions.push_back(T->translation());
-    }
+    const auto heard = heard_ns_.find(r);
+    if (r == options_.robot || heard == heard_ns_.end()) continue;  // never heard: not tied either
+    if (static_cast<double>(now_ns - heard->second) * 1e-9 > options_.absent_after_s) in.absent.insert(r);
   }
-  std::vector<explore::TeamTask> tasks;
-  for (const auto& v : own_tasks_) tasks.push_back({v.position, v.gain_m3, options_.robot});
-  for (const auto& [peer, list] : peer_tasks_) {
-    const auto T = mapper_.FrameOf(peer);
-    if (!T) continue;  // not tied: its frame means nothing here
-    for (const auto& t : list) tasks.push_back({*T * t.position, t.gain_m3, peer});
+  if (!planners_) {
+    planners_ = std::make_unique<RpcPlanners>(host_.participant(), options_.robot,
+                                              RpcPlanners::Instances{options_.allocator, options_.loop_selector, options_.refiner}, std::chrono::seconds(2));
   }
-  tasks = explore::MergeTasks(std::move(tasks), 2.0);
-  if (tasks.empty()) return;
-  explore::AllocationOptions ao;
-  ao.lambda = options_.lambda;
-  auto alloc = explore::BuildAllocation(mapper_.graph(), positions, tasks, ao);
-  if (!alloc) return Count("explore", alloc.error());
-  if (alloc->problem.tasks.empty()) return;
-  wire::Owned<cairn_planning_AllocateRequest> req;
-  wire::Owned<cairn_planning_AllocateReply> rep;
-  req->mode = cairn_planning_MDVRP;
-  auto names = wire::Resize(req->robots, static_cast<std::uint32_t>(robots.size()));
-  for (std::size_t i = 0; i < robots.size(); ++i) (void)wire::SetString(names[i], robots[i]);
-  req->task_count = static_cast<std::uint32_t>(alloc->problem.tasks.size());
-  wire::Assign(req->cost, std::span<const double>(alloc->problem.costs.flat()));
-  req->lambda = options_.lambda;
-  req->budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine (lockstep repeats)
-  req->max_iterations = 300;
-  req->seed = 1;
-  if (!allocator_) allocator_ = std::make_unique<mesh::RpcClient>(host_.participant(), options_.allocator);
-  const mesh::Status st = allocator_->Call("Allocate", *req, rep, std::chrono::seconds(2));
-  if (!st.ok()) return Count("explore", "Allocate: " + st.ToString());
-  const std::size_t self = static_cast<std::size_t>(std::find(robots.begin(), robots.end(), options_.robot) - robots.begin());
-  const auto routes = wire::Elements(rep->routes);
-  if (self >= routes.size() || routes[self].tasks._length == 0) return;  // the others take them all
-  const std::uint32_t first = wire::Elements(routes[self].tasks)[0];
-  if (first >= alloc->task_index.size()) return Count("explore", "Allocate: task index out of range");
-  Eigen::Vector3d goal = tasks[alloc->task_index[first]].position;
-  // Commitment: a goal still among our tasks is kept until reached (re-allocating every second
-  // would turn the robot back and forth between near-equal routes).
-  const Eigen::Vector3d here_world = mapper_.CurrentPose().translation();
-  if (goal_ && (*goal_ - here_world).head<2>().norm() > 1.5) {
-    for (std::uint32_t t : wire::Elements(routes[self].tasks)) {
-      if (t < alloc->task_index.size() && (tasks[alloc->task_index[t]].position - *goal_).norm() < 1.0) goal = *goal_;
-    }
-  }
-  goal_ = goal;
-  auto path = explore::GraphPath(mapper_.graph(), here_world, goal);
-  if (!path) return Count("explore", path.error());
+  auto plan = explorer_.Tick(mapper_, in, *planners_);
+  if (!plan) return Count("explore", plan.error());
+  planning_ms_total_ += plan->allocate_ms + plan->select_ms + plan->refine_ms;
+  last_plan_ = *plan;
+  if (plan->path.size() < 2) return;
   // Our frame to the odometry frame the vehicle follows.
   const Eigen::Isometry3d T_odom_world = mapper_.OdometryPose() * mapper_.CurrentPose().inverse();
   wire::Owned<nav_msgs_msg_dds__Path_> msg;
   SetStamp(msg->header.stamp, now_ns);
   wire::SetString(msg->header.frame_id, options_.robot + "/odom");
-  auto poses = wire::Resize(msg->poses, static_cast<std::uint32_t>(path->size() + 1));
-  const Eigen::Vector3d here = mapper_.OdometryPose().translation();
-  poses[0].pose.position = {here.x(), here.y(), here.z()};
-  for (std::size_t i = 0; i < path->size(); ++i) {
-    const Eigen::Vector3d p = T_odom_world * (*path)[i];
-    poses[i + 1].pose.position = {p.x(), p.y(), p.z()};
-    poses[i + 1].pose.orientation.w = 1;
+  auto poses = wire::Resize(msg->poses, static_cast<std::uint32_t>(plan->path.size()));
+  for (std::size_t i = 0; i < plan->path.size(); ++i) {
+    const Eigen::Vector3d p = i == 0 ? mapper_.OdometryPose().translation() : Eigen::Vector3d(T_odom_world * plan->path[i]);
+    poses[i].pose.position = {p.x(), p.y(), p.z()};
+    poses[i].pose.orientation.w = 1;
   }
-  poses[0].pose.orientation.w = 1;
   if (!plan_) plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host_.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
   if (auto ok = plan_->Write(*msg); !ok) return Count("explore", ok.error());
   ++plans_;
+  plans_refined_ += plan->refined ? 1 : 0;
+  loop_waypoints_ += plan->loop_waypoints.size();
 }
 
 void MappingNode::OnTick(const cairn_clock_Tick& tick) {
   const auto begin = std::chrono::steady_clock::now();
   team_.SetTime(tick.time_ns);
+  now_ns_ = tick.time_ns;
   TakeTeam();
   TakeSensors();
   Flush();

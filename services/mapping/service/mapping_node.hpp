@@ -2,7 +2,8 @@
 // Per tick: the robot's scans and odometry in (rt/<robot>/points, rt/<robot>/odom), the team's
 // messages in (TeamLink), the Mapper's records appended to the store before anything it says
 // goes out, its messages sent, and its trajectory estimate published (rt/<robot>/trajectory)
-// when it changed; its frontier viewpoints (V_task) go to the team at 1 Hz. On start the store is replayed, so a restarted service continues where it
+// when it changed; its frontier viewpoints (V_task) go to the team at 1 Hz, and with --explore
+// the exploration tick (explore::Explorer over the planning services) sends rt/<robot>/plan. On start the store is replayed, so a restarted service continues where it
 // stopped (kill -9 included).
 #pragma once
 
@@ -14,7 +15,7 @@
 #include <set>
 #include <string>
 
-#include "cairn/explore/allocation.hpp"
+#include "cairn/explore/explorer.hpp"
 #include "cairn/mapper/mapper.hpp"
 #include "cairn/mesh/rpc.hpp"
 #include "cairn/mesh/clock.hpp"
@@ -32,9 +33,12 @@ struct NodeOptions {
   bool lockstep = true;
   mesh::TeamMode team_mode = mesh::TeamMode::kRelay;
   std::string store_path;  ///< empty: nothing persisted
-  bool explore = false;    ///< run the exploration tick: allocate the team's tasks, drive to ours
-  std::string allocator;   ///< the allocator instance to call (default <robot>/allocator)
-  double lambda = 1.0;     ///< weight of the longest route (Eq. 8)
+  bool explore = false;    ///< run the exploration tick: allocate, select loops, refine, drive
+  std::string allocator;   ///< the planning service instances to call (default <robot>/<service>)
+  std::string loop_selector;
+  std::string refiner;
+  explore::ExploreOptions exploration;
+  double absent_after_s = 5.0;  ///< a peer silent this long (sim time) leaves the allocation; its tasks are shared out
 };
 
 struct RecoveryStats {
@@ -79,12 +83,16 @@ class MappingNode {
   std::int64_t last_scan_ns_ = -1, scan_period_ns_ = 0;  ///< the scans' cadence, as seen
   std::chrono::steady_clock::time_point waiting_since_;
   std::int64_t next_tasks_ns_ = 0;
+  std::int64_t now_ns_ = 0;  ///< the tick being worked
   std::vector<frontier::Viewpoint> own_tasks_;
   std::map<std::string, std::vector<explore::TeamTask>> peer_tasks_;  ///< in each sender's frame
-  std::unique_ptr<mesh::RpcClient> allocator_;
+  std::map<std::string, std::int64_t> heard_ns_;  ///< each peer's last task message (sim time)
+  std::unique_ptr<explore::Planners> planners_;
+  explore::Explorer explorer_;
+  explore::TickPlan last_plan_;
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;
-  std::uint64_t plans_ = 0;
-  std::optional<Eigen::Vector3d> goal_;  ///< the task we drive to
+  std::uint64_t plans_ = 0, plans_refined_ = 0, loop_waypoints_ = 0;
+  double planning_ms_total_ = 0;
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;
   std::map<std::string, std::size_t> errors_;

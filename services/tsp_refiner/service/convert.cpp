@@ -66,7 +66,10 @@ Result<Call> FromRequest(const cairn_planning_RefineRequest& q) {
   p.occupancy.bits.assign(bits.begin(), bits.end());
   p.robot.radius_m = q.robot_radius_m;
   p.robot.height_m = q.robot_height_m;
-  p.robot.ground_clearance_m = std::min(0.15, 0.5 * static_cast<double>(q.robot_height_m));
+  if (!std::isfinite(q.robot_clearance_m) || q.robot_clearance_m < 0 || (q.robot_clearance_m > 0 && q.robot_clearance_m >= q.robot_height_m)) {
+    return Error{"robot_clearance_m: must be >= 0 and below robot_height_m"};
+  }
+  p.robot.ground_clearance_m = q.robot_clearance_m > 0 ? static_cast<double>(q.robot_clearance_m) : std::min(0.15, 0.5 * static_cast<double>(q.robot_height_m));
   if (q.budget_ms > kMaxBudgetMs) return Error{"budget_ms: " + N(q.budget_ms) + " exceeds " + N(kMaxBudgetMs)};
   const double budget = q.budget_ms == 0 ? 50.0 : static_cast<double>(q.budget_ms);
   c.options.tsp.budget_ms = 0.2 * budget;

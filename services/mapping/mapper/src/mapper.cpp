@@ -72,6 +72,13 @@ topo::EdgeCheck EdgeCheckerFor(const topo::VoxelMap& map, const collision::Robot
 
 }  // namespace
 
+void SetVehicleLimits(MapperConfig& config, double max_step_m, double max_slope_deg, double radius_m, double height_m) {
+  config.traversability.max_step_m = max_step_m;
+  config.traversability.max_slope_deg = max_slope_deg;
+  config.traversability.robot_height_m = height_m;
+  config.subgraph.robot = {radius_m, height_m, max_step_m + config.map.resolution_m};
+}
+
 Mapper::Mapper(std::string robot, MapperConfig config)
     : robot_(std::move(robot)),
       config_(std::move(config)),
@@ -271,6 +278,28 @@ void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
   own_deltas_.push_back(delta);
   records_.push_back(SubgraphUpdate{robot_, delta});
   Send(SubgraphUpdate{robot_, std::move(delta)});
+}
+
+Result<void> Mapper::MarkBlocked(double ahead_m, double radius_m) {
+  if (own_.empty()) return Error{"blocked: no keyframe yet"};
+  if (!std::isfinite(ahead_m) || !std::isfinite(radius_m) || ahead_m < 0 || ahead_m > 5 || radius_m <= 0 || radius_m > 2) {
+    return Error{"blocked: ahead_m must be in [0, 5] and radius_m in (0, 2]"};
+  }
+  const Eigen::Isometry3d T = CurrentPose();
+  Eigen::Vector3d forward = T.linear().col(0);
+  forward.z() = 0;
+  if (forward.norm() < 1e-6) return Error{"blocked: the robot faces straight up or down"};
+  const Eigen::Vector3d at = T.translation() + ahead_m * forward.normalized();
+  // Hits from above the body's clearance (what the graph's FCL check sees) to its height (what
+  // the traversability's obstacle band sees), weighted so that a few passing rays do not clear them.
+  constexpr int kWeight = 20;
+  const double res = config_.map.resolution_m;
+  for (double z = config_.subgraph.robot.ground_clearance_m + 0.5 * res; z < config_.traversability.robot_height_m; z += res) {
+    map_.AddFootprint(at + Eigen::Vector3d(0, 0, z), radius_m, kWeight);
+  }
+  ++stats_.blocked_marks;
+  UpdateLocalMap(own_.back().odometry.keyframe, false);
+  return Ok();
 }
 
 void Mapper::Reintegrate() {
@@ -698,21 +727,34 @@ Result<void> Mapper::Replay(const Record& r) {
   return out;
 }
 
-geometry::Trajectory Mapper::Trajectory(const std::string& robot) const {
-  geometry::Trajectory out;
+std::vector<Mapper::KeyframePose> Mapper::KeyframePoses(const std::string& robot) const {
+  std::vector<KeyframePose> out;
   const auto i = Index(robot);
   if (!i.ok() || !Tied(robot)) return out;
   if (*i == self_) {
     for (const auto& kf : own_) {
-      if (const auto T = Estimate(self_, kf.odometry.keyframe)) out.push_back({kf.odometry.stamp_ns * 1e-9, *T});
+      if (const auto T = Estimate(self_, kf.odometry.keyframe)) out.push_back({kf.odometry.keyframe, kf.odometry.stamp_ns * 1e-9, *T});
     }
     return out;
   }
   const auto p = peers_.find(*i);
   if (p == peers_.end()) return out;
   for (const auto& [k, o] : p->second.odometry) {
-    if (const auto T = Estimate(*i, k)) out.push_back({o.stamp_ns * 1e-9, *T});
+    if (const auto T = Estimate(*i, k)) out.push_back({k, o.stamp_ns * 1e-9, *T});
   }
+  return out;
+}
+
+geometry::Trajectory Mapper::Trajectory(const std::string& robot) const {
+  geometry::Trajectory out;
+  for (const auto& k : KeyframePoses(robot)) out.push_back({k.stamp_s, k.T_world_base});
+  return out;
+}
+
+std::vector<std::pair<std::pair<std::string, std::uint32_t>, std::pair<std::string, std::uint32_t>>> Mapper::LoopClosures() const {
+  std::vector<std::pair<std::pair<std::string, std::uint32_t>, std::pair<std::string, std::uint32_t>>> out;
+  const auto end = [&](NodeId n) { return std::pair{config_.team[static_cast<std::size_t>(n >> 32)], static_cast<std::uint32_t>(n & 0xffffffff)}; };
+  for (const auto& [a, b] : loops_) out.emplace_back(end(a), end(b));
   return out;
 }
 

@@ -87,6 +87,11 @@ struct MapperConfig {
   bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
 };
 
+/// The vehicle's limits as the robot model: what is traversable and which graph edges pass the
+/// FCL check (the clearance is a step plus a voxel: the ground voxel under a vertex reaches one
+/// voxel up).
+void SetVehicleLimits(MapperConfig& config, double max_step_m, double max_slope_deg, double radius_m, double height_m);
+
 /// What the store keeps; replayed in order it rebuilds the mapper.
 using Record = std::variant<KeyframeOdometry, KeyframeDescriptor, KeyframeCloud, LoopClosure, SubgraphUpdate>;
 
@@ -97,6 +102,7 @@ struct MapperStats {
   std::map<std::string, std::size_t> refused;   ///< verification failures by gate
   std::map<std::string, std::size_t> rejected;  ///< bad input by reason
   std::size_t optimizations = 0, reintegrated = 0;
+  std::size_t blocked_marks = 0;                ///< places the vehicle refused (MarkBlocked)
   std::size_t loops_rejected = 0;               ///< loop edges the last solve found inconsistent (PCM)
   double last_solve_ms = 0;
   bool last_solve_converged = true;
@@ -132,6 +138,16 @@ class Mapper {
   /// Keyframe poses of a robot in this robot's world frame (stamps in seconds); a peer's only
   /// once tied.
   geometry::Trajectory Trajectory(const std::string& robot) const;
+  struct KeyframePose {
+    std::uint32_t keyframe = 0;
+    double stamp_s = 0;
+    Eigen::Isometry3d T_world_base = Eigen::Isometry3d::Identity();
+  };
+  /// The same with the keyframe numbers.
+  std::vector<KeyframePose> KeyframePoses(const std::string& robot) const;
+  /// The loop closures in the pose graph (intra and inter, verified here or received), as
+  /// (robot, keyframe) pairs.
+  std::vector<std::pair<std::pair<std::string, std::uint32_t>, std::pair<std::string, std::uint32_t>>> LoopClosures() const;
   /// The base now: the last keyframe's estimate and the odometry since.
   Eigen::Isometry3d CurrentPose() const;
   /// The base now in the odometry frame (the last odometry pose given).
@@ -141,6 +157,12 @@ class Mapper {
   std::optional<Eigen::Isometry3d> LatestPose(const std::string& robot) const;
   /// A tied robot's world frame (its first keyframe) in this robot's frame.
   std::optional<Eigen::Isometry3d> FrameOf(const std::string& robot) const;
+  /// The vehicle refused to drive on (its controller or bumper found an obstacle the map does
+  /// not show: a car's underside, a curb below the voxel size): the ground `ahead_m` in front of
+  /// the robot becomes an obstacle column of `radius_m` in the map, and the topological graph is
+  /// updated at once (its delta goes to the team, so peers avoid the place too). Not stored: a
+  /// restarted robot learns it again.
+  Result<void> MarkBlocked(double ahead_m, double radius_m);
   /// Frontier viewpoints in the horizon of the last keyframe.
   frontier::FrontierResult Frontiers() const;
   /// The robot's tasks (V_task): the horizon's frontier viewpoints now, and those found earlier
@@ -157,6 +179,8 @@ class Mapper {
   const pose_graph::PoseGraph& pose_graph() const { return optimizer_.graph(); }
   const MapperStats& stats() const { return stats_; }
   std::uint32_t keyframe_count() const { return static_cast<std::uint32_t>(own_.size()); }
+  /// The odometry noise of an increment (the keyframe edges' covariance, body frame).
+  geometry::Matrix6d OdometryCovariance(const Eigen::Isometry3d& T_increment) const;
 
  private:
   struct OwnKeyframe {
@@ -197,7 +221,6 @@ class Mapper {
   std::shared_ptr<const registration::PreparedScan> Prepared(std::uint32_t keyframe);
   topo::AnchorPose Anchors() const;
   topo::EdgeCheck EdgeChecker() const;
-  geometry::Matrix6d OdometryCovariance(const Eigen::Isometry3d& T_prev_kf) const;
 
   std::string robot_;
   MapperConfig config_;

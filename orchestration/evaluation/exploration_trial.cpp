@@ -1,0 +1,152 @@
+#include "exploration_trial.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "cairn/sim/worldgen.hpp"
+#include "team_run.hpp"
+
+namespace cairn::evaluation {
+
+const std::vector<std::string>& PlannerVariants() {
+  static const std::vector<std::string> v = {"mtsp", "mtsp+loop", "mdvrp", "mdvrp+loop"};
+  return v;
+}
+
+const std::vector<std::string>& LocalizationVariants() {
+  static const std::vector<std::string> v = {"ours", "ours-scpp", "ours-iris", "dense"};
+  return v;
+}
+
+nlohmann::json ToJson(const TrialResult& r) {
+  nlohmann::json robots = nlohmann::json::object();
+  for (std::size_t i = 0; i < r.robots.size(); ++i) {
+    robots[r.robots[i]] = {{"distance_m", r.distance_m[i]}, {"ate_m", r.ate_m[i]}, {"ate_odom_m", r.ate_odom_m[i]}};
+  }
+  return {{"world", r.spec.world},
+          {"size", std::string(1, r.spec.size)},
+          {"robots", r.spec.robots},
+          {"planner", r.spec.planner},
+          {"localization", r.spec.localization},
+          {"seed", r.spec.seed},
+          {"finished", r.finished},
+          {"sim_s", r.sim_s},
+          {"exploration_s", r.exploration_s ? nlohmann::json(*r.exploration_s) : nlohmann::json(nullptr)},
+          {"coverage", r.coverage},
+          {"per_robot", robots},
+          {"total_distance_m", r.total_distance_m},
+          {"overlap_m", r.overlap_m},
+          {"balance", r.balance},
+          {"loops_inter", r.loops_inter},
+          {"loops_intra", r.loops_intra},
+          {"traffic_bytes", r.traffic_bytes},
+          {"traffic_total_bytes", r.traffic_total_bytes},
+          {"keyframe_ms_mean", r.keyframe_ms_mean},
+          {"allocate_ms", r.allocate_ms},
+          {"select_ms", r.select_ms},
+          {"refine_ms", r.refine_ms},
+          {"plans", r.plans},
+          {"loop_waypoints", r.loop_waypoints},
+          {"idle_ticks", r.idle},
+          {"planning_errors", r.planning_errors},
+          {"refusals", r.refusals},
+          {"last_planning_error", r.last_planning_error},
+          {"wall_s", r.wall_s}};
+}
+
+Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(const std::string&)>& progress) {
+  const auto& pv = PlannerVariants();
+  const auto& lv = LocalizationVariants();
+  if (std::find(pv.begin(), pv.end(), spec.planner) == pv.end()) return Error{"planner '" + spec.planner + "': expected mtsp, mtsp+loop, mdvrp or mdvrp+loop"};
+  if (std::find(lv.begin(), lv.end(), spec.localization) == lv.end()) return Error{"localization '" + spec.localization + "': expected ours, ours-scpp, ours-iris or dense"};
+  if (spec.robots < 1 || spec.robots > 16) return Error{"robots: " + std::to_string(spec.robots) + " (1..16)"};
+  if (!(spec.limit_s > 0)) return Error{"limit_s must be > 0"};
+  const auto t0 = std::chrono::steady_clock::now();
+  auto world = sim::MakeWorld({spec.world, spec.size, spec.world_seed, ""});
+  if (!world) return Error{world.error()};
+  if (world->spawns.size() < static_cast<std::size_t>(spec.robots)) {
+    return Error{"world " + spec.world + " has " + std::to_string(world->spawns.size()) + " start poses for " + std::to_string(spec.robots) + " robots"};
+  }
+  sim::SimConfig sc;
+  sc.seed = spec.seed;
+  sc.coverage_every = 1;  // the in-process run casts a scan per keyframe only
+  sim::DriftParams drift;
+  drift.scale_sigma *= spec.drift_scale;
+  drift.yaw_bias_sigma *= spec.drift_scale;
+  drift.yaw_bias_walk *= spec.drift_scale;
+  drift.yaw_noise *= spec.drift_scale;
+  drift.xy_noise *= spec.drift_scale;
+  drift.z_rate_sigma *= spec.drift_scale;
+  std::vector<sim::SimRobotSpec> specs;
+  for (int i = 0; i < spec.robots; ++i) {
+    specs.push_back({"r" + std::to_string(i + 1), world->spawns[static_cast<std::size_t>(i)], *sim::LidarPreset("vlp16"), {}, drift});
+  }
+  mapper::MapperConfig mc;
+  const sim::NavParams nav;
+  mapper::SetVehicleLimits(mc, nav.max_step_m, nav.max_slope_deg, nav.radius_m, nav.height_m);
+  mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : spec.localization == "ours-iris" ? "iris" : "sga";
+  mc.dense_baseline = spec.localization == "dense";
+  TeamRun run(std::move(*world), specs, mc, sc);
+  explore::ExploreOptions eo;
+  eo.mdvrp = spec.planner.rfind("mdvrp", 0) == 0;
+  eo.loop_aware = spec.planner.find("+loop") != std::string::npos;
+  run.EnableExploration(eo);
+  run.coverage_goal = spec.coverage_goal;
+  // In slices, for progress lines.
+  while (run.finished().empty() && run.sim().time_s() < spec.limit_s - 0.05) {
+    const double slice = std::min(30.0, spec.limit_s - run.sim().time_s());
+    if (auto ok = run.Run(slice); !ok) return Error{ok.error()};
+    const double t = run.sim().time_s();
+    if (progress) {
+      char line[160];
+      std::snprintf(line, sizeof line, "  %s/%s %s x%d seed %llu: t=%.0f s coverage %.1f %%", spec.planner.c_str(), spec.localization.c_str(), spec.world.c_str(),
+                    spec.robots, static_cast<unsigned long long>(spec.seed), t, 100 * run.sim().Coverage());
+      progress(line);
+    }
+  }
+  TrialResult r;
+  r.spec = spec;
+  r.finished = run.finished().empty() ? "time limit" : run.finished();
+  r.sim_s = run.sim().time_s();
+  r.exploration_s = ExplorationTime(run.coverage(), spec.coverage_goal);
+  r.coverage = run.sim().Coverage();
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    r.robots.push_back(run.mapper(i).robot());
+    r.distance_m.push_back(PathLength(run.tracks()[i]));
+    const auto est = run.mapper(i).Trajectory(run.mapper(i).robot());
+    const auto ate = geometry::AbsoluteTrajectoryError(run.truth(i), est, 0.01);
+    const auto ate_odom = geometry::AbsoluteTrajectoryError(run.truth(i), run.odometry(i), 0.01);
+    r.ate_m.push_back(ate ? ate->rmse : std::nan(""));
+    r.ate_odom_m.push_back(ate_odom ? ate_odom->rmse : std::nan(""));
+    const auto& s = run.mapper(i).stats();
+    r.loops_inter += s.loops_inter_verified;
+    r.loops_intra += s.loops_intra;
+    r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;
+    r.solve_ms_last = std::max(r.solve_ms_last, s.last_solve_ms);
+  }
+  for (double d : r.distance_m) r.total_distance_m += d;
+  r.overlap_m = OverlapDistance(run.tracks()).total_m;
+  r.balance = PathBalance(r.distance_m);
+  for (const auto& [channel, c] : run.traffic()) {
+    r.traffic_bytes[channel] = static_cast<double>(c.delivered_bytes);
+    r.traffic_total_bytes += static_cast<double>(c.delivered_bytes);
+  }
+  const auto& x = run.exploration();
+  const double ticks = std::max<double>(1.0, static_cast<double>(x.plans + x.idle_ticks));
+  r.allocate_ms = x.allocate_ms / ticks;
+  r.select_ms = x.select_ms / ticks;
+  r.refine_ms = x.refine_ms / ticks;
+  r.plans = x.plans;
+  r.loop_waypoints = x.loop_waypoints;
+  r.idle = x.idle;
+  r.planning_errors = x.errors;
+  r.refusals = x.refusals;
+  r.last_planning_error = x.last_error;
+  if (x.errors > 0 && progress) progress("  planning errors: " + std::to_string(x.errors) + " (last: " + x.last_error + ")");
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace cairn::evaluation

@@ -1,0 +1,68 @@
+// One closed-loop exploration trial in one process (TeamRun with exploration): a generated
+// world, N robots from its deployment area, a planner variant and a localization variant; the
+// shared metrics at the end. The paper bench (cairn bench paper) runs many of these.
+//
+// Planner variants (Sec. V-C): mtsp (closed tours, min-sum), mtsp+loop, mdvrp (open routes,
+// sum + lambda L_max), mdvrp+loop (ours). Localization variants: ours (SGA), ours-scpp
+// (Scan Context++), ours-iris (LiDAR-Iris), dense (every keyframe cloud broadcast, DCL-SLAM
+// style, on top of ours).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cairn/result.hpp"
+
+namespace cairn::evaluation {
+
+struct TrialSpec {
+  std::string world = "urban";
+  char size = 'S';
+  std::uint64_t world_seed = 1;
+  int robots = 3;
+  std::string planner = "mdvrp+loop";
+  std::string localization = "ours";
+  std::uint64_t seed = 1;          ///< odometry drift and LiDAR noise
+  double limit_s = 300;            ///< sim time at most [s]
+  double coverage_goal = 0.9;
+  double drift_scale = 1.0;
+};
+
+struct TrialResult {
+  TrialSpec spec;
+  std::string finished;            ///< coverage goal, no task left, time limit
+  double sim_s = 0;                ///< when it stopped
+  std::optional<double> exploration_s;  ///< sim time to the coverage goal
+  double coverage = 0;
+  std::vector<std::string> robots;
+  std::vector<double> distance_m;  ///< ground-truth path length per robot
+  double total_distance_m = 0;
+  double overlap_m = 0;
+  double balance = 0;
+  std::vector<double> ate_m, ate_odom_m;  ///< per robot: estimate and raw odometry vs ground truth (keyframes)
+  std::size_t loops_inter = 0, loops_intra = 0;  ///< verified by the robots (each counted once, by its verifier)
+  std::map<std::string, double> traffic_bytes;   ///< per team.idl channel, delivered payload
+  double traffic_total_bytes = 0;
+  double keyframe_ms_mean = 0, solve_ms_last = 0;
+  double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< per planning tick, mean
+  std::size_t plans = 0, loop_waypoints = 0;
+  std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason
+  std::size_t planning_errors = 0, refusals = 0;
+  std::string last_planning_error;
+  double wall_s = 0;
+};
+
+const std::vector<std::string>& PlannerVariants();
+const std::vector<std::string>& LocalizationVariants();
+
+nlohmann::json ToJson(const TrialResult& r);
+
+/// Errors name a bad spec (unknown variant or world) or a robot whose mapper failed.
+Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(const std::string&)>& progress = {});
+
+}  // namespace cairn::evaluation

@@ -1,0 +1,134 @@
+// One robot's exploration tick (paper Sec. IV, DESIGN.md step 7), over its Mapper:
+//   1. V_task: its own tasks and those of the robots tied to its frame, merged; the tied robots
+//      (less those that stopped answering) are the depots.
+//   2. allocator: open-route MDVRP (sum + lambda L_max) on fused-graph shortest-path costs, or
+//      the mTSP baseline (closed tours, min-sum).
+//   3. the global path: the graph path along the robot's route; R_p is the square of
+//      region_half_m around the robot. The local plan ends at the route's first task (the goal,
+//      kept until reached while it stays on the route) when the path to it stays in R_p, else
+//      where the path leaves R_p (I_p).
+//   4. loop_selector (loop-aware variants): the open-loop uncertainty propagated along that
+//      segment (Eq. 15-18) and the peer keyframes in R_p scored by Eq. 19-20, top K kept.
+//   5. tsp_refiner: V_info = the local end + the loop waypoints (Eq. 21-22), ordered by the
+//      local TSP on the fused graph inside R_p, FCL-checked and OMPL-smoothed against the voxel
+//      map. The route's later tasks in R_p are not in V_info: the allocator has ordered them
+//      over the whole team already, and a local TSP free to visit them first turns the robot
+//      away from its goal at every tick (measured: 0.4 m/s instead of 1 m/s).
+//
+// The three planning steps go through `Planners`: the mapping service implements it with RPCs
+// to the stateless services, the in-process evaluation with direct calls into the cores. The
+// tick is deterministic for the same mapper state (iteration budgets, no clocks).
+//
+// Pose uncertainty without marginals: a keyframe's covariance is the odometry noise accumulated
+// along its robot's keyframe chain from the nearest keyframe a loop closure anchors (for our
+// own robot also keyframe 0, the frame's origin): the open-loop drift the pose graph would
+// report between anchors, at the cost of one pass over the keyframes.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cairn/explore/allocation.hpp"
+#include "cairn/frontier/frontier.hpp"
+#include "cairn/loop_selector/selector.hpp"
+#include "cairn/mapper/mapper.hpp"
+#include "cairn/refiner/refiner.hpp"
+
+namespace cairn::explore {
+
+/// The loop selector's input as the service takes it (the segment as increments).
+struct LoopQuery {
+  std::string robot;
+  loop_selector::PredictedPose start;
+  std::vector<geometry::Vector6d> increments;
+  std::vector<geometry::Matrix6d> noise;        ///< Q_n, one per increment
+  std::vector<Eigen::Vector3d> global_path;     ///< P_g, to intersect with R_p
+  loop_selector::Region region;
+  std::vector<std::string> peer_robots;         ///< PeerKeyframe::robot and RecentLoop::robot index this
+  std::vector<loop_selector::PeerKeyframe> peers;
+  std::vector<loop_selector::RecentLoop> recent;
+  double now_s = 0;
+  loop_selector::SelectorOptions options;
+};
+
+/// The three stateless planning services as the tick calls them.
+class Planners {
+ public:
+  virtual ~Planners() = default;
+  /// Routes as task nodes (problem.tasks), per vehicle; `robots` names the vehicles.
+  virtual Result<mdvrp::Solution> Allocate(const mdvrp::Problem& problem, const mdvrp::Options& options, const std::vector<std::string>& robots) = 0;
+  virtual Result<loop_selector::Selection> SelectLoops(const LoopQuery& query) = 0;
+  virtual Result<refiner::RefineResult> Refine(const refiner::RefineProblem& problem, const refiner::RefineOptions& options) = 0;
+};
+
+/// Direct calls into cairn_mdvrp, cairn_loop_selector and cairn_refiner.
+class LocalPlanners final : public Planners {
+ public:
+  Result<mdvrp::Solution> Allocate(const mdvrp::Problem& problem, const mdvrp::Options& options, const std::vector<std::string>& robots) override;
+  Result<loop_selector::Selection> SelectLoops(const LoopQuery& query) override;
+  Result<refiner::RefineResult> Refine(const refiner::RefineProblem& problem, const refiner::RefineOptions& options) override;
+};
+
+struct ExploreOptions {
+  bool mdvrp = true;                      ///< false: the mTSP baseline (closed tours, min-sum)
+  bool loop_aware = true;                 ///< loop selection and loop waypoints (Sec. IV-B)
+  bool refine = true;                     ///< the local TSP + FCL/OMPL path; false: the graph path
+  double lambda = 1.0;                    ///< weight of L_max (Eq. 8)
+  std::uint64_t allocator_iterations = 300;
+  double merge_radius_m = 2.0;            ///< tasks this close are one place
+  double region_half_m = 15.0;            ///< R_p: a square of twice this side around the robot [m]
+  double step_m = 1.0;                    ///< predicted poses every this far along the segment [m]
+  loop_selector::SelectorOptions selector;
+  std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
+  double smooth_ms = 20;                  ///< OMPL shortcut budget (iterations stop first on short paths)
+  double repair_ms = 20;
+  double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
+  double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
+};
+
+struct TickInput {
+  double now_s = 0;
+  std::vector<frontier::Viewpoint> own_tasks;                  ///< Mapper::UpdateTasks
+  std::map<std::string, std::vector<TeamTask>> peer_tasks;     ///< each in its robot's own frame
+  std::set<std::string> absent;                                ///< robots that stopped answering
+};
+
+struct TickPlan {
+  std::vector<Eigen::Vector3d> path;      ///< this robot's world frame, from the robot; empty: nothing to do
+  std::string idle_reason;                ///< why the path is empty
+  std::vector<std::string> depots;        ///< the robots planned for
+  std::size_t team_tasks = 0;             ///< after merging
+  std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
+  std::vector<Eigen::Vector3d> loop_waypoints;
+  std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered
+  std::size_t refine_blocked = 0;
+  bool refined = false;                   ///< false: the graph path (the refiner failed)
+  double allocate_ms = 0, select_ms = 0, refine_ms = 0;
+};
+
+class Explorer {
+ public:
+  explicit Explorer(ExploreOptions options = {}) : options_(std::move(options)) {}
+  /// An error names a planner that failed; a tick with nothing to do returns an empty path.
+  Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
+  const ExploreOptions& options() const { return options_; }
+
+ private:
+  ExploreOptions options_;
+  std::optional<Eigen::Vector3d> goal_;
+  std::vector<Eigen::Vector3d> visited_;  ///< goals reached
+};
+
+/// Cells the traversability layer refuses (steps, slopes, obstacles) set in `occupancy` one
+/// voxel above the robot's ground clearance, where the FCL checks of the local plan see them.
+void BurnRefusedCells(const topo::TraversabilityGrid& grid, const collision::RobotShape& robot, collision::Occupancy& occupancy);
+
+/// Per keyframe of `keyframes` (in order), the odometry covariance accumulated from the nearest
+/// anchored keyframe (`anchored[i]`) along the chain, either way; none anchored: from the first.
+std::vector<geometry::Matrix6d> DriftCovariances(const mapper::Mapper& mapper, const std::vector<mapper::Mapper::KeyframePose>& keyframes,
+                                                 const std::vector<bool>& anchored);
+
+}  // namespace cairn::explore

@@ -1,0 +1,338 @@
+#include "cairn/explore/explorer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "cairn/geometry/se3.hpp"
+
+namespace cairn::explore {
+namespace {
+
+using Steady = std::chrono::steady_clock;
+
+double Ms(Steady::time_point since) { return std::chrono::duration<double, std::milli>(Steady::now() - since).count(); }
+
+// A planar pose at p facing `yaw` (the vehicle's attitude on flat ground is enough for the
+// prediction: roll and pitch do not accumulate drift on an odometry that sees gravity).
+Eigen::Isometry3d PoseAt(const Eigen::Vector3d& p, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
+double Yaw(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
+
+// The polyline from its start to its first crossing of the region's boundary going out (or its
+// end), resampled every step_m.
+std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& path, const loop_selector::Region& region, double step_m,
+                                           std::optional<Eigen::Vector3d>& exit) {
+  std::vector<Eigen::Vector3d> out;
+  if (path.empty()) return out;
+  out.push_back(path[0]);
+  double carried = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector3d a = path[i], b = path[i + 1];
+    const double len = (b - a).norm();
+    if (len < 1e-9) continue;
+    // Walk the segment in small steps; stop where it leaves the region.
+    const int n = std::max(1, static_cast<int>(std::ceil(len / (0.25 * step_m))));
+    for (int k = 1; k <= n; ++k) {
+      const Eigen::Vector3d q = a + (b - a) * (static_cast<double>(k) / n);
+      carried += len / n;
+      if (!region.Contains(q)) {
+        exit = out.back();
+        const auto crossings = loop_selector::BoundaryIntersections({a, b}, region);
+        if (!crossings.empty()) exit = crossings.front();
+        out.push_back(*exit);
+        return out;
+      }
+      if (carried >= step_m) {
+        out.push_back(q);
+        carried = 0;
+      }
+    }
+  }
+  if ((out.back() - path.back()).norm() > 1e-6) out.push_back(path.back());
+  return out;
+}
+
+}  // namespace
+
+void BurnRefusedCells(const topo::TraversabilityGrid& grid, const collision::RobotShape& robot, collision::Occupancy& occupancy) {
+  const double res = occupancy.resolution_m;
+  for (int y = 0; y < grid.ny; ++y) {
+    for (int x = 0; x < grid.nx; ++x) {
+      const std::size_t i = grid.Index(x, y);
+      const topo::CellLabel l = grid.labels[i];
+      if ((l != topo::CellLabel::kUntraversable && l != topo::CellLabel::kObstacle) || std::isnan(grid.ground_z[i])) continue;
+      const Eigen::Vector3d c(grid.origin.x() + (x + 0.5) * grid.resolution_m, grid.origin.y() + (y + 0.5) * grid.resolution_m,
+                              grid.ground_z[i] + robot.ground_clearance_m + 0.5 * res);
+      const Eigen::Vector3d v = (c - occupancy.origin) / res;
+      const int vx = static_cast<int>(std::floor(v.x())), vy = static_cast<int>(std::floor(v.y())), vz = static_cast<int>(std::floor(v.z()));
+      if (vx < 0 || vy < 0 || vz < 0 || vx >= occupancy.nx || vy >= occupancy.ny || vz >= occupancy.nz) continue;
+      occupancy.Set(vx, vy, vz);
+    }
+  }
+}
+
+Result<mdvrp::Solution> LocalPlanners::Allocate(const mdvrp::Problem& problem, const mdvrp::Options& options, const std::vector<std::string>&) {
+  return mdvrp::Solve(problem, options);
+}
+
+Result<loop_selector::Selection> LocalPlanners::SelectLoops(const LoopQuery& q) {
+  if (q.noise.size() != q.increments.size()) return Error{"select loops: " + std::to_string(q.noise.size()) + " noise matrices for " + std::to_string(q.increments.size()) + " increments"};
+  const auto predicted = loop_selector::Propagate(q.start, q.increments, q.noise);
+  return loop_selector::SelectLoops(predicted, q.peers, q.region, q.recent, q.now_s, q.options);
+}
+
+Result<refiner::RefineResult> LocalPlanners::Refine(const refiner::RefineProblem& problem, const refiner::RefineOptions& options) {
+  return refiner::Refine(problem, options);
+}
+
+std::vector<geometry::Matrix6d> DriftCovariances(const mapper::Mapper& mapper, const std::vector<mapper::Mapper::KeyframePose>& keyframes,
+                                                 const std::vector<bool>& anchored) {
+  const std::size_t n = keyframes.size();
+  std::vector<geometry::Matrix6d> out(n, geometry::Matrix6d::Zero());
+  if (n == 0) return out;
+  const bool any = std::find(anchored.begin(), anchored.end(), true) != anchored.end();
+  const auto step = [&](std::size_t a, std::size_t b) {
+    return mapper.OdometryCovariance(keyframes[a].T_world_base.inverse() * keyframes[b].T_world_base);
+  };
+  // Forward from the last anchor, backward from the next one; the smaller wins.
+  std::vector<std::optional<geometry::Matrix6d>> fwd(n), bwd(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (anchored[i] || (!any && i == 0)) fwd[i] = geometry::Matrix6d::Zero();
+    else if (i > 0 && fwd[i - 1]) fwd[i] = *fwd[i - 1] + step(i - 1, i);
+  }
+  for (std::size_t i = n; i-- > 0;) {
+    if (anchored[i]) bwd[i] = geometry::Matrix6d::Zero();
+    else if (i + 1 < n && bwd[i + 1]) bwd[i] = *bwd[i + 1] + step(i + 1, i);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fwd[i] && (!bwd[i] || fwd[i]->trace() <= bwd[i]->trace())) out[i] = *fwd[i];
+    else if (bwd[i]) out[i] = *bwd[i];
+  }
+  return out;
+}
+
+Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
+  TickPlan plan;
+  if (mapper.keyframe_count() == 0) {
+    plan.idle_reason = "no keyframe yet";
+    return plan;
+  }
+  const std::string& self = mapper.robot();
+  // 1. Depots and tasks.
+  std::vector<Eigen::Vector3d> positions;
+  for (const std::string& r : mapper.config().team) {
+    if (r != self && input.absent.count(r)) continue;
+    if (const auto T = mapper.LatestPose(r)) {
+      plan.depots.push_back(r);
+      positions.push_back(T->translation());
+    }
+  }
+  std::vector<TeamTask> tasks;
+  for (const auto& v : input.own_tasks) tasks.push_back({v.position, v.gain_m3, self});
+  for (const auto& [peer, list] : input.peer_tasks) {
+    const auto T = mapper.FrameOf(peer);
+    if (!T || peer == self) continue;  // not tied: its frame means nothing here
+    for (const auto& t : list) tasks.push_back({*T * t.position, t.gain_m3, peer});
+  }
+  // A goal the robot stood on is done, whether or not its frontier went away (what is left
+  // unknown there is out of the sensor's view from that viewpoint).
+  const Eigen::Vector3d here = mapper.CurrentPose().translation();
+  if (goal_ && (*goal_ - here).head<2>().norm() <= options_.commit_m) {
+    visited_.push_back(*goal_);
+    goal_.reset();
+  }
+  std::erase_if(tasks, [&](const TeamTask& t) {
+    return std::any_of(visited_.begin(), visited_.end(), [&](const Eigen::Vector3d& v) { return (v - t.position).head<2>().norm() < options_.visited_radius_m; });
+  });
+  tasks = MergeTasks(std::move(tasks), options_.merge_radius_m);
+  plan.team_tasks = tasks.size();
+  if (tasks.empty()) {
+    plan.idle_reason = "no task left";
+    return plan;
+  }
+  // 2. Allocation.
+  AllocationOptions ao;
+  ao.lambda = options_.mdvrp ? options_.lambda : 0.0;
+  ao.closed = !options_.mdvrp;
+  auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
+  if (!alloc) return Error{alloc.error()};
+  if (alloc->problem.tasks.empty()) {
+    plan.idle_reason = "no task reachable on the graph";
+    return plan;
+  }
+  mdvrp::Options mo;
+  mo.budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine
+  mo.max_iterations = options_.allocator_iterations;
+  mo.seed = 1;
+  auto t0 = Steady::now();
+  auto solution = planners.Allocate(alloc->problem, mo, plan.depots);
+  plan.allocate_ms = Ms(t0);
+  if (!solution) return Error{"allocate: " + solution.error()};
+  const std::size_t me = static_cast<std::size_t>(std::find(plan.depots.begin(), plan.depots.end(), self) - plan.depots.begin());
+  if (me >= solution->routes.size() || solution->routes[me].empty()) {
+    plan.idle_reason = "the others take every task";
+    return plan;
+  }
+  const auto R = static_cast<int>(plan.depots.size());
+  for (int node : solution->routes[me]) {
+    const int t = node - R;
+    if (t < 0 || t >= static_cast<int>(alloc->task_index.size())) return Error{"allocate: task node " + std::to_string(node) + " out of range"};
+    plan.route.push_back(tasks[alloc->task_index[static_cast<std::size_t>(t)]].position);
+  }
+  // Commitment: a goal still on our route comes first until reached (re-allocating every second
+  // would turn the robot back and forth between near-equal routes).
+  if (goal_) {
+    const auto kept = std::find_if(plan.route.begin(), plan.route.end(), [&](const Eigen::Vector3d& p) { return (p - *goal_).norm() < 1.0; });
+    if (kept != plan.route.end()) std::rotate(plan.route.begin(), kept, kept + 1);
+  }
+  goal_ = plan.route.front();
+
+  // 3. The global path along the route, until it has left R_p.
+  loop_selector::Region region;
+  region.centre = here.head<2>();
+  region.half_size_m = options_.region_half_m;
+  std::vector<Eigen::Vector3d> global = {here};
+  std::size_t first_leg_end = 0;  // index in `global` where the leg to the goal ends
+  bool left = false;
+  for (const Eigen::Vector3d& task : plan.route) {
+    auto leg = GraphPath(mapper.graph(), global.back(), task);
+    if (!leg) return Error{"global path: " + leg.error()};
+    for (const auto& p : *leg) {
+      left = left || !region.Contains(p);
+      global.push_back(p);
+    }
+    if (first_leg_end == 0) first_leg_end = global.size() - 1;
+    if (left) break;
+  }
+  // The local plan ends at the goal when it lies in R_p, else where the path leaves R_p (I_p).
+  const bool goal_inside = region.Contains(plan.route.front()) && !std::any_of(global.begin(), global.begin() + static_cast<std::ptrdiff_t>(first_leg_end) + 1,
+                                                                               [&](const Eigen::Vector3d& p) { return !region.Contains(p); });
+  std::optional<Eigen::Vector3d> exit;
+  const std::vector<Eigen::Vector3d> first_leg(global.begin(), global.begin() + static_cast<std::ptrdiff_t>(first_leg_end) + 1);
+  const std::vector<Eigen::Vector3d> segment = InsideSegment(goal_inside ? first_leg : global, region, options_.step_m, exit);
+  const Eigen::Vector3d local_end = goal_inside || !exit ? plan.route.front() : *exit;
+
+  // 4. Loop selection along the segment.
+  std::vector<loop_selector::LoopCandidate> selected;
+  if (options_.loop_aware) {
+    LoopQuery q;
+    q.robot = self;
+    q.global_path = global;
+    q.region = region;
+    q.now_s = input.now_s;
+    q.options = options_.selector;
+    std::map<std::pair<std::string, std::uint32_t>, bool> anchored_ends;
+    for (const auto& [a, b] : mapper.LoopClosures()) anchored_ends[a] = anchored_ends[b] = true;
+    // The robot's own drift since its last anchor: the start's covariance.
+    const auto own = mapper.KeyframePoses(self);
+    std::vector<bool> own_anchor(own.size());
+    for (std::size_t i = 0; i < own.size(); ++i) own_anchor[i] = i == 0 || anchored_ends.count({self, own[i].keyframe});
+    const auto own_cov = DriftCovariances(mapper, own, own_anchor);
+    const Eigen::Isometry3d T_now = mapper.CurrentPose();
+    q.start.T_world_body = T_now;
+    q.start.covariance = own_cov.empty() ? geometry::Matrix6d::Zero() : geometry::Matrix6d(own_cov.back() + mapper.OdometryCovariance(own.back().T_world_base.inverse() * T_now));
+    double yaw = Yaw(T_now);
+    Eigen::Isometry3d prev = PoseAt(segment.front(), yaw);
+    for (std::size_t i = 1; i < segment.size(); ++i) {
+      const Eigen::Vector3d d = segment[i] - segment[i - 1];
+      if (d.head<2>().norm() > 1e-6) yaw = std::atan2(d.y(), d.x());
+      const Eigen::Isometry3d next = PoseAt(segment[i], yaw);
+      const Eigen::Isometry3d inc = prev.inverse() * next;
+      q.increments.push_back(geometry::Log(inc));
+      q.noise.push_back(mapper.OdometryCovariance(inc));
+      prev = next;
+    }
+    // Peer keyframes in R_p with their drift, and the loops they closed lately (the cooldown gate).
+    for (const std::string& peer : plan.depots) {
+      if (peer == self) continue;
+      const auto kfs = mapper.KeyframePoses(peer);
+      std::vector<bool> anchored(kfs.size());
+      for (std::size_t i = 0; i < kfs.size(); ++i) anchored[i] = anchored_ends.count({peer, kfs[i].keyframe}) > 0;
+      const auto cov = DriftCovariances(mapper, kfs, anchored);
+      const auto index = static_cast<std::uint32_t>(q.peer_robots.size());
+      q.peer_robots.push_back(peer);
+      for (std::size_t i = 0; i < kfs.size(); ++i) {
+        if (anchored[i]) q.recent.push_back({index, kfs[i].keyframe, kfs[i].stamp_s, kfs[i].T_world_base.translation()});
+        if (!region.Contains(kfs[i].T_world_base.translation())) continue;
+        q.peers.push_back({index, kfs[i].keyframe, kfs[i].T_world_base, cov[i]});
+      }
+    }
+    if (!q.peers.empty()) {
+      t0 = Steady::now();
+      auto sel = planners.SelectLoops(q);
+      plan.select_ms = Ms(t0);
+      if (!sel) return Error{"select loops: " + sel.error()};
+      plan.loops_in_region = sel->in_region;
+      selected = sel->selected;
+      for (const auto& c : selected) {
+        const auto& m = std::find_if(q.peers.begin(), q.peers.end(), [&](const auto& p) { return p.robot == c.robot && p.keyframe == c.keyframe; });
+        if (m != q.peers.end()) plan.loop_waypoints.push_back(m->T_world_body.translation());
+      }
+    }
+  }
+
+  // 5. The local plan over V_info on the graph inside R_p.
+  refiner::RefineProblem rp;
+  rp.start = here;
+  rp.intersections = {local_end};
+  rp.exit = 0;
+  rp.loops = plan.loop_waypoints;
+  const topo::FusedGraph& g = mapper.graph();
+  std::vector<int> local(static_cast<std::size_t>(g.node_capacity()), -1);
+  double zlo = here.z(), zhi = here.z();
+  for (int n = 0; n < g.node_capacity(); ++n) {
+    if (!g.Alive(n) || !region.Contains(g.Position(n))) continue;
+    local[static_cast<std::size_t>(n)] = static_cast<int>(rp.graph.vertices.size());
+    rp.graph.vertices.push_back(g.Position(n));
+    zlo = std::min(zlo, g.Position(n).z());
+    zhi = std::max(zhi, g.Position(n).z());
+  }
+  for (int n = 0; n < g.node_capacity(); ++n) {
+    const int a = local[static_cast<std::size_t>(n)];
+    if (a < 0) continue;
+    std::vector<std::pair<int, double>> adjacent(g.Adjacent(n).begin(), g.Adjacent(n).end());
+    std::sort(adjacent.begin(), adjacent.end());  // the map's order is not the same on every machine
+    for (const auto& [m, cost] : adjacent) {
+      const int b = m >= 0 && m < g.node_capacity() ? local[static_cast<std::size_t>(m)] : -1;
+      if (b > a) rp.graph.edges.push_back({a, b, cost});
+    }
+  }
+  const collision::RobotShape& robot = mapper.config().subgraph.robot;
+  const double margin = 1.0;
+  rp.occupancy = mapper.map().Occupied(Eigen::Vector3d(region.centre.x() - region.half_size_m - margin, region.centre.y() - region.half_size_m - margin, zlo - 0.5),
+                                       Eigen::Vector3d(region.centre.x() + region.half_size_m + margin, region.centre.y() + region.half_size_m + margin,
+                                                       zhi + robot.height_m + 0.5));
+  // Steps and slopes are below the body's clearance, so the FCL checks would let a shortcut
+  // cross a curb the graph goes around: the traversability layer's refused cells go in as
+  // obstacles one voxel above the clearance.
+  if (mapper.grid()) BurnRefusedCells(*mapper.grid(), robot, rp.occupancy);
+  rp.robot = robot;
+  refiner::RefineOptions ro;
+  ro.tsp.budget_ms = 0;
+  ro.tsp.max_kicks = options_.tsp_kicks;
+  ro.smooth_ms = options_.smooth_ms;
+  ro.repair_ms = options_.repair_ms;
+  t0 = Steady::now();
+  auto refined = !options_.refine               ? Result<refiner::RefineResult>(Error{"no refiner"})
+                 : rp.graph.vertices.empty()     ? Result<refiner::RefineResult>(Error{"no graph vertex in R_p"})
+                                                 : planners.Refine(rp, ro);
+  plan.refine_ms = Ms(t0);
+  if (refined && refined->path.size() >= 2) {
+    plan.refined = true;
+    plan.refine_blocked = refined->blocked.size();
+    plan.path = refined->path;
+    return plan;
+  }
+  // The refiner could not help (no local vertex, a cut at the start): the global path's segment.
+  plan.path = segment;
+  if (plan.path.size() < 2) plan.idle_reason = refined ? "the local plan is empty" : "refine: " + refined.error();
+  return plan;
+}
+
+}  // namespace cairn::explore
