@@ -92,6 +92,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   explore::ExploreOptions eo;
   eo.mdvrp = spec.planner.rfind("mdvrp", 0) == 0;
   eo.loop_aware = spec.planner.find("+loop") != std::string::npos;
+  eo.refine = spec.refine;
   run.EnableExploration(eo);
   run.coverage_goal = spec.coverage_goal;
   // In slices, for progress lines.

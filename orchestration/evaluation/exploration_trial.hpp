@@ -31,6 +31,7 @@ struct TrialSpec {
   double limit_s = 300;            ///< sim time at most [s]
   double coverage_goal = 0.9;
   double drift_scale = 1.0;
+  bool refine = true;              ///< the local TSP refiner (false: the graph path)
 };
 
 struct TrialResult {

@@ -3,3 +3,4 @@ cairn_test(mission_schema_test SOURCES mission_schema_test.cpp DEPS cairn::orche
 cairn_test(svg_plot_test SOURCES svg_plot_test.cpp DEPS cairn::report LABELS orchestration)
 cairn_test(recall_test SOURCES recall_test.cpp DEPS cairn::evaluation LABELS orchestration TIMEOUT 300)
 cairn_test(metrics_test SOURCES metrics_test.cpp DEPS cairn::metrics LABELS orchestration)
+cairn_test(exploration_test SOURCES exploration_test.cpp DEPS cairn::team_run LABELS orchestration TIMEOUT 300)

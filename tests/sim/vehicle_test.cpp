@@ -87,6 +87,28 @@ TEST(Vehicle, ARobotInTheWayBlocksAndIsReported) {
   EXPECT_GE(std::hypot(s.x - 0, s.y - 0), 2 * NavParams{}.radius_m - 1e-6);
 }
 
+TEST(Vehicle, AtAWallItTurnsOnTheSpotToAPathThatLeadsAway) {
+  // Driven against a wall, then given a path back along its side: the footprint is a disc, so
+  // it turns where it stands and goes (it used to stay blocked, trying to creep forward).
+  World w;
+  w.min = {-20, -20};
+  w.max = {20, 20};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.boxes.push_back({{3, 0, 1}, {1, 10, 2}, 0, Material::kWall});
+  w.spawns = {{-5, 0, 0}};
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}});
+  sim.SetPath(0, {{-5, 0}, {10, 0}}, 1);
+  for (int k = 0; k < 200; ++k) sim.Step(0.1);
+  ASSERT_EQ(sim.vehicle(0).state().mode, DriveMode::kBlocked);
+  const double x0 = sim.vehicle(0).state().x;
+  sim.SetPath(0, {{x0, 0}, {x0 - 1.5, 0.8}, {x0 - 1.5, 6}}, 2);  // first, a waypoint 150 deg off its heading
+  for (int k = 0; k < 200 && sim.vehicle(0).state().mode != DriveMode::kArrived; ++k) sim.Step(0.1);
+  const auto& s = sim.vehicle(0).state();
+  EXPECT_EQ(s.mode, DriveMode::kArrived) << s.reason;
+  EXPECT_NEAR(s.y, 6, 0.35);
+  EXPECT_GE(NearestObstacle(w, sim.nav(), s.x, s.y), sim.nav().params().radius_m);
+}
+
 TEST(Vehicle, LongRandomDrivesNeverEnterObstaclesOrEachOther) {
   const auto w = MakeWorld({"urban", 'S', 9, ""});
   ASSERT_TRUE(w.ok());

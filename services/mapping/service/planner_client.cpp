@@ -178,7 +178,7 @@ Result<void> ToRequest(const std::string& robot, const refiner::RefineProblem& p
   q.robot_radius_m = static_cast<float>(p.robot.radius_m);
   q.robot_height_m = static_cast<float>(p.robot.height_m);
   q.robot_clearance_m = static_cast<float>(p.robot.ground_clearance_m);
-  q.budget_ms = static_cast<std::uint32_t>(std::lround((o.smooth_ms + o.repair_ms) / 0.8));
+  q.budget_ms = static_cast<std::uint32_t>(std::lround(o.repair_ms / 0.4));
   q.seed = o.seed;
   return Ok();
 }

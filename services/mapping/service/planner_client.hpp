@@ -21,7 +21,7 @@ Result<mdvrp::Solution> FromReply(const cairn_planning_AllocateReply& reply, con
 Result<void> ToRequest(const explore::LoopQuery& query, cairn_planning_SelectLoopsRequest& request);
 Result<loop_selector::Selection> FromReply(const cairn_planning_SelectLoopsReply& reply, const explore::LoopQuery& query);
 
-/// budget_ms carries smooth_ms + repair_ms (the service splits a budget 20 / 40 / 40 %).
+/// budget_ms carries repair_ms (the service gives 40 % of a budget to repairs).
 Result<void> ToRequest(const std::string& robot, const refiner::RefineProblem& problem, const refiner::RefineOptions& options,
                        cairn_planning_RefineRequest& request);
 Result<refiner::RefineResult> FromReply(const cairn_planning_RefineReply& reply);

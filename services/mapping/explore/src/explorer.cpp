@@ -316,7 +316,6 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   refiner::RefineOptions ro;
   ro.tsp.budget_ms = 0;
   ro.tsp.max_kicks = options_.tsp_kicks;
-  ro.smooth_ms = options_.smooth_ms;
   ro.repair_ms = options_.repair_ms;
   t0 = Steady::now();
   auto refined = !options_.refine               ? Result<refiner::RefineResult>(Error{"no refiner"})

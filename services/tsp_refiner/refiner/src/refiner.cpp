@@ -5,11 +5,13 @@
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
+#include <ompl/datastructures/NearestNeighborsLinear.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
+#include <random>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -74,11 +76,35 @@ void SeedOmpl(std::uint64_t seed) {
   });
 }
 
+// Random shortcutting between the path's points (OMPL's PathSimplifier::shortcutPath draws from
+// the process-wide generator, so the same request would give another path in another order of
+// requests): this call's own generator, so that a request always gives the same path.
+std::vector<Eigen::Vector3d> Shortcut(std::vector<Eigen::Vector3d> pts, const CollisionChecker& checker, std::mt19937_64& rng) {
+  const std::size_t rounds = 3 * pts.size();
+  for (std::size_t r = 0; r < rounds && pts.size() > 2; ++r) {
+    std::uniform_int_distribution<std::size_t> pick(0, pts.size() - 1);
+    std::size_t i = pick(rng), j = pick(rng);
+    if (i > j) std::swap(i, j);
+    if (j - i < 2 || !checker.SegmentFree(pts[i], pts[j])) continue;
+    pts.erase(pts.begin() + static_cast<std::ptrdiff_t>(i) + 1, pts.begin() + static_cast<std::ptrdiff_t>(j));
+  }
+  return pts;
+}
+
+// A uniform sampler with a generator of its own (OMPL's default draws its seed from the
+// process-wide sequence, so the same repair would come out differently in another process).
+class SeededSampler : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint_fast32_t seed) : ob::RealVectorStateSampler(space) { rng_.setLocalSeed(seed); }
+};
+
 // OMPL's view of the robot: (x, y, z) states checked by the FCL checker.
 class OmplSpace {
  public:
-  OmplSpace(const CollisionChecker& checker, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  OmplSpace(const CollisionChecker& checker, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, std::uint64_t seed = 1) {
     auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+    const auto local = static_cast<std::uint_fast32_t>(seed == 0 ? 1 : seed);
+    space->setStateSamplerAllocator([local](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, local); });
     ob::RealVectorBounds bounds(3);
     for (int i = 0; i < 3; ++i) {
       bounds.setLow(i, lo[i]);
@@ -149,6 +175,7 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   const auto t0 = Steady::now();
   if (auto ok = Validate(p); !ok) return Error{ok.error()};
   SeedOmpl(o.seed);
+  std::mt19937_64 rng(o.seed);
   const CollisionChecker checker(p.occupancy, p.robot);
 
   // V_info with the start first, each on its nearest vertex.
@@ -265,19 +292,18 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
         Eigen::Vector3d dlo = lo - Eigen::Vector3d::Constant(0.5), dhi = hi + Eigen::Vector3d::Constant(0.5);
         dlo.z() = std::min(a.z(), clean[j].z()) - 0.05;
         dhi.z() = std::max(a.z(), clean[j].z()) + 0.05;
-        const OmplSpace detour(checker, dlo, dhi);
+        const OmplSpace detour(checker, dlo, dhi, rng());
         auto pdef = std::make_shared<ob::ProblemDefinition>(detour.si());
         ob::ScopedState<> sa(detour.si()), sb(detour.si());
         detour.Set(sa.get(), a);
         detour.Set(sb.get(), clean[j]);
         pdef->setStartAndGoalStates(sa, sb);
         og::RRTConnect planner(detour.si());
+        planner.setNearestNeighbors<ompl::NearestNeighborsLinear>();  // GNAT's pivots draw from the process-wide generator
         planner.setProblemDefinition(pdef);
         planner.setup();
         if (planner.solve(ob::timedPlannerTerminationCondition(o.repair_ms / 1000.0)) == ob::PlannerStatus::EXACT_SOLUTION) {
-          auto* path = pdef->getSolutionPath()->as<og::PathGeometric>();
-          og::PathSimplifier(detour.si()).shortcutPath(*path);
-          const auto pts = OmplSpace::Points(*path);
+          const auto pts = Shortcut(OmplSpace::Points(*pdef->getSolutionPath()->as<og::PathGeometric>()), checker, rng);
           bool ok = true;
           for (std::size_t q = 0; q + 1 < pts.size() && ok; ++q) ok = checker.SegmentFree(pts[q], pts[q + 1]);
           if (ok) {
@@ -293,10 +319,8 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
     }
     // Shortcut and smooth the leg, keeping its ends (the waypoints are visited), verified.
     if (o.smooth && valid.size() > 2) {
-      og::PathGeometric path = space.Path(valid);
-      og::PathSimplifier simplifier(space.si());
-      simplifier.shortcutPath(path, 0, 0, 0.33, 0.005);
-      simplifier.smoothBSpline(path, 3);
+      og::PathGeometric path = space.Path(Shortcut(valid, checker, rng));
+      og::PathSimplifier(space.si()).smoothBSpline(path, 3);
       const auto pts = OmplSpace::Points(path);
       bool ok = pts.size() >= 2 && SamePoint(pts.front(), valid.front()) && (pts.back() - valid.back()).norm() < 1e-6;
       for (std::size_t j = 0; j + 1 < pts.size() && ok; ++j) ok = checker.SegmentFree(pts[j], pts[j + 1]);

@@ -83,7 +83,6 @@ struct ExploreOptions {
   double step_m = 1.0;                    ///< predicted poses every this far along the segment [m]
   loop_selector::SelectorOptions selector;
   std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
-  double smooth_ms = 20;                  ///< OMPL shortcut budget (iterations stop first on short paths)
   double repair_ms = 20;
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]

@@ -3,7 +3,9 @@
 // vertex of the local topological graph; edge costs by Dijkstra on the graph; a symmetric TSP
 // from the robot to its exit intersection (or ending anywhere) over them (cairn_tsp); then the
 // path: the graph's shortest paths joined, every segment checked with FCL against the occupancy,
-// shortcut and smoothed with OMPL (PathSimplifier) under the same checker, and checked again.
+// shortcut (random pairs of its points joined where the checker allows, from this call's own
+// generator seeded by `seed`) and smoothed with OMPL's B-spline, and checked again. The same
+// request gives the same path, in any process (no clock but the repair's).
 //
 // A segment that is in collision (the graph is older than the occupancy) is re-planned with
 // OMPL's RRT-Connect for repair_ms; if that fails the segment is reported in `blocked` and the
@@ -46,7 +48,6 @@ struct RefineProblem {
 
 struct RefineOptions {
   tsp::TspOptions tsp;          ///< budget, kicks, seed of the ordering
-  double smooth_ms = 20;        ///< OMPL shortcutting budget
   double repair_ms = 20;        ///< RRT-Connect budget per blocked segment
   bool smooth = true;
   std::uint64_t seed = 1;       ///< OMPL's random generator

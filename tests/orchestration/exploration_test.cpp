@@ -1,0 +1,60 @@
+// Closed-loop exploration in one process (TeamRun + Explorer over the cores): the team explores
+// more than robots that stand still, the loop-aware variant plans loop waypoints and the plain
+// one none, and the same spec gives the same run.
+#include "exploration_trial.hpp"
+
+#include <gtest/gtest.h>
+
+namespace cairn::evaluation {
+namespace {
+
+TrialSpec Short(const std::string& planner, double seconds = 25) {
+  TrialSpec s;
+  s.planner = planner;
+  s.limit_s = seconds;
+  return s;
+}
+
+TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
+  // Long enough for the loops of the start (all robots together) to leave the cooldown gate.
+  auto a = RunTrial(Short("mdvrp+loop", 45));
+  ASSERT_TRUE(a.ok()) << a.error();
+  auto b = RunTrial(Short("mdvrp+loop", 45));
+  ASSERT_TRUE(b.ok()) << b.error();
+  EXPECT_EQ(a->planning_errors, 0u) << a->last_planning_error;
+  EXPECT_GT(a->plans, 30u);
+  EXPECT_GT(a->loop_waypoints, 0u);
+  // Standing still at the start, the three LiDARs see about 12 % of urban-S; driving, the team
+  // covers more (and every robot drives).
+  EXPECT_GT(a->coverage, 0.2);
+  for (double d : a->distance_m) EXPECT_GT(d, 5.0);
+  // Lockstep in one process: the same plans, the same paths.
+  EXPECT_EQ(a->distance_m, b->distance_m);
+  EXPECT_EQ(a->coverage, b->coverage);
+  EXPECT_EQ(a->loop_waypoints, b->loop_waypoints);
+}
+
+TEST(Exploration, WithoutLoopSelectionNoLoopWaypoints) {
+  auto r = RunTrial(Short("mdvrp"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->loop_waypoints, 0u);
+  EXPECT_GT(r->plans, 30u);
+}
+
+TEST(Exploration, BadSpecsAreRefusedByName) {
+  TrialSpec s = Short("greedy");
+  auto r = RunTrial(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("planner 'greedy'"), std::string::npos) << r.error();
+  s = Short("mtsp");
+  s.localization = "gps";
+  r = RunTrial(s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("localization 'gps'"), std::string::npos) << r.error();
+  s = Short("mtsp");
+  s.world = "moon";
+  EXPECT_FALSE(RunTrial(s).ok());
+}
+
+}  // namespace
+}  // namespace cairn::evaluation
