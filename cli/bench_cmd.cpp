@@ -1,4 +1,5 @@
 // cairn bench recall: the descriptor recall benchmark (the paper's Table I on our simulator).
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -6,6 +7,7 @@
 #include "context.hpp"
 #include "evaluation/recall.hpp"
 #include "exploration_trial.hpp"
+#include "paper.hpp"
 
 namespace cairn::cli {
 
@@ -58,6 +60,30 @@ void AddBenchCommands(CLI::App& app, Context&) {
     if (!svg_path.empty()) std::ofstream(svg_path) << recall::RecallChart(*report);
   });
 
+  static evaluation::PaperOptions po;
+  static std::vector<int> tables;
+  auto* pp = bench->add_subcommand("paper", "the paper's Sec. V tables on the simulator: markdown, CSV and SVG per table");
+  pp->add_option("--table", tables, "2, 3, 4, 5, 6, 7, 9 (repeatable; default all; table 1 is `cairn bench recall`)")
+      ->check(CLI::IsMember(evaluation::PaperTableNumbers()));
+  pp->add_flag("--quick", po.quick, "short runs, fewer seeds (minutes instead of hours)");
+  pp->add_option("--out", po.out_dir, "results directory")->capture_default_str();
+  pp->add_option("--jobs", po.jobs, "trials at once")->capture_default_str()->check(CLI::Range(1, 64));
+  pp->add_option("--seeds", po.seeds, "table 6's seeds (default 10, quick 2)")->check(CLI::Range(1, 100));
+  pp->add_flag("-q,--quiet", quiet, "no progress lines");
+  pp->callback([] {
+    if (!quiet) po.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    const auto all = evaluation::PaperTableNumbers();
+    const auto total0 = std::chrono::steady_clock::now();
+    for (int n : tables.empty() ? all : tables) {
+      if (!quiet) std::fprintf(stderr, "table %d ...\n", n);
+      auto t = evaluation::RunPaperTable(n, po);
+      if (!t) throw Failure(t.error(), 2);
+      std::printf("%s\n", t->markdown.c_str());
+      std::fflush(stdout);
+    }
+    std::printf("all in %.0f s; files in %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - total0).count(), po.out_dir.c_str());
+  });
+
   static evaluation::TrialSpec t;
   static std::string size = "S";
   auto* ex = bench->add_subcommand("explore", "one closed-loop exploration trial in one process: the shared metrics");
@@ -70,6 +96,8 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--seed", t.seed, "odometry drift and LiDAR noise")->capture_default_str();
   ex->add_option("--limit", t.limit_s, "sim time at most [s]")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
   ex->add_option("--coverage-goal", t.coverage_goal, "stop at this explored share")->capture_default_str()->check(CLI::Range(0.05, 1.0));
+  ex->add_option("--delay-s", t.delay_s, "radio one-way delay [s]")->capture_default_str()->check(CLI::Range(0.0, 60.0));
+  ex->add_option("--bandwidth-mbps", t.bandwidth_mbps, "radio goodput cap per link [Mbit/s], 0: none")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_flag("-q,--quiet", quiet, "no progress lines");
   ex->callback([] {
     t.size = size[0];

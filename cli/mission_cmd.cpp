@@ -77,6 +77,27 @@ void PrintReport(const json& s) {
       for (const auto& [k, v] : t["by_category_bytes"].items()) cat.push_back({k, Bytes(v.get<double>())});
       if (cat.size() > 1) PrintTable(cat);
     }
+    if (m.contains("exploration") && m["exploration"].is_object()) {
+      const json& x = m["exploration"];
+      const json& cov = m.value("coverage", json::object());
+      std::cout << "\nexploration: coverage " << Fixed(100 * cov.value("fraction", 0.0), 1) << " % ("
+                << Fixed(cov.value("covered_m2", 0.0), 0) << " m^2), ";
+      if (x["exploration_time_s"].is_number()) {
+        std::cout << Fixed(100 * x.value("coverage_goal", 0.0), 0) << " % reached at " << Fixed(x["exploration_time_s"].get<double>(), 1) << " s";
+      } else {
+        std::cout << Fixed(100 * x.value("coverage_goal", 0.0), 0) << " % not reached";
+      }
+      std::cout << "; distance " << Fixed(x.value("total_distance_m", 0.0), 1) << " m, overlap " << Fixed(x.value("overlap_m", 0.0), 1)
+                << " m, path balance " << Fixed(x.value("path_balance", 0.0), 3) << ", loop closures " << Fixed(x.value("loop_closures_inter", 0.0), 0)
+                << " inter / " << Fixed(x.value("loop_closures_intra", 0.0), 0) << " intra\n";
+      std::vector<std::vector<std::string>> rob = {{"ROBOT", "DISTANCE", "OVERLAP", "ATE (ESTIMATE)", "ATE (ODOMETRY)"}};
+      const json robots = x.value("robots", json::object());
+      for (const auto& [id, r] : robots.items()) {
+        auto m_or = [&](const char* k) { return r.contains(k) ? Fixed(r[k].get<double>(), 3) + " m" : std::string("-"); };
+        rob.push_back({id, Fixed(r.value("distance_m", 0.0), 1) + " m", Fixed(r.value("overlap_m", 0.0), 1) + " m", m_or("ate_m"), m_or("ate_odom_m")});
+      }
+      PrintTable(rob);
+    }
     if (m.contains("services")) {
       std::vector<std::vector<std::string>> svc = {{"SERVICE", "TOPICS WRITTEN", "MESSAGES", "BYTES"}};
       for (const auto& [name, v] : m["services"].items()) {

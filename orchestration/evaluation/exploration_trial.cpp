@@ -31,6 +31,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"planner", r.spec.planner},
           {"localization", r.spec.localization},
           {"seed", r.spec.seed},
+          {"delay_s", r.spec.delay_s},
+          {"bandwidth_mbps", r.spec.bandwidth_mbps},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
           {"exploration_s", r.exploration_s ? nlohmann::json(*r.exploration_s) : nlohmann::json(nullptr)},
@@ -94,6 +96,13 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.loop_aware = spec.planner.find("+loop") != std::string::npos;
   eo.refine = spec.refine;
   run.EnableExploration(eo);
+  if (spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
+    radio::LinkConfig link;
+    link.delay_s = spec.delay_s;
+    link.bandwidth_bps = spec.bandwidth_mbps * 1e6;
+    if (const std::string bad = radio::Validate(link); !bad.empty()) return Error{"radio: " + bad};
+    run.SetRadio(link, spec.seed);
+  }
   run.coverage_goal = spec.coverage_goal;
   // In slices, for progress lines.
   while (run.finished().empty() && run.sim().time_s() < spec.limit_s - 0.05) {

@@ -32,6 +32,8 @@ struct TrialSpec {
   double coverage_goal = 0.9;
   double drift_scale = 1.0;
   bool refine = true;              ///< the local TSP refiner (false: the graph path)
+  double delay_s = 0;              ///< radio one-way delay [s] (0 and no bandwidth cap: ideal radio)
+  double bandwidth_mbps = 0;       ///< radio goodput cap per directed link [Mbit/s], 0: none
 };
 
 struct TrialResult {

@@ -1,5 +1,6 @@
 #include "team_run.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -181,24 +182,64 @@ bool TeamRun::AllArrived() const {
   return true;
 }
 
+void TeamRun::SetRadio(const radio::LinkConfig& config, std::uint64_t seed) {
+  std::vector<std::string> ids;
+  for (const auto& m : mappers_) ids.push_back(m->robot());
+  radio_ = std::make_unique<radio::RadioModel>(config, ids, seed);
+}
+
+Result<void> TeamRun::Deliver(std::size_t from, std::size_t to, const char* channel, const mapper::Outgoing& message) {
+  if (deliver && !deliver(from, to, message)) return Ok();
+  const Result<void> r = std::visit([&](const auto& msg) { return mappers_[to]->Handle(msg); }, message);
+  if (!r) return Error{mappers_[to]->robot() + " refused a " + channel + ": " + r.error()};
+  return Ok();
+}
+
 Result<void> TeamRun::Exchange() {
+  const auto now_ns = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));
   for (bool any = true; any;) {
     any = false;
     for (std::size_t i = 0; i < mappers_.size(); ++i) {
       for (auto& m : mappers_[i]->TakeOutbox()) {
         any = true;
-        const Sent sent = ThroughTheWire(m, mappers_[i]->robot());
+        Sent sent = ThroughTheWire(m, mappers_[i]->robot());
         if (!sent.wire) return Error{mappers_[i]->robot() + "'s " + sent.channel + " does not go on the wire: " + sent.wire.error()};
         ChannelBytes& c = traffic_[sent.channel];
         ++c.messages;
         c.bytes += sent.wire->first;
         c.delivered_bytes += sent.wire->first * Recipients(m, mappers_.size());
-        for (std::size_t j = 0; j < mappers_.size(); ++j) {
-          if (j == i || (deliver && !deliver(i, j, m))) continue;
-          const Result<void> r = std::visit([&](const auto& msg) { return mappers_[j]->Handle(msg); }, sent.wire->second);
-          if (!r) return Error{mappers_[j]->robot() + " refused a " + sent.channel + ": " + r.error()};
+        if (!radio_) {
+          for (std::size_t j = 0; j < mappers_.size(); ++j) {
+            if (j == i) continue;
+            if (auto ok = Deliver(i, j, sent.channel, sent.wire->second); !ok) return ok;
+          }
+          continue;
         }
+        // Through the radio: a request or a reply to its one robot, the rest to all.
+        std::string to;
+        if (const auto* q = std::get_if<mapper::CloudRequest>(&m)) to = q->owner;
+        if (const auto* q = std::get_if<mapper::SubgraphRequest>(&m)) to = q->owner;
+        if (const auto* q = std::get_if<mapper::KeyframeCloud>(&m)) to = q->requester;
+        const std::uint64_t id = ++next_message_;
+        const int copies = radio_->Offer({id, mappers_[i]->robot(), to, sent.channel, sent.wire->first}, now_ns);
+        if (copies > 0) in_flight_.emplace(id, InFlight{i, sent.channel, std::move(sent.wire->second), copies});
       }
+    }
+    if (!radio_) continue;
+    for (std::size_t i = 0; i < mappers_.size(); ++i) {
+      const Eigen::Vector3d p = sim_.vehicle(i).T_world_base().translation();
+      radio_->SetPosition(mappers_[i]->robot(), {p.x(), p.y(), p.z()});
+    }
+    for (const radio::Delivery& d : radio_->Advance(now_ns)) {
+      auto it = in_flight_.find(d.id);
+      if (it == in_flight_.end()) continue;
+      const std::size_t to = static_cast<std::size_t>(
+          std::find_if(mappers_.begin(), mappers_.end(), [&](const auto& m) { return m->robot() == d.to; }) - mappers_.begin());
+      if (!d.lost && to < mappers_.size()) {
+        any = true;  // the receiver may answer at once
+        if (auto ok = Deliver(it->second.from, to, it->second.channel, it->second.message); !ok) return ok;
+      }
+      if (--it->second.copies <= 0) in_flight_.erase(it);
     }
   }
   return Ok();
@@ -248,6 +289,7 @@ Result<void> TeamRun::Run(double seconds) {
     const double t = sim_.time_s();
     if (coverage_.empty() || t + 1e-9 >= coverage_.back().first + 1.0) coverage_.emplace_back(t, sim_.Coverage());
     if (coverage_goal > 0 && sim_.Coverage() >= coverage_goal) {
+      if (coverage_.back().first < t) coverage_.emplace_back(t, sim_.Coverage());
       finished_ = "coverage goal";
       break;
     }

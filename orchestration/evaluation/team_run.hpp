@@ -18,6 +18,7 @@
 #include "cairn/result.hpp"
 #include "cairn/sim/simulator.hpp"
 #include "metrics.hpp"
+#include "radio/radio_model.hpp"
 
 namespace cairn::evaluation {
 
@@ -67,6 +68,10 @@ class TeamRun {
   /// loss in the tests.
   std::function<bool(std::size_t from, std::size_t to, const mapper::Outgoing& message)> deliver;
 
+  /// The radio between the robots (delay, bandwidth, loss, range), as the mission's relay models
+  /// it; without one every message arrives at once. Set before Run.
+  void SetRadio(const radio::LinkConfig& config, std::uint64_t seed);
+
   /// Drives for `seconds` of sim time; an error names a message a mapper refused.
   Result<void> Run(double seconds);
   bool AllArrived() const;
@@ -89,6 +94,7 @@ class TeamRun {
 
  private:
   Result<void> Exchange();
+  Result<void> Deliver(std::size_t from, std::size_t to, const char* channel, const mapper::Outgoing& message);
   void ExplorationTick();
   void MarkRefusals();
 
@@ -99,6 +105,15 @@ class TeamRun {
   std::map<std::string, ChannelBytes> traffic_;
   std::uint64_t path_id_ = 0;
   double kf_dist_m_, kf_yaw_deg_;
+  struct InFlight {
+    std::size_t from;
+    const char* channel;
+    mapper::Outgoing message;
+    int copies;
+  };
+  std::unique_ptr<radio::RadioModel> radio_;
+  std::map<std::uint64_t, InFlight> in_flight_;
+  std::uint64_t next_message_ = 0;
   std::vector<explore::Explorer> explorers_;
   explore::LocalPlanners planners_;
   double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;

@@ -38,14 +38,15 @@ struct MissionSpec {
     bool lockstep = true;
     double tick_s = 0.1;   ///< sim time per tick [s]
     double speed = 1.0;    ///< real-time mode: sim seconds per wall second
-    double limit_s = 180;  ///< the mission ends at this sim time [s]
+    double limit_s = 120;  ///< the mission ends at this sim time [s]
   } time;
 
   radio::LinkConfig radio;
   bool relay = true;  ///< robots talk through the radio (false: directly, as on real robots)
 
   std::vector<std::string> mission_services = {"sim", "radio", "recorder"};
-  std::vector<std::string> robot_services = {"diag"};
+  /// The exploring robot: mapping and the three stateless planners (the exploration tick).
+  std::vector<std::string> robot_services = {"mapping", "allocator", "loop_selector", "tsp_refiner"};
   /// Extra flags per service: settings[service][flag] = value (passed as --flag value).
   std::map<std::string, std::map<std::string, std::string>> settings;
 

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   app.add_option("--out", opt.out_dir, "results directory")->required();
   app.add_option("--sample-s", opt.sample_s, "traffic sampling period [s sim time]")->capture_default_str()
       ->check(CLI::Range(0.01, 3600.0));
+  app.add_option("--coverage-goal", opt.coverage_goal, "exploration time: when the explored share first reaches this")->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
   CLI11_PARSE(app, argc, argv);
 
   return cairn::mesh::ServiceMain("recorder", [&](cairn::mesh::Domain& domain) {

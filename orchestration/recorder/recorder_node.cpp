@@ -11,6 +11,8 @@
 #include "cairn/radio.reflect.hpp"
 #include "cairn/wire/json.hpp"
 #include "cairn/wire/sample.hpp"
+#include "cairn/geometry/trajectory.hpp"
+#include "metrics.hpp"
 #include "report/svg_plot.hpp"
 
 namespace cairn::recorder {
@@ -25,6 +27,17 @@ double Seconds(const builtin_interfaces_msg_dds__Time_& t) { return t.sec + t.na
 
 PoseSample FromPose(double t, const geometry_msgs_msg_dds__Pose_& p) {
   return {t, {p.position.x, p.position.y, p.position.z}, {p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w}};
+}
+
+geometry::Trajectory ToTrajectory(const std::vector<PoseSample>& samples) {
+  geometry::Trajectory out;
+  for (const auto& s : samples) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(s.q[3], s.q[0], s.q[1], s.q[2]).normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(s.p[0], s.p[1], s.p[2]);
+    out.push_back({s.t, T});
+  }
+  return out;
 }
 
 void Append(std::vector<PoseSample>& track, const PoseSample& s) {
@@ -244,13 +257,67 @@ mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cai
   }
   if (const std::string png = RenderTrajectories(); !png.empty()) files.push_back(png);
 
+  // The shared metrics (DESIGN.md): distances and overlap from ground truth, ATE of the
+  // estimate (and of the raw odometry) at the keyframes, exploration time from the coverage.
+  json per_robot = json::object();
+  std::vector<evaluation::Track> gts;
+  std::vector<double> lengths;
+  for (const auto& [robot, t] : tracks_) {
+    evaluation::Track gt;
+    for (const auto& s : t.gt) gt.push_back({s.t, Eigen::Vector3d(s.p[0], s.p[1], s.p[2])});
+    const double length = evaluation::PathLength(gt);
+    gts.push_back(std::move(gt));
+    lengths.push_back(length);
+    json row = {{"distance_m", length}};
+    const geometry::Trajectory reference = ToTrajectory(t.gt);
+    if (auto ate = geometry::AbsoluteTrajectoryError(reference, ToTrajectory(t.est), 0.01); ate) row["ate_m"] = ate->rmse;
+    // The raw odometry at the estimate's stamps (the keyframes), as the estimate is compared.
+    geometry::Trajectory odom_at_keyframes;
+    const geometry::Trajectory odom = ToTrajectory(t.odom);
+    std::size_t j = 0;
+    for (const auto& e : t.est) {
+      while (j < odom.size() && odom[j].t < e.t - 0.005) ++j;
+      if (j < odom.size() && std::abs(odom[j].t - e.t) <= 0.005) odom_at_keyframes.push_back(odom[j]);
+    }
+    if (auto ate = geometry::AbsoluteTrajectoryError(reference, odom_at_keyframes, 0.01); ate) row["ate_odom_m"] = ate->rmse;
+    per_robot[robot] = row;
+  }
+  const evaluation::Overlap overlap = evaluation::OverlapDistance(gts);
+  std::size_t k = 0;
+  for (auto& [robot, row] : per_robot.items()) row["overlap_m"] = overlap.per_robot_m[k++];
+  double total = 0;
+  for (double l : lengths) total += l;
+  const auto exploration_s = evaluation::ExplorationTime(coverage_, options_.coverage_goal);
+  json exploration = {{"coverage_goal", options_.coverage_goal},
+                      {"exploration_time_s", exploration_s ? json(*exploration_s) : json(nullptr)},
+                      {"total_distance_m", total},
+                      {"overlap_m", overlap.total_m},
+                      {"path_balance", evaluation::PathBalance(lengths)},
+                      {"robots", per_robot}};
+  const json services = ServiceMetrics();
+  double loops_inter = 0, loops_intra = 0, planning_ms = 0, keyframe_ms = 0;
+  int mappers = 0;
+  for (const auto& [instance, v] : services.items()) {
+    if (!v.contains("counters") || v.value("service", "") != "mapping") continue;
+    const json& c = v["counters"];
+    loops_inter += c.value("loops_inter_verified", 0.0);
+    loops_intra += c.value("loops_intra", 0.0);
+    planning_ms += c.value("planning_ms_total", 0.0);
+    keyframe_ms += c.value("keyframe_ms_mean", 0.0);
+    ++mappers;
+  }
+  exploration["loop_closures_inter"] = loops_inter;
+  exploration["loop_closures_intra"] = loops_intra;
+  exploration["compute"] = {{"keyframe_ms_mean", mappers ? keyframe_ms / mappers : 0.0}, {"planning_ms_total", planning_ms}};
+
   json metrics = {{"reason", std::string(wire::View(q.reason))},
                   {"coverage", coverage},
+                  {"exploration", exploration},
                   {"sim_time_s", static_cast<double>(now_ns_) * 1e-9},
                   {"robots", options_.robots},
                   {"trajectory_samples", trajectories},
                   {"traffic", traffic},
-                  {"services", ServiceMetrics()}};
+                  {"services", services}};
   const std::string path = options_.out_dir + "/metrics.json";
   std::ofstream(path) << metrics.dump(2) << "\n";
   files.push_back(path);

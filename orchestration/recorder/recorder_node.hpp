@@ -25,6 +25,7 @@ struct RecorderOptions {
   std::vector<std::string> robots;
   std::string out_dir;
   double sample_s = 1.0;  ///< traffic sampling period [s sim time]
+  double coverage_goal = 0.9;  ///< exploration time: when the coverage first reaches this
 };
 
 /// One TUM line: time [s], position, quaternion (x, y, z, w).

@@ -158,6 +158,26 @@ TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {
   std::filesystem::remove(svg);
 }
 
+TEST(CliFiles, BenchPaperQuickWritesTheTrafficTableAndDenseSendsMore) {
+  const std::string dir = Temp("paper");
+  const auto r = Cairn({"bench", "paper", "--quick", "--table", "9", "--out", dir, "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("Table IX"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Produced in"), std::string::npos) << r.out;
+  for (const char* f : {"table9.md", "table9.csv", "table9.svg"}) EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  // The CSV's total row: dense sharing sends more than the sparse messages.
+  std::ifstream csv(dir + "/table9.csv");
+  std::string line, total;
+  while (std::getline(csv, line)) {
+    if (line.rfind("total,", 0) == 0) total = line;
+  }
+  ASSERT_FALSE(total.empty());
+  const double ours = std::stod(total.substr(6)), dense = std::stod(total.substr(total.find(',', 6) + 1));
+  EXPECT_GT(dense, 1.5 * ours) << total;
+  ExpectUsageError(Cairn({"bench", "paper", "--table", "8x"}), "--table");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliFiles, PlanTspPrintsTheTourWithTheFilesIds) {
   const std::string f = Temp("square.tsp");
   {

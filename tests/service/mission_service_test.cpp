@@ -29,6 +29,7 @@ MissionSpec ShortMission(double limit_s) {
   MissionSpec m = DefaultMission(3);
   m.name = "test";
   m.time.limit_s = limit_s;
+  m.robot_services = {"diag"};  // the mesh and the files; the tests that explore say so
   m.out_dir = fs::temp_directory_path() / testing::UniqueName("mission");
   fs::remove_all(m.out_dir);
   return m;

@@ -1,0 +1,384 @@
+#include "paper.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <thread>
+
+#include "exploration_trial.hpp"
+#include "report/svg_plot.hpp"
+
+namespace cairn::evaluation {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string F(double v, int digits = 2) {
+  if (!std::isfinite(v)) return "n/a";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+
+double Mean(const std::vector<double>& v) {
+  std::vector<double> f;
+  for (double x : v) {
+    if (std::isfinite(x)) f.push_back(x);
+  }
+  return f.empty() ? std::nan("") : std::accumulate(f.begin(), f.end(), 0.0) / static_cast<double>(f.size());
+}
+
+double Std(const std::vector<double>& v) {
+  const double m = Mean(v);
+  double s = 0;
+  std::size_t n = 0;
+  for (double x : v) {
+    if (std::isfinite(x)) {
+      s += (x - m) * (x - m);
+      ++n;
+    }
+  }
+  return n > 1 ? std::sqrt(s / static_cast<double>(n - 1)) : 0.0;
+}
+
+double MeanAte(const TrialResult& r) { return Mean(r.ate_m); }
+double MeanOdomAte(const TrialResult& r) { return Mean(r.ate_odom_m); }
+
+// Trials on `jobs` threads, results in input order.
+Result<std::vector<TrialResult>> RunAll(const std::vector<TrialSpec>& specs, const PaperOptions& o) {
+  std::vector<std::optional<Result<TrialResult>>> out(specs.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex print;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < specs.size();) {
+      auto r = RunTrial(specs[i]);
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(print);
+        char line[200];
+        std::snprintf(line, sizeof line, "  [%zu/%zu] %s/%s %s x%d seed %llu delay %.1f s bw %.1f Mbps: %s", i + 1, specs.size(), specs[i].planner.c_str(),
+                      specs[i].localization.c_str(), specs[i].world.c_str(), specs[i].robots, static_cast<unsigned long long>(specs[i].seed), specs[i].delay_s,
+                      specs[i].bandwidth_mbps, r ? ("coverage " + F(100 * r->coverage, 1) + " % in " + F(r->sim_s, 0) + " s, " + F(r->wall_s, 0) + " s wall").c_str() : r.error().c_str());
+        o.progress(line);
+      }
+      out[i] = std::move(r);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::max(1, o.jobs); ++k) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  std::vector<TrialResult> results;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (!*out[i]) return Error{"trial " + std::to_string(i + 1) + " (" + specs[i].planner + "/" + specs[i].localization + "): " + out[i]->error()};
+    results.push_back(std::move(**out[i]));
+  }
+  return results;
+}
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string Markdown() const {
+    std::ostringstream s;
+    for (const auto& h : header) s << "| " << h << " ";
+    s << "|\n";
+    for (std::size_t i = 0; i < header.size(); ++i) s << "|---";
+    s << "|\n";
+    for (const auto& r : rows) {
+      for (const auto& c : r) s << "| " << c << " ";
+      s << "|\n";
+    }
+    return s.str();
+  }
+  std::string Csv() const {
+    std::ostringstream s;
+    for (std::size_t i = 0; i < header.size(); ++i) s << (i ? "," : "") << header[i];
+    s << "\n";
+    for (const auto& r : rows) {
+      for (std::size_t i = 0; i < r.size(); ++i) s << (i ? "," : "") << r[i];
+      s << "\n";
+    }
+    return s.str();
+  }
+};
+
+TrialSpec Base(const PaperOptions& o) {
+  TrialSpec s;
+  s.limit_s = o.quick ? 40 : 240;
+  s.coverage_goal = o.quick ? 0.3 : 0.8;
+  return s;
+}
+
+struct Built {
+  std::string title, notes;
+  Table table;
+  std::vector<std::string> categories;
+  std::vector<report::BarSeries> bars;
+  std::string y_label;
+};
+
+Result<Built> Table2(const PaperOptions& o) {
+  Built b;
+  b.title = "Table II: ATE [m] per localization variant across worlds (mean over robots; planner mdvrp+loop)";
+  const std::vector<std::string> worlds = o.quick ? std::vector<std::string>{"urban", "open"} : std::vector<std::string>{"urban", "open", "industrial", "suburban"};
+  const std::vector<std::string> locs = {"ours", "ours-scpp", "ours-iris", "dense"};
+  std::vector<TrialSpec> specs;
+  for (const auto& w : worlds) {
+    for (const auto& l : locs) {
+      TrialSpec s = Base(o);
+      s.world = w;
+      s.localization = l;
+      s.coverage_goal = 1.0;  // the same drive for every variant: to the time limit
+      s.limit_s = o.quick ? 40 : 180;
+      specs.push_back(s);
+    }
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  b.table.header = {"world", "odom", "ours (SGA)", "ours-scpp", "ours-iris", "dense"};
+  b.categories = worlds;
+  b.bars = {{"odom", {}}, {"ours", {}}, {"ours-scpp", {}}, {"ours-iris", {}}, {"dense", {}}};
+  for (std::size_t w = 0; w < worlds.size(); ++w) {
+    std::vector<std::string> row = {worlds[w]};
+    const auto& first = (*r)[w * locs.size()];
+    row.push_back(F(MeanOdomAte(first), 3));
+    b.bars[0].values.push_back(MeanOdomAte(first));
+    for (std::size_t l = 0; l < locs.size(); ++l) {
+      const double a = MeanAte((*r)[w * locs.size() + l]);
+      row.push_back(F(a, 3));
+      b.bars[l + 1].values.push_back(a);
+    }
+    b.table.rows.push_back(row);
+  }
+  b.y_label = "ATE [m]";
+  b.notes = "odom: the raw odometry of the SGA runs (stands in for standalone Fast-LIO2). Paper (real data): ours 0.12-0.46 m, standalone LIO drifts metres.";
+  return b;
+}
+
+Result<Built> Impairment(const PaperOptions& o, bool delay) {
+  Built b;
+  b.title = delay ? "Table III: ATE, loops and traffic under radio delay (one-way)" : "Table IV: ATE, loops and traffic under bandwidth caps (per link)";
+  const std::vector<double> values = delay ? (o.quick ? std::vector<double>{0, 2} : std::vector<double>{0, 0.5, 1, 2, 5})
+                                           : (o.quick ? std::vector<double>{0, 0.6} : std::vector<double>{0, 2.5, 1.2, 0.6});
+  std::vector<TrialSpec> specs;
+  for (double v : values) {
+    TrialSpec s = Base(o);
+    s.coverage_goal = 1.0;
+    s.limit_s = o.quick ? 40 : 180;
+    (delay ? s.delay_s : s.bandwidth_mbps) = v;
+    specs.push_back(s);
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  b.table.header = {delay ? "delay [s]" : "bandwidth [Mbps]", "ATE mean [m]", "ATE max [m]", "inter-robot loops", "traffic [MB]", "coverage [%]"};
+  b.bars = {{"ATE mean [m]", {}}};
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const auto& t = (*r)[i];
+    double worst = 0;
+    for (double a : t.ate_m) worst = std::max(worst, std::isfinite(a) ? a : 0.0);
+    b.table.rows.push_back({values[i] == 0 ? (delay ? "0" : "unlimited") : F(values[i], 1), F(MeanAte(t), 3), F(worst, 3), std::to_string(t.loops_inter),
+                            F(t.traffic_total_bytes / 1e6, 2), F(100 * t.coverage, 1)});
+    b.categories.push_back(values[i] == 0 ? (delay ? "0 s" : "unlimited") : F(values[i], 1));
+    b.bars[0].values.push_back(MeanAte(t));
+  }
+  b.y_label = "ATE [m]";
+  b.notes = delay ? "Paper: ATE stays within a few cm up to 5 s delay." : "Paper: 2.5 / 1.2 / 0.6 Mbps keep the ATE (the sparse messages fit).";
+  return b;
+}
+
+Result<Built> Table5(const PaperOptions& o) {
+  Built b;
+  b.title = "Table V: scaling with the team size (per robot means)";
+  const std::vector<int> sizes = o.quick ? std::vector<int>{3, 6} : std::vector<int>{3, 4, 5, 6};
+  std::vector<TrialSpec> specs;
+  for (int n : sizes) {
+    TrialSpec s = Base(o);
+    s.robots = n;
+    s.coverage_goal = 1.0;
+    s.limit_s = o.quick ? 30 : 120;
+    specs.push_back(s);
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  b.table.header = {"robots", "odometry [KB]", "descriptors [KB]", "clouds [KB]", "topological map [KB]", "other [KB]", "total [MB]", "keyframe (descriptor, map) [ms]",
+                    "last PGO [ms]", "allocate [ms]", "refine [ms]"};
+  b.bars = {{"total traffic [MB]", {}}};
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    const auto& t = (*r)[i];
+    auto kb = [&](const std::string& c) { return t.traffic_bytes.count(c) ? t.traffic_bytes.at(c) / 1e3 : 0.0; };
+    const double other = kb("loop_closure") + kb("cloud_request") + kb("subgraph_request") + kb("task_viewpoints");
+    b.table.rows.push_back({std::to_string(sizes[i]), F(kb("keyframe_odom"), 0), F(kb("descriptor"), 0), F(kb("cloud_reply"), 0), F(kb("subgraph_delta"), 0), F(other, 0),
+                            F(t.traffic_total_bytes / 1e6, 2), F(t.keyframe_ms_mean, 1), F(t.solve_ms_last, 1), F(t.allocate_ms, 2), F(t.refine_ms, 2)});
+    b.categories.push_back(std::to_string(sizes[i]) + " robots");
+    b.bars[0].values.push_back(t.traffic_total_bytes / 1e6);
+  }
+  b.y_label = "MB";
+  b.notes = "Traffic is delivered payload (a broadcast counts once per receiver). Times are wall time on this machine, one trial per core.";
+  return b;
+}
+
+Result<Built> Table6(const PaperOptions& o) {
+  Built b;
+  b.title = "Table VI: planning ablation (mean +- std over seeds)";
+  const int seeds = o.seeds > 0 ? o.seeds : (o.quick ? 2 : 10);
+  const auto& planners = PlannerVariants();
+  std::vector<TrialSpec> specs;
+  for (const auto& p : planners) {
+    for (int s = 1; s <= seeds; ++s) {
+      TrialSpec t = Base(o);
+      t.planner = p;
+      t.seed = static_cast<std::uint64_t>(s);
+      t.world_seed = static_cast<std::uint64_t>(s);
+      specs.push_back(t);
+    }
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  b.table.header = {"planner", "exploration time [s]", "reached", "distance [m]", "loop closures", "overlap [m]", "path balance", "ATE [m]"};
+  std::map<std::string, std::map<std::string, double>> means;
+  b.bars = {{"exploration time [s]", {}}, {"distance [m]", {}}, {"overlap [m]", {}}};
+  for (std::size_t p = 0; p < planners.size(); ++p) {
+    std::vector<double> time, dist, loops, overlap, balance, ate;
+    int reached = 0;
+    for (int s = 0; s < seeds; ++s) {
+      const auto& t = (*r)[p * static_cast<std::size_t>(seeds) + static_cast<std::size_t>(s)];
+      reached += t.exploration_s ? 1 : 0;
+      time.push_back(t.exploration_s ? *t.exploration_s : t.sim_s);  // not reached: censored at the limit
+      dist.push_back(t.total_distance_m);
+      loops.push_back(static_cast<double>(t.loops_inter));
+      overlap.push_back(t.overlap_m);
+      balance.push_back(t.balance);
+      ate.push_back(MeanAte(t));
+    }
+    auto pm = [&](const std::vector<double>& v, int d) { return F(Mean(v), d) + " +- " + F(Std(v), d); };
+    b.table.rows.push_back({planners[p], pm(time, 1), std::to_string(reached) + "/" + std::to_string(seeds), pm(dist, 1), pm(loops, 1), pm(overlap, 1), pm(balance, 3),
+                            pm(ate, 3)});
+    means[planners[p]] = {{"time", Mean(time)}, {"distance", Mean(dist)}, {"overlap", Mean(overlap)}};
+    b.categories.push_back(planners[p]);
+    b.bars[0].values.push_back(Mean(time));
+    b.bars[1].values.push_back(Mean(dist));
+    b.bars[2].values.push_back(Mean(overlap));
+  }
+  auto gain = [&](const char* k) { return 100.0 * (means["mdvrp+loop"][k] - means["mtsp"][k]) / means["mtsp"][k]; };
+  b.notes = "Coverage goal " + F(100 * Base(o).coverage_goal, 0) + " % of the explorable area, limit " + F(Base(o).limit_s, 0) +
+            " s (a run that does not reach it counts the limit). mdvrp+loop vs mtsp: time " + F(gain("time"), 1) + " %, distance " + F(gain("distance"), 1) +
+            " %, overlap " + F(gain("overlap"), 1) + " %. Paper: -15.4 % time, -14.3 % distance, over 50 % less overlap.";
+  b.y_label = "s / m";
+  return b;
+}
+
+Result<Built> Table7(const PaperOptions& o) {
+  Built b;
+  b.title = "Tables VII-VIII: exploration x localization (exploration time [s] / ATE [m])";
+  const std::vector<std::string> planners = o.quick ? std::vector<std::string>{"mtsp", "mdvrp+loop"} : PlannerVariants();
+  const std::vector<std::string> locs = o.quick ? std::vector<std::string>{"ours", "ours-scpp"} : std::vector<std::string>{"ours", "ours-scpp", "ours-iris"};
+  std::vector<TrialSpec> specs;
+  for (const auto& p : planners) {
+    for (const auto& l : locs) {
+      TrialSpec t = Base(o);
+      t.planner = p;
+      t.localization = l;
+      specs.push_back(t);
+    }
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  b.table.header = {"planner"};
+  for (const auto& l : locs) b.table.header.push_back(l + " time / ATE");
+  b.categories = planners;
+  for (const auto& l : locs) b.bars.push_back({l, {}});
+  for (std::size_t p = 0; p < planners.size(); ++p) {
+    std::vector<std::string> row = {planners[p]};
+    for (std::size_t l = 0; l < locs.size(); ++l) {
+      const auto& t = (*r)[p * locs.size() + l];
+      const double time = t.exploration_s ? *t.exploration_s : t.sim_s;
+      row.push_back(F(time, 0) + (t.exploration_s ? "" : "*") + " / " + F(MeanAte(t), 3));
+      b.bars[l].values.push_back(time);
+    }
+    b.table.rows.push_back(row);
+  }
+  b.notes = "* the coverage goal was not reached within the limit.";
+  b.y_label = "exploration time [s]";
+  return b;
+}
+
+Result<Built> Table9(const PaperOptions& o) {
+  Built b;
+  b.title = "Table IX: inter-robot traffic by type, ours against dense sharing (DCL-SLAM style)";
+  std::vector<TrialSpec> specs;
+  for (const char* l : {"ours", "dense"}) {
+    TrialSpec t = Base(o);
+    t.localization = l;
+    t.coverage_goal = 1.0;
+    t.limit_s = o.quick ? 30 : 180;
+    specs.push_back(t);
+  }
+  auto r = RunAll(specs, o);
+  if (!r) return Error{r.error()};
+  std::map<std::string, std::pair<double, double>> by;
+  for (const auto& [c, v] : (*r)[0].traffic_bytes) by[c].first = v;
+  for (const auto& [c, v] : (*r)[1].traffic_bytes) by[c].second = v;
+  b.table.header = {"message type", "ours [MB]", "dense [MB]"};
+  b.bars = {{"ours", {}}, {"dense", {}}};
+  for (const auto& [c, v] : by) {
+    b.table.rows.push_back({c, F(v.first / 1e6, 3), F(v.second / 1e6, 3)});
+    b.categories.push_back(c);
+    b.bars[0].values.push_back(v.first / 1e6);
+    b.bars[1].values.push_back(v.second / 1e6);
+  }
+  const double ours = (*r)[0].traffic_total_bytes, dense = (*r)[1].traffic_total_bytes;
+  b.table.rows.push_back({"total", F(ours / 1e6, 2), F(dense / 1e6, 2)});
+  b.notes = "Same mission (" + F((*r)[0].sim_s, 0) + " s, 3 robots): dense sends " + F(dense / std::max(1.0, ours), 1) +
+            "x the bytes. Paper: 51.98 MB against 249.95 MB (4.8x).";
+  b.y_label = "MB";
+  return b;
+}
+
+}  // namespace
+
+const std::vector<int>& PaperTableNumbers() {
+  static const std::vector<int> n = {2, 3, 4, 5, 6, 7, 9};
+  return n;
+}
+
+Result<PaperTable> RunPaperTable(int number, const PaperOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<Built> b = Error{"table " + std::to_string(number) + ": no such table (have 2, 3, 4, 5, 6, 7, 9; table 1 is `cairn bench recall`)"};
+  switch (number) {
+    case 2: b = Table2(o); break;
+    case 3: b = Impairment(o, true); break;
+    case 4: b = Impairment(o, false); break;
+    case 5: b = Table5(o); break;
+    case 6: b = Table6(o); break;
+    case 7:
+    case 8: b = Table7(o); break;
+    case 9: b = Table9(o); break;
+    default: break;
+  }
+  if (!b) return Error{b.error()};
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) return Error{"cannot create " + o.out_dir + ": " + ec.message()};
+  PaperTable t;
+  t.number = number;
+  t.title = b->title;
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.markdown = "### " + b->title + "\n\n" + b->table.Markdown() + "\n" + b->notes + "\n\n_Produced in " + F(t.seconds, 0) + " s" + (o.quick ? " (quick)" : "") + "._\n";
+  const std::string stem = o.out_dir + "/table" + std::to_string(number);
+  for (const auto& [path, text] : {std::pair{stem + ".md", t.markdown}, std::pair{stem + ".csv", b->table.Csv()},
+                                   std::pair{stem + ".svg", report::BarChart(b->categories, b->bars, {b->title, "", b->y_label})}}) {
+    std::ofstream f(path);
+    f << text;
+    if (!f) return Error{"cannot write " + path};
+    t.files.push_back(path);
+  }
+  return t;
+}
+
+}  // namespace cairn::evaluation
