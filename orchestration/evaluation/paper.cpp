@@ -115,6 +115,14 @@ TrialSpec Base(const PaperOptions& o) {
   return s;
 }
 
+// A trial that drives to its time limit (no coverage goal): the same drive for every variant.
+TrialSpec Drive(const PaperOptions& o, double quick_s, double full_s) {
+  TrialSpec s = Base(o);
+  s.coverage_goal = 1.0;
+  s.limit_s = o.quick ? quick_s : full_s;
+  return s;
+}
+
 struct Built {
   std::string title, notes;
   Table table;
@@ -131,11 +139,9 @@ Result<Built> Table2(const PaperOptions& o) {
   std::vector<TrialSpec> specs;
   for (const auto& w : worlds) {
     for (const auto& l : locs) {
-      TrialSpec s = Base(o);
+      TrialSpec s = Drive(o, 40, 180);
       s.world = w;
       s.localization = l;
-      s.coverage_goal = 1.0;  // the same drive for every variant: to the time limit
-      s.limit_s = o.quick ? 40 : 180;
       specs.push_back(s);
     }
   }
@@ -168,9 +174,7 @@ Result<Built> Impairment(const PaperOptions& o, bool delay) {
                                            : (o.quick ? std::vector<double>{0, 0.6} : std::vector<double>{0, 2.5, 1.2, 0.6});
   std::vector<TrialSpec> specs;
   for (double v : values) {
-    TrialSpec s = Base(o);
-    s.coverage_goal = 1.0;
-    s.limit_s = o.quick ? 40 : 180;
+    TrialSpec s = Drive(o, 40, 180);
     (delay ? s.delay_s : s.bandwidth_mbps) = v;
     specs.push_back(s);
   }
@@ -198,10 +202,8 @@ Result<Built> Table5(const PaperOptions& o) {
   const std::vector<int> sizes = o.quick ? std::vector<int>{3, 6} : std::vector<int>{3, 4, 5, 6};
   std::vector<TrialSpec> specs;
   for (int n : sizes) {
-    TrialSpec s = Base(o);
+    TrialSpec s = Drive(o, 30, 120);
     s.robots = n;
-    s.coverage_goal = 1.0;
-    s.limit_s = o.quick ? 30 : 120;
     specs.push_back(s);
   }
   auto r = RunAll(specs, o);
@@ -313,10 +315,8 @@ Result<Built> Table9(const PaperOptions& o) {
   b.title = "Table IX: inter-robot traffic by type, ours against dense sharing (DCL-SLAM style)";
   std::vector<TrialSpec> specs;
   for (const char* l : {"ours", "dense"}) {
-    TrialSpec t = Base(o);
+    TrialSpec t = Drive(o, 30, 180);
     t.localization = l;
-    t.coverage_goal = 1.0;
-    t.limit_s = o.quick ? 30 : 180;
     specs.push_back(t);
   }
   auto r = RunAll(specs, o);
