@@ -33,7 +33,8 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
     bool all = true;
     for (const auto& r : m.robots) {
       all = all && r.has_start;
-      starts += (starts.empty() ? "" : ";") + Num(r.start[0]) + "," + Num(r.start[1]) + "," + Num(r.start_yaw);
+      if (!starts.empty()) starts += ';';
+      starts += Num(r.start[0]) + "," + Num(r.start[1]) + "," + Num(r.start_yaw);
     }
     if (all) args.insert(args.end(), {"--starts", starts});
     if (!m.time.lockstep) args.push_back("--realtime");
@@ -45,6 +46,7 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
     if (!m.time.lockstep) args.push_back("--realtime");
   } else if (e.service == "recorder") {
     args = {"--robots", RobotList(m), "--out", out_dir};
+    if (m.time.coverage_goal > 0) args.insert(args.end(), {"--coverage-goal", Num(m.time.coverage_goal)});
   } else if (e.service == "mapping") {
     // The simulated vehicle's limits (its navigation grid's) are the mapping service's robot model,
     // else the graph leads over steps the vehicle refuses.

@@ -70,11 +70,12 @@ MissionSpec Parse(const YAML::Node& root) {
     if (w["file"]) m.world.file = String(w["file"], "world.file");
   }
   if (const auto t = root["time"]) {
-    OnlyKeys(t, "time", {"lockstep", "tick_s", "speed", "limit_s"});
+    OnlyKeys(t, "time", {"lockstep", "tick_s", "speed", "limit_s", "coverage_goal"});
     if (t["lockstep"]) m.time.lockstep = Bool(t["lockstep"], "time.lockstep");
     if (t["tick_s"]) m.time.tick_s = Number(t["tick_s"], "time.tick_s");
     if (t["speed"]) m.time.speed = Number(t["speed"], "time.speed");
     if (t["limit_s"]) m.time.limit_s = Number(t["limit_s"], "time.limit_s");
+    if (t["coverage_goal"]) m.time.coverage_goal = Number(t["coverage_goal"], "time.coverage_goal");
   }
   if (const auto r = root["radio"]) {
     OnlyKeys(r, "radio", {"delay_s", "jitter_s", "bandwidth_mbps", "burst_bytes", "loss", "range_m", "queue_limit"});
@@ -125,7 +126,11 @@ bool SafeToken(const std::string& s) {
 
 MissionSpec DefaultMission(int robots) {
   MissionSpec m;
-  for (int i = 1; i <= robots; ++i) m.robots.push_back({"r" + std::to_string(i), false, {0, 0, 0}, 0.0});
+  for (int i = 1; i <= robots; ++i) {
+    std::string id = "r";
+    id += std::to_string(i);  // (GCC 12 warns about "r" + std::to_string: a false -Wrestrict)
+    m.robots.push_back({id, false, {0, 0, 0}, 0.0});
+  }
   return m;
 }
 
@@ -170,6 +175,7 @@ Result<void> Validate(const MissionSpec& m) {
   if (!(m.time.tick_s >= 0.001 && m.time.tick_s <= 10)) return bad("time.tick_s", "expected 0.001 to 10 s");
   if (!(m.time.speed > 0 && m.time.speed <= 1000)) return bad("time.speed", "expected a factor in (0, 1000]");
   if (!(m.time.limit_s > 0 && m.time.limit_s <= 86400)) return bad("time.limit_s", "expected (0, 86400] s");
+  if (!(m.time.coverage_goal >= 0 && m.time.coverage_goal <= 1)) return bad("time.coverage_goal", "expected a share in [0, 1] (0: none)");
   if (const std::string e = radio::Validate(m.radio); !e.empty()) return Error{"radio." + e};
   for (const auto& s : m.mission_services) {
     if (!SafeToken(s)) return bad("stack.mission", "bad service name '" + s + "'");
@@ -208,7 +214,8 @@ std::string ToYaml(const MissionSpec& m) {
   e << YAML::EndMap;
   e << YAML::Key << "time" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "lockstep" << YAML::Value
     << m.time.lockstep << YAML::Key << "tick_s" << YAML::Value << m.time.tick_s << YAML::Key << "speed" << YAML::Value
-    << m.time.speed << YAML::Key << "limit_s" << YAML::Value << m.time.limit_s << YAML::EndMap;
+    << m.time.speed << YAML::Key << "limit_s" << YAML::Value << m.time.limit_s << YAML::Key << "coverage_goal" << YAML::Value
+    << m.time.coverage_goal << YAML::EndMap;
   e << YAML::Key << "radio" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "delay_s" << YAML::Value
     << m.radio.delay_s << YAML::Key << "jitter_s" << YAML::Value << m.radio.jitter_s << YAML::Key << "bandwidth_mbps"
     << YAML::Value << m.radio.bandwidth_bps / 1e6 << YAML::Key << "burst_bytes" << YAML::Value << m.radio.burst_bytes

@@ -38,7 +38,8 @@ struct MissionSpec {
     bool lockstep = true;
     double tick_s = 0.1;   ///< sim time per tick [s]
     double speed = 1.0;    ///< real-time mode: sim seconds per wall second
-    double limit_s = 120;  ///< the mission ends at this sim time [s]
+    double limit_s = 120;  ///< the mission ends at this sim time [s] ...
+    double coverage_goal = 0.9;  ///< ... or once the team has seen this share of the explorable area (0: never)
   } time;
 
   radio::LinkConfig radio;

@@ -16,6 +16,7 @@
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/mission.reflect.hpp"
 #include "cairn/recorder.reflect.hpp"
+#include "cairn/sim.reflect.hpp"
 #include "cairn/wire/json.hpp"
 #include "cairn/wire/sample.hpp"
 #include "mission/catalog.hpp"
@@ -227,13 +228,20 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
     }
   }
 
-  // The mission proper: tick until the time limit.
+  // The mission proper: tick until the time limit or the coverage goal.
+  std::unique_ptr<mesh::Reader<cairn_sim_Coverage>> coverage;
+  if (m.time.coverage_goal > 0) coverage = std::make_unique<mesh::Reader<cairn_sim_Coverage>>(participant, "cairn/eval/coverage", mesh::QosProfile::kReliableState);
+  bool goal_reached = false;
   const auto run_start = Steady::now();
   auto last_report = Steady::now() - std::chrono::seconds(1);
   auto stalled_since = Steady::now();
   while (exit_code == 0) {
     if (interrupted()) break;
     if (sim_s >= m.time.limit_s - 1e-9) break;
+    if (coverage) {
+      coverage->Take([&](const cairn_sim_Coverage& c, const dds_sample_info_t&) { goal_reached = goal_reached || c.fraction >= m.time.coverage_goal; });
+      if (goal_reached) break;
+    }
     const mesh::ClockSource::Step step = clock.Advance(std::chrono::milliseconds(200));
     std::string note;
     if (step.complete) {
@@ -293,7 +301,7 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
   json summary = {
       {"mission", m.name},
       {"out_dir", out_abs},
-      {"ended", exit_code != 0 ? "failed" : (interrupted_run ? "stopped" : "time limit")},
+      {"ended", exit_code != 0 ? "failed" : (interrupted_run ? "stopped" : (goal_reached ? "coverage goal" : "time limit"))},
       {"error", failure},
       {"robots", m.robots.size()},
       {"lockstep", m.time.lockstep},

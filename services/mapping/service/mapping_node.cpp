@@ -287,6 +287,7 @@ void MappingNode::UpdateCounters() {
       {"task_viewpoints", static_cast<double>(own_tasks_.size())},
       {"plans_sent", static_cast<double>(plans_)},
       {"plans_refined", static_cast<double>(plans_refined_)},
+      {"refusals_learnt", static_cast<double>(refusals_)},
       {"loop_waypoints_planned", static_cast<double>(loop_waypoints_)},
       {"planning_ms_total", planning_ms_total_},
       {"team_tasks", static_cast<double>(last_plan_.team_tasks)},
@@ -311,6 +312,24 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   wire::Owned<cairn_team_TaskViewpoints> msg;
   ToWire(options_.robot, own_tasks_, mapper_.graph(), *msg);
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
+}
+
+void MappingNode::TakeRefusals(std::int64_t now_ns) {
+  // The vehicle stopped at an obstacle the map does not show (not at another robot): the place
+  // becomes an obstacle in the map and the graph, and the robot plans again at once.
+  if (!vehicle_) {
+    vehicle_ = std::make_unique<mesh::Reader<cairn_sim_VehicleStatus>>(host_.participant(), "cairn/sim/" + options_.robot + "/status",
+                                                                       mesh::QosProfile::kReliableState);
+  }
+  bool blocked = false;
+  vehicle_->Take([&](const cairn_sim_VehicleStatus& st, const dds_sample_info_t&) {
+    blocked = st.mode == cairn_sim_BLOCKED && wire::View(st.reason).rfind("obstacle", 0) == 0;
+  });
+  if (!blocked || now_ns < next_refusal_ns_) return;
+  if (auto ok = mapper_.MarkBlocked(mapper_.config().subgraph.robot.radius_m + 0.2, 0.3); !ok) return Count("refusal", ok.error());
+  ++refusals_;
+  next_refusal_ns_ = now_ns + 2'000'000'000;
+  next_tasks_ns_ = now_ns;  // plan again at this tick
 }
 
 void MappingNode::Explore(std::int64_t now_ns) {
@@ -357,6 +376,7 @@ void MappingNode::OnTick(const cairn_clock_Tick& tick) {
   now_ns_ = tick.time_ns;
   TakeTeam();
   TakeSensors();
+  if (options_.explore) TakeRefusals(tick.time_ns);
   Flush();
   const bool tasks_due = tick.time_ns >= next_tasks_ns_;
   PublishTasks(tick.time_ns);

@@ -21,6 +21,7 @@
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/mesh/team.hpp"
+#include "cairn/sim.reflect.hpp"
 #include "cairn/store/record_store.hpp"
 #include "nav_msgs/msg/Odometry.reflect.hpp"
 #include "nav_msgs/msg/Path.reflect.hpp"
@@ -65,6 +66,7 @@ class MappingNode {
   void PublishTrajectory(std::int64_t stamp_ns);
   void PublishTasks(std::int64_t now_ns);
   void Explore(std::int64_t now_ns);
+  void TakeRefusals(std::int64_t now_ns);
   void Count(const std::string& what, const std::string& error);
   void UpdateCounters();
 
@@ -90,6 +92,9 @@ class MappingNode {
   std::unique_ptr<explore::Planners> planners_;
   explore::Explorer explorer_;
   explore::TickPlan last_plan_;
+  std::unique_ptr<mesh::Reader<cairn_sim_VehicleStatus>> vehicle_;  ///< the base's controller: refusals
+  std::int64_t next_refusal_ns_ = 0;
+  std::size_t refusals_ = 0;
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;
   std::uint64_t plans_ = 0, plans_refined_ = 0, loop_waypoints_ = 0;
   double planning_ms_total_ = 0;
