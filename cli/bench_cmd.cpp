@@ -92,7 +92,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--world-seed", t.world_seed, "world generator seed")->capture_default_str();
   ex->add_option("--robots", t.robots, "team size")->capture_default_str()->check(CLI::Range(1, 16));
   ex->add_option("--planner", t.planner, "mtsp, mtsp+loop, mdvrp, mdvrp+loop")->capture_default_str()->check(CLI::IsMember(evaluation::PlannerVariants()));
-  ex->add_option("--localization", t.localization, "ours, ours-scpp, ours-iris, dense")->capture_default_str()->check(CLI::IsMember(evaluation::LocalizationVariants()));
+  ex->add_option("--localization", t.localization, "ours, ours-scpp, dense")->capture_default_str()->check(CLI::IsMember(evaluation::LocalizationVariants()));
   ex->add_option("--seed", t.seed, "odometry drift and LiDAR noise")->capture_default_str();
   ex->add_option("--limit", t.limit_s, "sim time at most [s]")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
   ex->add_option("--coverage-goal", t.coverage_goal, "stop at this explored share")->capture_default_str()->check(CLI::Range(0.05, 1.0));

@@ -16,7 +16,9 @@ const std::vector<std::string>& PlannerVariants() {
 }
 
 const std::vector<std::string>& LocalizationVariants() {
-  static const std::vector<std::string> v = {"ours", "ours-scpp", "ours-iris", "dense"};
+  // LiDAR-Iris is not a team.idl descriptor (its binary code is not sent between robots): it
+  // takes part in Table I (recall) only.
+  static const std::vector<std::string> v = {"ours", "ours-scpp", "dense"};
   return v;
 }
 
@@ -62,7 +64,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   const auto& pv = PlannerVariants();
   const auto& lv = LocalizationVariants();
   if (std::find(pv.begin(), pv.end(), spec.planner) == pv.end()) return Error{"planner '" + spec.planner + "': expected mtsp, mtsp+loop, mdvrp or mdvrp+loop"};
-  if (std::find(lv.begin(), lv.end(), spec.localization) == lv.end()) return Error{"localization '" + spec.localization + "': expected ours, ours-scpp, ours-iris or dense"};
+  if (std::find(lv.begin(), lv.end(), spec.localization) == lv.end()) return Error{"localization '" + spec.localization + "': expected ours, ours-scpp or dense"};
   if (spec.robots < 1 || spec.robots > 16) return Error{"robots: " + std::to_string(spec.robots) + " (1..16)"};
   if (!(spec.limit_s > 0)) return Error{"limit_s must be > 0"};
   const auto t0 = std::chrono::steady_clock::now();
@@ -88,7 +90,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mapper::MapperConfig mc;
   const sim::NavParams nav;
   mapper::SetVehicleLimits(mc, nav.max_step_m, nav.max_slope_deg, nav.radius_m, nav.height_m);
-  mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : spec.localization == "ours-iris" ? "iris" : "sga";
+  mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : "sga";
   mc.dense_baseline = spec.localization == "dense";
   TeamRun run(std::move(*world), specs, mc, sc);
   explore::ExploreOptions eo;

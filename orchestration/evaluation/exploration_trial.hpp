@@ -4,8 +4,8 @@
 //
 // Planner variants (Sec. V-C): mtsp (closed tours, min-sum), mtsp+loop, mdvrp (open routes,
 // sum + lambda L_max), mdvrp+loop (ours). Localization variants: ours (SGA), ours-scpp
-// (Scan Context++), ours-iris (LiDAR-Iris), dense (every keyframe cloud broadcast, DCL-SLAM
-// style, on top of ours).
+// (Scan Context++), dense (every keyframe cloud broadcast, DCL-SLAM style, on top of ours).
+// LiDAR-Iris is not sent between robots (team.idl has no binary descriptor): Table I only.
 #pragma once
 
 #include <functional>

@@ -135,7 +135,7 @@ Result<Built> Table2(const PaperOptions& o) {
   Built b;
   b.title = "Table II: ATE [m] per localization variant across worlds (mean over robots; planner mdvrp+loop)";
   const std::vector<std::string> worlds = o.quick ? std::vector<std::string>{"urban", "open"} : std::vector<std::string>{"urban", "open", "industrial", "suburban"};
-  const std::vector<std::string> locs = {"ours", "ours-scpp", "ours-iris", "dense"};
+  const std::vector<std::string> locs = {"ours", "ours-scpp", "dense"};
   std::vector<TrialSpec> specs;
   for (const auto& w : worlds) {
     for (const auto& l : locs) {
@@ -147,9 +147,9 @@ Result<Built> Table2(const PaperOptions& o) {
   }
   auto r = RunAll(specs, o);
   if (!r) return Error{r.error()};
-  b.table.header = {"world", "odom", "ours (SGA)", "ours-scpp", "ours-iris", "dense"};
+  b.table.header = {"world", "odom", "ours (SGA)", "ours-scpp", "dense"};
   b.categories = worlds;
-  b.bars = {{"odom", {}}, {"ours", {}}, {"ours-scpp", {}}, {"ours-iris", {}}, {"dense", {}}};
+  b.bars = {{"odom", {}}, {"ours", {}}, {"ours-scpp", {}}, {"dense", {}}};
   for (std::size_t w = 0; w < worlds.size(); ++w) {
     std::vector<std::string> row = {worlds[w]};
     const auto& first = (*r)[w * locs.size()];
@@ -279,7 +279,7 @@ Result<Built> Table7(const PaperOptions& o) {
   Built b;
   b.title = "Tables VII-VIII: exploration x localization (exploration time [s] / ATE [m])";
   const std::vector<std::string> planners = o.quick ? std::vector<std::string>{"mtsp", "mdvrp+loop"} : PlannerVariants();
-  const std::vector<std::string> locs = o.quick ? std::vector<std::string>{"ours", "ours-scpp"} : std::vector<std::string>{"ours", "ours-scpp", "ours-iris"};
+  const std::vector<std::string> locs = {"ours", "ours-scpp"};
   std::vector<TrialSpec> specs;
   for (const auto& p : planners) {
     for (const auto& l : locs) {

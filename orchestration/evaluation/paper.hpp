@@ -2,7 +2,8 @@
 // exploration trials in one process (exploration_trial.hpp), many at once on the machine's
 // cores; each table is written as markdown, CSV and an SVG chart, and says how long it took.
 //
-//   2  ATE per localization variant (odom = the raw odometry of the same runs) across worlds
+//   2  ATE per localization variant (odom = the raw odometry of the same runs; ours, ours-scpp,
+//      dense; LiDAR-Iris is in Table 1 only: it is not sent between robots) across worlds
 //      like the paper's: urban (dense, loop-rich), open (sparse), industrial (aliasing),
 //      suburban (large, loop-scarce)
 //   3  ATE, loops and traffic under radio delay; 4 the same under bandwidth caps

@@ -257,7 +257,7 @@ Result<void> TeamRun::Run(double seconds) {
     }
     for (std::size_t i = 0; i < legs.size(); ++i) {
       if (exploring) {
-        if (plans_[i].size() >= 2) sim_.SetOdomPath(i, plans_[i], path_id_);  // re-anchored as the odometry drifts
+        if (plans_[i].size() >= 2) sim_.FollowInOdometryFrame(i, plans_[i], path_id_);  // re-anchored as the odometry drifts
         continue;
       }
       const auto mode = sim_.vehicle(i).state().mode;

@@ -167,7 +167,7 @@ void SimNode::ApplyPlan(std::size_t i, RobotIo& io) {
   if (io.plan_frame == "map") {
     for (auto& p : odom) p = io.T_map_odom.inverse() * p;
   }
-  sim_.SetOdomPath(i, odom, io.plan_id);
+  sim_.FollowInOdometryFrame(i, odom, io.plan_id);
 }
 
 void SimNode::OnTick(const cairn_clock_Tick& tick) {

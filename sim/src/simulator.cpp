@@ -50,7 +50,7 @@ void Simulator::SetPath(std::size_t robot, std::vector<Eigen::Vector2d> waypoint
   robots_.at(robot).vehicle.SetPath(std::move(waypoints), id);
 }
 
-void Simulator::SetOdomPath(std::size_t robot, const std::vector<Eigen::Vector3d>& waypoints_odom, std::uint64_t id) {
+void Simulator::FollowInOdometryFrame(std::size_t robot, const std::vector<Eigen::Vector3d>& waypoints_odom, std::uint64_t id) {
   Robot& r = robots_.at(robot);
   const Eigen::Isometry3d T_world_odom_belief = r.vehicle.T_world_base() * r.odometry.T_odom_base().inverse();
   std::vector<Eigen::Vector2d> waypoints;

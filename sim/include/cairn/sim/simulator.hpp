@@ -44,7 +44,7 @@ class Simulator {
   /// A path in the robot's odometry frame. The controller steers by belief: a waypoint goes where
   /// the true vehicle ends up when its odometry says it is there. Call again (same id) every step
   /// to re-anchor it as the odometry drifts.
-  void SetOdomPath(std::size_t robot, const std::vector<Eigen::Vector3d>& waypoints_odom, std::uint64_t id);
+  void FollowInOdometryFrame(std::size_t robot, const std::vector<Eigen::Vector3d>& waypoints_odom, std::uint64_t id);
 
   std::size_t robot_count() const { return robots_.size(); }
   const std::string& robot_id(std::size_t i) const { return robots_[i].spec.id; }
