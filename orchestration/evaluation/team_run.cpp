@@ -109,8 +109,7 @@ void TeamRun::MarkRefusals() {
   for (std::size_t i = 0; i < mappers_.size(); ++i) {
     const auto& st = sim_.vehicle(i).state();
     if (st.mode != sim::DriveMode::kBlocked || st.reason.rfind("obstacle", 0) != 0 || sim_.time_s() < next_mark_s_[i]) continue;
-    const double radius = sim_.nav().params().radius_m;
-    if (auto ok = mappers_[i]->MarkBlocked(radius + 0.2, 0.3); !ok) continue;
+    if (auto ok = mappers_[i]->MarkBlocked(); !ok) continue;
     ++stats_.refusals;
     next_mark_s_[i] = sim_.time_s() + 2.0;
     next_tick_s_ = sim_.time_s();

@@ -326,7 +326,7 @@ void MappingNode::TakeRefusals(std::int64_t now_ns) {
     blocked = st.mode == cairn_sim_BLOCKED && wire::View(st.reason).rfind("obstacle", 0) == 0;
   });
   if (!blocked || now_ns < next_refusal_ns_) return;
-  if (auto ok = mapper_.MarkBlocked(mapper_.config().subgraph.robot.radius_m + 0.2, 0.3); !ok) return Count("refusal", ok.error());
+  if (auto ok = mapper_.MarkBlocked(); !ok) return Count("refusal", ok.error());
   ++refusals_;
   next_refusal_ns_ = now_ns + 2'000'000'000;
   next_tasks_ns_ = now_ns;  // plan again at this tick

@@ -280,11 +280,10 @@ void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
   Send(SubgraphUpdate{robot_, std::move(delta)});
 }
 
-Result<void> Mapper::MarkBlocked(double ahead_m, double radius_m) {
+Result<void> Mapper::MarkBlocked() {
   if (own_.empty()) return Error{"blocked: no keyframe yet"};
-  if (!std::isfinite(ahead_m) || !std::isfinite(radius_m) || ahead_m < 0 || ahead_m > 5 || radius_m <= 0 || radius_m > 2) {
-    return Error{"blocked: ahead_m must be in [0, 5] and radius_m in (0, 2]"};
-  }
+  constexpr double kDisc = 0.2, kGap = 0.15;
+  const double ahead_m = config_.subgraph.robot.radius_m + kGap + kDisc, radius_m = kDisc;
   const Eigen::Isometry3d T = CurrentPose();
   Eigen::Vector3d forward = T.linear().col(0);
   forward.z() = 0;

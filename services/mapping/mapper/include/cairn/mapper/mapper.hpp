@@ -158,11 +158,12 @@ class Mapper {
   /// A tied robot's world frame (its first keyframe) in this robot's frame.
   std::optional<Eigen::Isometry3d> FrameOf(const std::string& robot) const;
   /// The vehicle refused to drive on (its controller or bumper found an obstacle the map does
-  /// not show: a car's underside, a curb below the voxel size): the ground `ahead_m` in front of
-  /// the robot becomes an obstacle column of `radius_m` in the map, and the topological graph is
-  /// updated at once (its delta goes to the team, so peers avoid the place too). Not stored: a
-  /// restarted robot learns it again.
-  Result<void> MarkBlocked(double ahead_m, double radius_m);
+  /// not show: a car's underside, a curb below the voxel size): a disc of 0.2 m radius just
+  /// beyond the footprint ahead of the robot (its near edge 0.15 m outside the footprint, so the
+  /// robot's own place stays free) becomes an obstacle column in the map, and the topological
+  /// graph is updated at once (its delta goes to the team, so peers avoid the place too). Not
+  /// stored: a restarted robot learns it again.
+  Result<void> MarkBlocked();
   /// Frontier viewpoints in the horizon of the last keyframe.
   frontier::FrontierResult Frontiers() const;
   /// The robot's tasks (V_task): the horizon's frontier viewpoints now, and those found earlier
