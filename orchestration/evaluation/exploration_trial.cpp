@@ -76,13 +76,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   sim::SimConfig sc;
   sc.seed = spec.seed;
   sc.coverage_every = 1;  // the in-process run casts a scan per keyframe only
-  sim::DriftParams drift;
-  drift.scale_sigma *= spec.drift_scale;
-  drift.yaw_bias_sigma *= spec.drift_scale;
-  drift.yaw_bias_walk *= spec.drift_scale;
-  drift.yaw_noise *= spec.drift_scale;
-  drift.xy_noise *= spec.drift_scale;
-  drift.z_rate_sigma *= spec.drift_scale;
+  const sim::DriftParams drift = sim::DriftParams{}.Scaled(spec.drift_scale);
   std::vector<sim::SimRobotSpec> specs;
   for (int i = 0; i < spec.robots; ++i) {
     specs.push_back({"r" + std::to_string(i + 1), world->spawns[static_cast<std::size_t>(i)], *sim::LidarPreset("vlp16"), {}, drift});

@@ -70,13 +70,7 @@ int main(int argc, char** argv) {
       throw ConfigError(std::to_string(robots.size()) + " robots but " + std::to_string(poses.size()) + " start poses");
     }
     std::vector<cairn::sim::SimRobotSpec> specs;
-    cairn::sim::DriftParams drift;
-    drift.scale_sigma *= drift_scale;
-    drift.yaw_bias_sigma *= drift_scale;
-    drift.yaw_bias_walk *= drift_scale;
-    drift.yaw_noise *= drift_scale;
-    drift.xy_noise *= drift_scale;
-    drift.z_rate_sigma *= drift_scale;
+    cairn::sim::DriftParams drift = cairn::sim::DriftParams{}.Scaled(drift_scale);
     if (scale_sigma >= 0) drift.scale_sigma = scale_sigma;  // LiDAR-inertial odometry keeps its scale; its heading drifts
     for (std::size_t i = 0; i < robots.size(); ++i) specs.push_back({robots[i], poses[i], *model, {}, drift});
     cairn::sim::SimConfig config;

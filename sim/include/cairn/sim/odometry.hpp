@@ -28,6 +28,8 @@ struct DriftParams {
   double z_rate_sigma = 0.002;    ///< z drift per metre, 1 sigma [m/m]
 
   static DriftParams None() { return {0, 0, 0, 0, 0, 0}; }
+  /// Every error times k (0: perfect odometry).
+  DriftParams Scaled(double k) const { return {k * scale_sigma, k * yaw_bias_sigma, k * yaw_bias_walk, k * yaw_noise, k * xy_noise, k * z_rate_sigma}; }
 };
 
 class OdometrySim {
