@@ -91,7 +91,10 @@ Overlap OverlapDistance(const std::vector<Track>& tracks, const OverlapOptions& 
     }
     // Own samples with the same stamp never count, and own samples are inserted in path order:
     // an own sample is only "earlier" through its path length, checked above.
-    if (near) out.per_robot_m[a.robot] += a.segment;
+    if (near) {
+      out.per_robot_m[a.robot] += a.segment;
+      out.where.push_back({a.segment, a.p});
+    }
   }
   out.total_m = std::accumulate(out.per_robot_m.begin(), out.per_robot_m.end(), 0.0);
   return out;

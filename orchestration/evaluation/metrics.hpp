@@ -33,6 +33,7 @@ struct OverlapOptions {
 struct Overlap {
   std::vector<double> per_robot_m;
   double total_m = 0;
+  std::vector<TrackPoint> where;  ///< the end of every overlapping step; t holds its length [m]
 };
 /// Samples with the same stamp are not earlier than each other.
 Overlap OverlapDistance(const std::vector<Track>& tracks, const OverlapOptions& options = {});

@@ -283,6 +283,25 @@ mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cai
     per_robot[robot] = row;
   }
   const evaluation::Overlap overlap = evaluation::OverlapDistance(gts);
+  if (!gts.empty()) {
+    // Where the team drove twice: overlapped metres per 2 m cell over the ground-truth tracks.
+    constexpr double kCell = 2.0;
+    std::map<std::pair<long, long>, double> grid;
+    for (const auto& w : overlap.where) grid[{std::lround(std::floor(w.p.x() / kCell)), std::lround(std::floor(w.p.y() / kCell))}] += w.t;
+    std::vector<report::Cell> cells;
+    for (const auto& [key, metres] : grid) cells.push_back({key.first * kCell, key.second * kCell, metres});
+    std::vector<report::Series> paths;
+    std::size_t r = 0;
+    for (const auto& [robot, t] : tracks_) {
+      report::Series s{robot, {}};
+      for (const auto& p : gts[r].size() > 2000 ? evaluation::Resample(gts[r], 0.5) : gts[r]) s.points.push_back({p.p.x(), p.p.y()});
+      paths.push_back(std::move(s));
+      ++r;
+    }
+    const std::string svg = options_.out_dir + "/overlap.svg";
+    std::ofstream(svg) << report::HeatMap(cells, kCell, paths, {"Path overlap: metres driven again per 2 m cell (ground truth)", "", ""}, "max [m]");
+    files.push_back(svg);
+  }
   std::size_t k = 0;
   for (auto& [robot, row] : per_robot.items()) row["overlap_m"] = overlap.per_robot_m[k++];
   double total = 0;

@@ -166,4 +166,61 @@ std::string BarChart(const std::vector<std::string>& categories, const std::vect
   return svg.str();
 }
 
+std::string HeatMap(const std::vector<Cell>& cells, double cell_m, const std::vector<Series>& tracks, const ChartOptions& o,
+                    const std::string& value_label) {
+  const double left = 60, right = 170, top = 40, bottom = 50;
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300, vmax = 0;
+  auto grow = [&](double x, double y) {
+    x0 = std::min(x0, x);
+    x1 = std::max(x1, x);
+    y0 = std::min(y0, y);
+    y1 = std::max(y1, y);
+  };
+  for (const auto& c : cells) {
+    grow(c.x, c.y);
+    grow(c.x + cell_m, c.y + cell_m);
+    vmax = std::max(vmax, c.value);
+  }
+  for (const auto& t : tracks) {
+    for (const auto& [x, y] : t.points) grow(x, y);
+  }
+  if (!(x1 > x0) || !(y1 > y0)) x0 = y0 = 0, x1 = y1 = 1;
+  // One scale for both axes (a map), fitted into the plot area.
+  const double pw = o.width - left - right, ph = o.height - top - bottom;
+  const double k = std::min(pw / (x1 - x0), ph / (y1 - y0));
+  auto X = [&](double x) { return left + (x - x0) * k; };
+  auto Y = [&](double y) { return top + ph - (y - y0) * k; };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << o.width << "\" height=\"" << o.height << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  s << "<text x=\"" << o.width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << Escape(o.title) << "</text>\n";
+  s << "<rect x=\"" << X(x0) << "\" y=\"" << Y(y1) << "\" width=\"" << (x1 - x0) * k << "\" height=\"" << (y1 - y0) * k
+    << "\" fill=\"none\" stroke=\"#999\"/>\n";
+  for (const auto& c : cells) {
+    if (c.value <= 0 || vmax <= 0) continue;
+    const double f = std::clamp(c.value / vmax, 0.0, 1.0);
+    const int g = static_cast<int>(std::lround(255 * (1 - f)));
+    s << "<rect x=\"" << X(c.x) << "\" y=\"" << Y(c.y + cell_m) << "\" width=\"" << cell_m * k << "\" height=\"" << cell_m * k
+      << "\" fill=\"rgb(255," << g << "," << g << ")\"/>\n";
+  }
+  for (std::size_t i = 0; i < tracks.size(); ++i) {
+    const char* colour = kColors[i % (sizeof(kColors) / sizeof(kColors[0]))];
+    s << "<polyline fill=\"none\" stroke=\"" << colour << "\" stroke-width=\"1.2\" points=\"";
+    for (const auto& [x, y] : tracks[i].points) s << X(x) << "," << Y(y) << " ";
+    s << "\"/>\n";
+    const double ly = top + 18 * static_cast<double>(i);
+    s << "<line x1=\"" << o.width - right + 15 << "\" y1=\"" << ly << "\" x2=\"" << o.width - right + 35 << "\" y2=\"" << ly << "\" stroke=\"" << colour
+      << "\" stroke-width=\"2\"/>\n<text x=\"" << o.width - right + 40 << "\" y=\"" << ly + 4 << "\">" << Escape(tracks[i].name) << "</text>\n";
+  }
+  const double ly = top + 18 * static_cast<double>(tracks.size()) + 10;
+  s << "<rect x=\"" << o.width - right + 15 << "\" y=\"" << ly << "\" width=\"20\" height=\"12\" fill=\"rgb(255,0,0)\"/>\n<text x=\""
+    << o.width - right + 40 << "\" y=\"" << ly + 10 << "\">" << Escape(value_label) << " " << Format(vmax) << "</text>\n";
+  // Scale bar: a nice length near a fifth of the width.
+  const double bar = NiceTicks(0, (x1 - x0) / 5, 1).size() > 1 ? NiceTicks(0, (x1 - x0) / 5, 1)[1] : (x1 - x0) / 5;
+  s << "<line x1=\"" << left << "\" y1=\"" << o.height - 20 << "\" x2=\"" << left + bar * k << "\" y2=\"" << o.height - 20
+    << "\" stroke=\"black\" stroke-width=\"3\"/>\n<text x=\"" << left + bar * k + 6 << "\" y=\"" << o.height - 16 << "\">" << Format(bar) << " m</text>\n";
+  s << "</svg>\n";
+  return s.str();
+}
+
 }  // namespace cairn::report

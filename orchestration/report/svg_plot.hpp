@@ -31,6 +31,15 @@ struct BarSeries {
 };
 std::string BarChart(const std::vector<std::string>& categories, const std::vector<BarSeries>& series, const ChartOptions& options);
 
+/// A top-down map: grid cells coloured by value (white 0 to red at the maximum; cells of 0 are
+/// left out) under the tracks drawn as polylines, one colour each, with a legend and a scale bar.
+struct Cell {
+  double x = 0, y = 0;  ///< the cell's lower corner [m]
+  double value = 0;
+};
+std::string HeatMap(const std::vector<Cell>& cells, double cell_m, const std::vector<Series>& tracks, const ChartOptions& options,
+                    const std::string& value_label);
+
 /// "Nice" axis ticks covering [lo, hi] (1, 2, 5 x 10^k steps).
 std::vector<double> NiceTicks(double lo, double hi, int target = 6);
 

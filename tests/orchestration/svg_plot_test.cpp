@@ -38,5 +38,21 @@ TEST(SvgPlot, BarChartHasOneBarPerFiniteValueAndCategoryLabels) {
   EXPECT_EQ(svg.find("nan"), std::string::npos);
 }
 
+TEST(SvgPlot, HeatMapDrawsNonZeroCellsTracksAndAScale) {
+  const std::vector<Cell> cells = {{0, 0, 4.0}, {2, 0, 1.0}, {4, 0, 0.0}};
+  const std::vector<Series> tracks = {{"r1", {{0, 0}, {6, 0}, {6, 6}}}, {"r<2>", {{0, 6}, {6, 6}}}};
+  const std::string svg = HeatMap(cells, 2.0, tracks, {"overlap", "", ""}, "max [m]");
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  std::size_t rects = 0;
+  for (std::size_t p = svg.find("fill=\"rgb(255,"); p != std::string::npos; p = svg.find("fill=\"rgb(255,", p + 1)) ++rects;
+  EXPECT_EQ(rects, 3u);  // two cells (the zero one left out) and the legend swatch
+  EXPECT_NE(svg.find("rgb(255,0,0)"), std::string::npos);  // the maximum is full red
+  EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 5, true);
+  EXPECT_NE(svg.find("r&lt;2&gt;"), std::string::npos);
+  EXPECT_NE(svg.find(" m</text>"), std::string::npos);  // the scale bar
+  EXPECT_EQ(svg.find("NaN"), std::string::npos);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace cairn::report
