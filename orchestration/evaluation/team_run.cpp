@@ -36,11 +36,13 @@ Sent ThroughTheWire(const mapper::Outgoing& m, const std::string& sender) {
       m);
 }
 
-// Who a message is for: a request or a reply goes to one robot, the rest to every other.
-std::size_t Recipients(const mapper::Outgoing& m, std::size_t team) {
-  if (std::holds_alternative<mapper::CloudRequest>(m) || std::holds_alternative<mapper::SubgraphRequest>(m)) return 1;
-  if (const auto* c = std::get_if<mapper::KeyframeCloud>(&m); c && !c->requester.empty()) return 1;
-  return team - 1;
+// Who a message is for: a request goes to its owner, a reply to its requester, the rest (empty)
+// to every other robot.
+std::string Destination(const mapper::Outgoing& m) {
+  if (const auto* q = std::get_if<mapper::CloudRequest>(&m)) return q->owner;
+  if (const auto* q = std::get_if<mapper::SubgraphRequest>(&m)) return q->owner;
+  if (const auto* c = std::get_if<mapper::KeyframeCloud>(&m)) return c->requester;
+  return {};
 }
 
 }  // namespace
@@ -159,10 +161,7 @@ void TeamRun::ExplorationTick() {
     ++stats_.plans;
     stats_.refined += plan->refined ? 1 : 0;
     stats_.loop_waypoints += plan->loop_waypoints.size();
-    // The robot's frame to its odometry frame (what the vehicle follows), as the service does.
-    const Eigen::Isometry3d T_odom_world = mappers_[i]->OdometryPose() * mappers_[i]->CurrentPose().inverse();
-    plans_[i].clear();
-    for (std::size_t k = 0; k < plan->path.size(); ++k) plans_[i].push_back(k == 0 ? mappers_[i]->OdometryPose().translation() : Eigen::Vector3d(T_odom_world * plan->path[k]));
+    plans_[i] = explore::InOdometryFrame(*mappers_[i], plan->path);
     ++path_id_;
   }
   if (busy || sim_.time_s() < 1.0) last_busy_s_ = sim_.time_s();
@@ -206,7 +205,8 @@ Result<void> TeamRun::Exchange() {
         ChannelBytes& c = traffic_[sent.channel];
         ++c.messages;
         c.bytes += sent.wire->first;
-        c.delivered_bytes += sent.wire->first * Recipients(m, mappers_.size());
+        const std::string to = Destination(m);
+        c.delivered_bytes += sent.wire->first * (to.empty() ? mappers_.size() - 1 : 1);
         if (!radio_) {
           for (std::size_t j = 0; j < mappers_.size(); ++j) {
             if (j == i) continue;
@@ -214,11 +214,6 @@ Result<void> TeamRun::Exchange() {
           }
           continue;
         }
-        // Through the radio: a request or a reply to its one robot, the rest to all.
-        std::string to;
-        if (const auto* q = std::get_if<mapper::CloudRequest>(&m)) to = q->owner;
-        if (const auto* q = std::get_if<mapper::SubgraphRequest>(&m)) to = q->owner;
-        if (const auto* q = std::get_if<mapper::KeyframeCloud>(&m)) to = q->requester;
         const std::uint64_t id = ++next_message_;
         const int copies = radio_->Offer({id, mappers_[i]->robot(), to, sent.channel, sent.wire->first}, now_ns);
         if (copies > 0) in_flight_.emplace(id, InFlight{i, sent.channel, std::move(sent.wire->second), copies});

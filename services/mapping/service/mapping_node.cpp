@@ -7,7 +7,6 @@
 
 #include "cairn/mesh/names.hpp"
 #include "cairn/wire/sample.hpp"
-#include "cairn/planning.reflect.hpp"
 #include "convert.hpp"
 #include "planner_client.hpp"
 
@@ -352,14 +351,13 @@ void MappingNode::Explore(std::int64_t now_ns) {
   planning_ms_total_ += plan->allocate_ms + plan->select_ms + plan->refine_ms;
   last_plan_ = *plan;
   if (plan->path.size() < 2) return;
-  // Our frame to the odometry frame the vehicle follows.
-  const Eigen::Isometry3d T_odom_world = mapper_.OdometryPose() * mapper_.CurrentPose().inverse();
+  const std::vector<Eigen::Vector3d> path = explore::InOdometryFrame(mapper_, plan->path);
   wire::Owned<nav_msgs_msg_dds__Path_> msg;
   SetStamp(msg->header.stamp, now_ns);
   wire::SetString(msg->header.frame_id, options_.robot + "/odom");
-  auto poses = wire::Resize(msg->poses, static_cast<std::uint32_t>(plan->path.size()));
-  for (std::size_t i = 0; i < plan->path.size(); ++i) {
-    const Eigen::Vector3d p = i == 0 ? mapper_.OdometryPose().translation() : Eigen::Vector3d(T_odom_world * plan->path[i]);
+  auto poses = wire::Resize(msg->poses, static_cast<std::uint32_t>(path.size()));
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const Eigen::Vector3d& p = path[i];
     poses[i].pose.position = {p.x(), p.y(), p.z()};
     poses[i].pose.orientation.w = 1;
   }

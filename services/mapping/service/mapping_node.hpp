@@ -11,13 +11,11 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <set>
 #include <string>
 
 #include "cairn/explore/explorer.hpp"
 #include "cairn/mapper/mapper.hpp"
-#include "cairn/mesh/rpc.hpp"
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/mesh/team.hpp"

@@ -60,6 +60,13 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
 
 }  // namespace
 
+std::vector<Eigen::Vector3d> InOdometryFrame(const mapper::Mapper& mapper, const std::vector<Eigen::Vector3d>& path) {
+  const Eigen::Isometry3d T_odom_world = mapper.OdometryPose() * mapper.CurrentPose().inverse();
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t i = 0; i < path.size(); ++i) out.push_back(i == 0 ? mapper.OdometryPose().translation() : Eigen::Vector3d(T_odom_world * path[i]));
+  return out;
+}
+
 void BurnRefusedCells(const topo::TraversabilityGrid& grid, const collision::RobotShape& robot, collision::Occupancy& occupancy) {
   const double res = occupancy.resolution_m;
   for (int y = 0; y < grid.ny; ++y) {
@@ -142,7 +149,8 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   }
   // A goal the robot stood on is done, whether or not its frontier went away (what is left
   // unknown there is out of the sensor's view from that viewpoint).
-  const Eigen::Vector3d here = mapper.CurrentPose().translation();
+  const Eigen::Isometry3d T_now = mapper.CurrentPose();
+  const Eigen::Vector3d here = T_now.translation();
   if (goal_ && (*goal_ - here).head<2>().norm() <= options_.commit_m) {
     visited_.push_back(*goal_);
     goal_.reset();
@@ -234,7 +242,6 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     std::vector<bool> own_anchor(own.size());
     for (std::size_t i = 0; i < own.size(); ++i) own_anchor[i] = i == 0 || anchored_ends.count({self, own[i].keyframe});
     const auto own_cov = DriftCovariances(mapper, own, own_anchor);
-    const Eigen::Isometry3d T_now = mapper.CurrentPose();
     q.start.T_world_body = T_now;
     q.start.covariance = own_cov.empty() ? geometry::Matrix6d::Zero() : geometry::Matrix6d(own_cov.back() + mapper.OdometryCovariance(own.back().T_world_base.inverse() * T_now));
     double yaw = Yaw(T_now);

@@ -121,6 +121,10 @@ class Explorer {
   std::vector<Eigen::Vector3d> visited_;  ///< goals reached
 };
 
+/// A path in the robot's world frame moved into its odometry frame, what the vehicle follows
+/// (the first point: where the odometry says the robot is).
+std::vector<Eigen::Vector3d> InOdometryFrame(const mapper::Mapper& mapper, const std::vector<Eigen::Vector3d>& path);
+
 /// Cells the traversability layer refuses (steps, slopes, obstacles) set in `occupancy` one
 /// voxel above the robot's ground clearance, where the FCL checks of the local plan see them.
 void BurnRefusedCells(const topo::TraversabilityGrid& grid, const collision::RobotShape& robot, collision::Occupancy& occupancy);
