@@ -101,6 +101,7 @@ void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) 
   explorers_.assign(mappers_.size(), explore::Explorer(options));
   peer_tasks_.assign(mappers_.size(), {});
   plans_.assign(mappers_.size(), {});
+  plan_ids_.assign(mappers_.size(), 0);
   next_mark_s_.assign(mappers_.size(), 0.0);
   tick_s_ = tick_s;
 }
@@ -162,7 +163,7 @@ void TeamRun::ExplorationTick() {
     stats_.refined += plan->refined ? 1 : 0;
     stats_.loop_waypoints += plan->loop_waypoints.size();
     plans_[i] = explore::InOdometryFrame(*mappers_[i], plan->path);
-    ++path_id_;
+    plan_ids_[i] = ++path_id_;
   }
   if (busy || sim_.time_s() < 1.0) last_busy_s_ = sim_.time_s();
 }
@@ -251,7 +252,7 @@ Result<void> TeamRun::Run(double seconds) {
     }
     for (std::size_t i = 0; i < legs.size(); ++i) {
       if (exploring) {
-        if (plans_[i].size() >= 2) sim_.FollowInOdometryFrame(i, plans_[i], path_id_);  // re-anchored as the odometry drifts
+        if (plans_[i].size() >= 2) sim_.FollowInOdometryFrame(i, plans_[i], plan_ids_[i]);  // re-anchored as the odometry drifts
         continue;
       }
       const auto mode = sim_.vehicle(i).state().mode;

@@ -119,6 +119,7 @@ class TeamRun {
   double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;
   std::vector<std::map<std::string, std::vector<explore::TeamTask>>> peer_tasks_;  ///< per receiver
   std::vector<std::vector<Eigen::Vector3d>> plans_;  ///< per robot, odometry frame
+  std::vector<std::uint64_t> plan_ids_;              ///< per robot, the plan's id
   std::vector<double> next_mark_s_;                  ///< a refusal is marked at most every 2 s
   std::vector<Track> tracks_;
   std::vector<std::pair<double, double>> coverage_;

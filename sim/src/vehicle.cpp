@@ -32,7 +32,12 @@ Vehicle::Vehicle(const VehicleParams& params, const Pose2& start, const NavGrid&
 }
 
 void Vehicle::SetPath(std::vector<Eigen::Vector2d> waypoints, std::uint64_t id) {
+  // The same plan again (re-anchored as the odometry drifts): keep the progress along it, else
+  // the search for the nearest segment starts over and, 50 segments deep, misses where the
+  // robot is on a long, densely sampled path.
+  const bool same = id == s_.path_id && waypoints.size() == path_.size() && (s_.mode == DriveMode::kMoving || s_.mode == DriveMode::kBlocked || s_.mode == DriveMode::kArrived);
   path_ = std::move(waypoints);
+  if (same) return;
   progress_ = 0;
   s_.path_id = id;
   s_.reason.clear();
