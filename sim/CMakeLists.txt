@@ -12,5 +12,5 @@ cairn_library(sim
 target_link_libraries(cairn_sim PUBLIC TBB::tbb)
 
 add_executable(cairn-sim service/main.cpp service/sim_node.cpp)
-target_link_libraries(cairn-sim PRIVATE cairn::sim cairn::mesh spdlog::spdlog CLI11::CLI11)
+target_link_libraries(cairn-sim PRIVATE cairn::sim cairn::geometry cairn::mesh spdlog::spdlog CLI11::CLI11)
 cairn_warnings(cairn-sim)

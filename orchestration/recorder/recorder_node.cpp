@@ -291,12 +291,12 @@ mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cai
     std::vector<report::Cell> cells;
     for (const auto& [key, metres] : grid) cells.push_back({key.first * kCell, key.second * kCell, metres});
     std::vector<report::Series> paths;
-    std::size_t r = 0;
+    std::size_t k = 0;
     for (const auto& [robot, t] : tracks_) {
       report::Series s{robot, {}};
-      for (const auto& p : gts[r].size() > 2000 ? evaluation::Resample(gts[r], 0.5) : gts[r]) s.points.push_back({p.p.x(), p.p.y()});
+      for (const auto& p : gts[k].size() > 2000 ? evaluation::Resample(gts[k], 0.5) : gts[k]) s.points.push_back({p.p.x(), p.p.y()});
       paths.push_back(std::move(s));
-      ++r;
+      ++k;
     }
     const std::string svg = options_.out_dir + "/overlap.svg";
     std::ofstream(svg) << report::HeatMap(cells, kCell, paths, {"Path overlap: metres driven again per 2 m cell (ground truth)", "", ""}, "max [m]");

@@ -1,8 +1,7 @@
 // cairn-sim: the vehicles, their LiDARs and odometry, on the mission clock.
 #include <CLI/CLI.hpp>
 
-#include <sstream>
-
+#include "cairn/geometry/se3.hpp"
 #include "cairn/mesh/names.hpp"
 #include "cairn/sim/worldgen.hpp"
 #include "sim_node.hpp"
@@ -12,18 +11,10 @@ namespace {
 using cairn::mesh::ConfigError;
 
 std::vector<cairn::sim::Pose2> ParseStarts(const std::string& text) {
+  const auto poses = cairn::geometry::ParsePlanarPoses(text);
+  if (!poses) throw ConfigError("--starts: " + poses.error());
   std::vector<cairn::sim::Pose2> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ';')) {
-    double v[3];
-    char c1 = 0, c2 = 0;
-    std::stringstream is(item);
-    if (!(is >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',') {
-      throw ConfigError("--starts: '" + item + "' is not x,y,yaw");
-    }
-    out.push_back({v[0], v[1], v[2]});
-  }
+  for (const Eigen::Vector3d& p : *poses) out.push_back({p.x(), p.y(), p.z()});
   return out;
 }
 
@@ -37,7 +28,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> robots;
   std::string starts, lidar = "vlp16";
   double scan_hz = 10, drift_scale = 1.0, nav_cell = 0, scale_sigma = -1;
-  bool realtime = false, no_noise = false;
+  bool realtime = false, no_noise = false, await_commands = false;
   std::uint64_t seed = 1;
   app.add_option("--world", world.name, "world (cairn sim worlds)")->capture_default_str();
   app.add_option("--size", size, "S, M or L")->capture_default_str();
@@ -54,6 +45,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 0.5));
   app.add_option("--nav-cell", nav_cell, "navigation grid cell [m] (default 0.1, 0.2 for L)")->check(CLI::Range(0.05, 1.0));
   app.add_flag("--no-noise", no_noise, "exact LiDAR ranges");
+  app.add_flag("--await-commands", await_commands, "lockstep: step a tick only once every robot's planner marked the last one done (planning robots)");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
   CLI11_PARSE(app, argc, argv);
 
@@ -86,7 +78,7 @@ int main(int argc, char** argv) {
       }
     }
     cairn::mesh::ServiceHost host(domain, {"sim", "", "", false}, {.serialize_handlers = true});
-    cairn::sim::SimNode node(host, sim, {scan_hz, !realtime});
+    cairn::sim::SimNode node(host, sim, {scan_hz, !realtime, await_commands && !realtime});
     return host.Run(&signals);
   });
 }

@@ -99,5 +99,19 @@ TEST(Se3, DifferenceIsTranslationAndAngle) {
   EXPECT_NEAR(e.rotation, 0.3, 1e-12);
 }
 
+TEST(Se3, PlanarPosesParseAndNameTheBadItem) {
+  const auto poses = ParsePlanarPoses("1,2,0.5;-3.5,4,-1");
+  ASSERT_TRUE(poses.ok()) << poses.error();
+  ASSERT_EQ(poses->size(), 2u);
+  EXPECT_EQ((*poses)[1], Eigen::Vector3d(-3.5, 4, -1));
+  const Eigen::Isometry3d T = PlanarPose(1, 2, 0.5);
+  EXPECT_NEAR((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(1 + std::cos(0.5), 2 + std::sin(0.5), 0)).norm(), 0, 1e-12);
+  for (const char* bad : {"", "1,2", "1,2,3;x,1,2", "1;2;3", "1,2,3,4", "1,2,nan"}) {
+    const auto r = ParsePlanarPoses(bad);
+    EXPECT_FALSE(r.ok()) << bad;
+  }
+  EXPECT_NE(ParsePlanarPoses("1,2,3;x,1,2").error().find("pose 2 'x,1,2'"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace cairn::geometry

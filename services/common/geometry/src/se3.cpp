@@ -1,6 +1,7 @@
 #include "cairn/geometry/se3.hpp"
 
 #include <cmath>
+#include <sstream>
 
 namespace cairn::geometry {
 namespace {
@@ -123,6 +124,31 @@ void ToUpperTriangle(const Matrix6d& m, double* u) {
   for (int r = 0; r < 6; ++r) {
     for (int c = r; c < 6; ++c) u[k++] = 0.5 * (m(r, c) + m(c, r));
   }
+}
+
+Eigen::Isometry3d PlanarPose(double x, double y, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(x, y, 0);
+  return T;
+}
+
+Result<std::vector<Eigen::Vector3d>> ParsePlanarPoses(const std::string& text) {
+  std::vector<Eigen::Vector3d> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ';')) {
+    Eigen::Vector3d v;
+    char c1 = 0, c2 = 0;
+    std::stringstream is(item);
+    std::string rest;
+    if (!(is >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',' || (is >> rest) || !v.allFinite()) {
+      return Error{"pose " + std::to_string(out.size() + 1) + " '" + item + "' is not x,y,yaw (three finite numbers)"};
+    }
+    out.push_back(v);
+  }
+  if (out.empty()) return Error{"no pose in '" + text + "' (expected x,y,yaw;x,y,yaw;...)"};
+  return out;
 }
 
 }  // namespace cairn::geometry

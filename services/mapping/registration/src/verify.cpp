@@ -2,14 +2,18 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 
 namespace cairn::registration {
 namespace {
 
-std::string Format(const char* fmt, double a, double b) {
+__attribute__((format(printf, 1, 2))) std::string Format(const char* fmt, ...) {
   char buf[128];
-  std::snprintf(buf, sizeof buf, fmt, a, b);
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
   return buf;
 }
 

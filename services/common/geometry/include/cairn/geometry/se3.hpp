@@ -7,6 +7,10 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "cairn/result.hpp"
 
 namespace cairn::geometry {
 
@@ -45,6 +49,13 @@ struct PoseError {
   double rotation;
 };
 PoseError Difference(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b);
+
+/// A ground robot's pose on the plane z = 0: (x, y) [m] and heading `yaw` [rad] about z.
+Eigen::Isometry3d PlanarPose(double x, double y, double yaw);
+
+/// Planar poses written "x,y,yaw;x,y,yaw;..." (as on command lines: start poses). Each is an
+/// (x, y, yaw) vector; an error names the item that is not three finite numbers.
+Result<std::vector<Eigen::Vector3d>> ParsePlanarPoses(const std::string& text);
 
 /// Upper triangle (row-major, 21 values) <-> symmetric 6x6.
 Matrix6d FromUpperTriangle(const double* upper21);
