@@ -136,6 +136,41 @@ TEST(Mapper, ReplayingTheRecordsRebuildsTheState) {
   EXPECT_NE(fresh.Replay(KeyframeDescriptor{"a", 5, {}}).error().find("without its odometry"), std::string::npos);
 }
 
+// Known start poses tie two robots' frames from their first keyframes, with no loop closure at
+// all (odometry only): each knows where the other is and fuses its subgraph; without them the
+// two stay apart.
+TEST(Mapper, KnownStartsTieTheFramesWithoutLoops) {
+  for (const bool known : {true, false}) {
+    MapperConfig config;
+    config.subgraph.horizon_m = 30;
+    config.loop_closure = false;
+    if (known) config.starts = {{"a", geometry::PlanarPose(-15, -15, 0)}, {"b", geometry::PlanarPose(-11, -15, 0.3)}};
+    TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0.3}, 1)}, config);
+    team.legs[0] = {{{0, -15}}};
+    team.legs[1] = {{{15, -15}}};
+    ASSERT_TRUE(team.Run(10).ok());
+    for (std::size_t i = 0; i < 2; ++i) {
+      const Mapper& m = team.mapper(i);
+      const std::string peer = i == 0 ? "b" : "a";
+      EXPECT_EQ(m.stats().loops_intra + m.stats().loops_inter_verified + m.stats().loops_received, 0u);
+      EXPECT_EQ(m.Tied(peer), known) << m.robot();
+      if (!known) {
+        EXPECT_EQ(m.graph().LastApplied(peer), 0u);
+        continue;
+      }
+      // The peer's first keyframe where the truth puts it, seen from our first keyframe.
+      const auto frame = m.FrameOf(peer);
+      ASSERT_TRUE(frame.has_value());
+      const Eigen::Isometry3d truth = team.truth(i)[0].T.inverse() * team.truth(1 - i)[0].T;
+      const auto d = geometry::Difference(truth, *frame);
+      EXPECT_LT(d.translation, 0.1) << m.robot();
+      EXPECT_LT(d.rotation, 0.01) << m.robot();
+      EXPECT_EQ(m.Trajectory(peer).size(), team.mapper(1 - i).keyframe_count());
+      EXPECT_EQ(m.graph().LastApplied(peer), team.mapper(1 - i).subgraph().last_seq());
+    }
+  }
+}
+
 // A link outage loses a's subgraph deltas to b; the next delta that gets through shows b the gap,
 // b asks for it, a sends it again, and b's fused graph ends with all of a's deltas.
 TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {

@@ -98,6 +98,7 @@ Mapper::Mapper(std::string robot, MapperConfig config)
   }
   tied_.assign(config_.team.size(), 0);
   tied_[static_cast<std::size_t>(self_)] = 1;
+  start_tied_.assign(config_.team.size(), 0);
 }
 
 Mapper::~Mapper() = default;
@@ -190,7 +191,8 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   if (!own_.empty()) {
     const Eigen::Isometry3d d = T_odom_last_kf_.inverse() * T_odom_now_;
     const double yaw = std::abs(Eigen::AngleAxisd(d.linear()).angle()) * 180.0 / M_PI;
-    if (d.translation().norm() < config_.kf_dist_m && yaw < config_.kf_yaw_deg) return false;
+    const bool still_long = config_.kf_still_s > 0 && static_cast<double>(stamp_ns - own_.back().odometry.stamp_ns) * 1e-9 >= config_.kf_still_s;
+    if (d.translation().norm() < config_.kf_dist_m && yaw < config_.kf_yaw_deg && !still_long) return false;
   }
   const auto t0 = std::chrono::steady_clock::now();
   OwnKeyframe kf;
@@ -209,7 +211,7 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   Send(kf.odometry);
   // Dense baseline: the cloud goes ahead of the descriptor, so that a peer's match finds it.
   if (config_.dense_baseline) Send(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.cloud_voxel_m, kf.cloud});
-  Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
+  if (config_.loop_closure) Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
   AddKeyframe(std::move(kf), false);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   stats_.keyframe_ms_total += ms;
@@ -227,6 +229,7 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
   if (id == 0) {
     Check(optimizer_.AddNode(Node(self_, 0), Eigen::Isometry3d::Identity()));
     Check(optimizer_.AddEdge({Node(self_, 0), Node(self_, 0), Eigen::Isometry3d::Identity(), Diagonal(1e-3, 1e-4).inverse(), EdgeKind::kPrior}));
+    for (const auto& [peer, state] : peers_) TieStart(peer);
   } else {
     const Eigen::Isometry3d T_world_prev = *Estimate(self_, id - 1);
     Check(optimizer_.AddNode(Node(self_, id), T_world_prev * kf.odometry.T_previous_keyframe));
@@ -340,7 +343,7 @@ std::shared_ptr<const registration::PreparedScan> Mapper::Prepared(std::uint32_t
 }
 
 void Mapper::TryIntraLoop(std::uint32_t keyframe) {
-  if (static_cast<int>(keyframe) <= config_.intra_exclusion) return;
+  if (!config_.loop_closure || static_cast<int>(keyframe) <= config_.intra_exclusion) return;
   const Eigen::Isometry3d T_world_kf = *Estimate(self_, keyframe);
   const auto accept = [&](const place_recognition::PlaceEntry& e) {
     if (static_cast<int>(e.robot) != self_ || static_cast<int>(e.keyframe) > static_cast<int>(keyframe) - config_.intra_exclusion) return false;
@@ -411,13 +414,16 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
     const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
     Check(optimizer_.AddNode(node, *Estimate(*peer, after->keyframe) * T_kf_next.inverse()));
   } else {
-    Check(optimizer_.AddNode(node, kept.T_odom_keyframe));
+    // The peer's first keyframe here: where the known starts put it, else in its own frame.
+    const auto predicted = StartPrediction(*peer, kept);
+    Check(optimizer_.AddNode(node, predicted ? *predicted : kept.T_odom_keyframe));
   }
   if (after != nullptr) {
     const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
     const geometry::Matrix6d cov = after->keyframe == m.keyframe + 1 ? after->covariance : OdometryCovariance(T_kf_next) * 4.0;
     Check(optimizer_.AddEdge({node, Node(*peer, after->keyframe), T_kf_next, cov.inverse(), EdgeKind::kOdometry}));
   }
+  TieStart(*peer);
   RetryPending();
   return Ok();
 }
@@ -437,7 +443,7 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
       return Error{"descriptor of " + m.robot + " " + std::to_string(m.keyframe) + ": key is not finite"};
     }
   }
-  if (replaying_) return Ok();
+  if (replaying_ || !config_.loop_closure) return Ok();
   const auto accept = [&](const place_recognition::PlaceEntry& e) { return static_cast<int>(e.robot) == self_; };
   const auto matches = db_->Query(m.descriptor, 1, accept, config_.verify.max_descriptor_distance);
   if (matches.empty()) return Ok();
@@ -595,6 +601,33 @@ Result<void> Mapper::Handle(const LoopClosure& m) {
   return Ok();
 }
 
+std::optional<Eigen::Isometry3d> Mapper::StartPrediction(int peer, const KeyframeOdometry& keyframe) const {
+  const auto self_start = config_.starts.find(robot_);
+  const auto peer_start = config_.starts.find(config_.team[static_cast<std::size_t>(peer)]);
+  if (own_.empty() || self_start == config_.starts.end() || peer_start == config_.starts.end()) return std::nullopt;
+  const Eigen::Isometry3d T_deploy_world = self_start->second * own_.front().odometry.T_odom_keyframe;
+  return Normalized(T_deploy_world.inverse() * peer_start->second * keyframe.T_odom_keyframe);
+}
+
+void Mapper::TieStart(int peer) {
+  if (peer == self_ || start_tied_[static_cast<std::size_t>(peer)]) return;
+  const auto st = peers_.find(peer);
+  if (st == peers_.end() || st->second.odometry.empty()) return;
+  // The peer's earliest keyframe here (its first unless that message was lost: then the
+  // odometry from its start widens the edge).
+  const KeyframeOdometry& first = st->second.odometry.begin()->second;
+  const auto T_world_peer = StartPrediction(peer, first);
+  if (!T_world_peer) return;
+  geometry::Matrix6d cov = Diagonal(config_.start_sigma_m, config_.start_sigma_rad);
+  if (first.keyframe != 0) cov += OdometryCovariance(first.T_odom_keyframe) * 4.0;
+  const auto edge = optimizer_.AddEdge({Node(self_, 0), Node(peer, first.keyframe), *T_world_peer, cov.inverse(), EdgeKind::kOdometry});
+  Check(edge);
+  if (!edge.ok()) return;
+  start_edges_.push_back(*edge);
+  start_tied_[static_cast<std::size_t>(peer)] = 1;
+  dirty_ = true;  // the next solve moves the peer's chain into our frame and ties it
+}
+
 void Mapper::RetryPending() {
   std::vector<LoopClosure> waiting = std::exchange(pending_loops_, {});
   for (const LoopClosure& l : waiting) AddLoop(l);
@@ -613,6 +646,10 @@ void Mapper::Optimize() {
   std::vector<int> tie(config_.team.size());
   for (std::size_t i = 0; i < tie.size(); ++i) tie[i] = static_cast<int>(i);
   const auto& edges = optimizer_.graph().edges;
+  for (std::size_t e : start_edges_) {
+    const int a = static_cast<int>(edges[e].from >> 32), b = static_cast<int>(edges[e].to >> 32);
+    tie[static_cast<std::size_t>(Find(tie, a))] = Find(tie, b);
+  }
   for (std::size_t e : loop_edges_) {
     if (optimizer_.rejected(e)) continue;
     const int a = static_cast<int>(edges[e].from >> 32), b = static_cast<int>(edges[e].to >> 32);

@@ -11,9 +11,10 @@
 // already tied) and runs the verification gates; an accepted loop goes to every robot, and every
 // robot adds every loop to its replicated graph and re-optimizes (PCM keeps outliers out).
 //
-// Frames: the world frame of this robot is the pose of its first keyframe (held by a prior); a
-// peer's keyframes float in their own component until a loop ties them to ours, and only tied
-// robots' subgraphs are fused (an untied anchor has no pose in our frame).
+// Frames: the world frame of this robot is the pose of its first keyframe (held by a prior). With
+// known start poses (MapperConfig::starts) a peer's first keyframe is tied to ours by a start
+// edge; otherwise its keyframes float in their own component until a loop ties them to ours. Only
+// tied robots' subgraphs are fused (an untied anchor has no pose in our frame).
 //
 // Recovery: every record (own keyframes with descriptor and cloud, loops, deltas, the peers'
 // odometry and deltas) replayed in order through Replay rebuilds the same state. Not thread-safe.
@@ -49,7 +50,8 @@ namespace cairn::mapper {
 struct MapperConfig {
   std::vector<std::string> team;          ///< every robot's id, the same list (and order) on every robot
   double kf_dist_m = 1.0;                 ///< a keyframe every this far ... [m]
-  double kf_yaw_deg = 15.0;               ///< ... or this much turn [deg]
+  double kf_yaw_deg = 15.0;               ///< ... or this much turn [deg] ...
+  double kf_still_s = 10.0;               ///< ... or this long since the last one (a waiting robot's map stays fresh: peers that stood by leave) [s], 0: never
   Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.75));
   double min_range_m = 0.5;               ///< nearer returns are the robot itself [m]
   double max_range_m = 80.0;
@@ -63,6 +65,7 @@ struct MapperConfig {
   double odom_sigma_roll_pitch = 0.002;   ///< [rad]
   double odom_sigma_floor_m = 0.005;
   // Loop closure.
+  bool loop_closure = true;               ///< false: odometry only (no descriptors sent, no loops sought; standalone LIO)
   int intra_exclusion = 30;               ///< own keyframes this recent are no loop candidates
   double intra_max_distance_m = 20.0;     ///< own candidates farther than this from the estimate are skipped [m]
   std::size_t max_pending_requests = 8;   ///< cloud requests in flight at once
@@ -71,6 +74,12 @@ struct MapperConfig {
   double loop_sigma_rad = 0.01;           ///< ... [rad]
   double tied_sigma_m = 2.0;              ///< prediction noise between tied frames [m] (gate 6) ...
   double tied_sigma_rad = 0.1;            ///< ... [rad]
+  /// Known relative start poses (the default deployment: robots set out from one surveyed area):
+  /// each robot's odometry frame in a common deployment frame. Two robots named here are tied from
+  /// their first keyframes by a start edge; without it (unknown starts) only loop closures tie them.
+  std::map<std::string, Eigen::Isometry3d> starts;
+  double start_sigma_m = 0.05;            ///< start edge noise [m] ...
+  double start_sigma_rad = 0.005;         ///< ... [rad]
   registration::GicpOptions gicp;
   registration::VerificationOptions verify;
   pose_graph::OptimizeOptions pgo;
@@ -210,6 +219,11 @@ class Mapper {
   void Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
               const place_recognition::Descriptor* peer_descriptor, double distance);
   bool AddLoop(const LoopClosure& loop);
+  /// The start edge between our first keyframe and a peer's earliest one, where both starts are
+  /// known and both keyframes are here (once per peer).
+  void TieStart(int peer);
+  /// Where a peer's keyframe lies in our world frame by the known starts alone.
+  std::optional<Eigen::Isometry3d> StartPrediction(int peer, const KeyframeOdometry& keyframe) const;
   /// An accepted loop already ties keyframes this near to both (the candidate adds little).
   bool NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
@@ -235,6 +249,8 @@ class Mapper {
   std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> loops_;
   std::vector<LoopClosure> pending_loops_;    ///< waiting for their keyframes' odometry
   std::vector<std::size_t> loop_edges_;       ///< optimizer edge indices of loops
+  std::vector<std::size_t> start_edges_;      ///< ... of start edges (never rejected)
+  std::vector<char> start_tied_;              ///< per robot: its start edge is in the graph
   std::map<std::pair<int, std::uint32_t>, std::uint32_t> requested_;  ///< (peer, keyframe) -> own keyframe
   std::set<std::tuple<int, std::uint32_t, std::uint32_t>> tried_;    ///< (peer, peer kf, own kf) pairs verified
   std::map<std::uint32_t, std::shared_ptr<const registration::PreparedScan>> prepared_;  ///< own keyframes, a few recent
