@@ -128,7 +128,7 @@ struct RunFlags {
   std::string world, size, out;
   std::int64_t seed = -1;
   double duration = 0, speed = 0;
-  bool realtime = false, json_out = false;
+  bool realtime = false, json_out = false, unknown_starts = false;
   double delay_s = -1, jitter_s = -1, bandwidth_mbps = -1, loss = -1, range_m = -1;
 };
 
@@ -148,6 +148,7 @@ void Run(Context& ctx, const RunFlags& f) {
   if (f.seed >= 0) m.seed = m.world.seed = static_cast<std::uint64_t>(f.seed);
   if (f.duration > 0) m.time.limit_s = f.duration;
   if (f.realtime) m.time.lockstep = false;
+  if (f.unknown_starts) m.known_starts = false;
   if (f.speed > 0) m.time.speed = f.speed;
   if (f.delay_s >= 0) m.radio.delay_s = f.delay_s;
   if (f.jitter_s >= 0) m.radio.jitter_s = f.jitter_s;
@@ -255,6 +256,7 @@ void AddMissionCommands(CLI::App& app, Context& ctx) {
   run->add_option("--seed", f.seed, "mission and world seed")->check(CLI::NonNegativeNumber);
   run->add_option("--duration", f.duration, "sim time limit [s] (default 60 without a file)")->check(CLI::PositiveNumber);
   run->add_flag("--realtime", f.realtime, "real-time clock instead of lockstep");
+  run->add_flag("--unknown-starts", f.unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   run->add_option("--speed", f.speed, "real-time factor")->check(CLI::PositiveNumber);
   run->add_option("--delay-s", f.delay_s, "radio delay [s]")->check(CLI::NonNegativeNumber);
   run->add_option("--jitter-s", f.jitter_s, "radio delay jitter [s]")->check(CLI::NonNegativeNumber);

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "cairn/sim/navgrid.hpp"
+#include "cairn/sim/worldgen.hpp"
 
 namespace cairn::orchestration {
 namespace {
@@ -22,6 +23,24 @@ std::string RobotList(const MissionSpec& m) {
   return ids;
 }
 
+/// "x,y,yaw;..." in the robots' order; empty unless every robot has a start.
+std::string Starts(const MissionSpec& m) {
+  std::string starts;
+  for (const auto& r : m.robots) {
+    if (!r.has_start) return {};
+    if (!starts.empty()) starts += ';';
+    starts += Num(r.start[0]) + "," + Num(r.start[1]) + "," + Num(r.start_yaw);
+  }
+  return starts;
+}
+
+bool Has(const MissionSpec& m, const char* service) {
+  return std::find(m.robot_services.begin(), m.robot_services.end(), service) != m.robot_services.end();
+}
+
+/// The robots explore: their mapping service runs the exploration tick (it has an allocator).
+bool Explores(const MissionSpec& m) { return Has(m, "mapping") && Has(m, "allocator"); }
+
 std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m, const std::string& robot,
                                      const std::string& out_dir) {
   std::vector<std::string> args;
@@ -29,15 +48,10 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
     args = {"--robots", RobotList(m), "--world", m.world.name, "--size", m.world.size, "--world-seed",
             std::to_string(m.world.seed), "--seed", std::to_string(m.seed)};
     if (!m.world.file.empty()) args.insert(args.end(), {"--file", m.world.file});
-    std::string starts;
-    bool all = true;
-    for (const auto& r : m.robots) {
-      all = all && r.has_start;
-      if (!starts.empty()) starts += ';';
-      starts += Num(r.start[0]) + "," + Num(r.start[1]) + "," + Num(r.start_yaw);
-    }
-    if (all) args.insert(args.end(), {"--starts", starts});
+    if (const std::string starts = Starts(m); !starts.empty()) args.insert(args.end(), {"--starts", starts});
     if (!m.time.lockstep) args.push_back("--realtime");
+    // Exploring robots (the mapping service plans) mark each tick's plan done for the lockstep.
+    if (m.time.lockstep && Explores(m)) args.push_back("--await-commands");
   } else if (e.service == "radio") {
     args = {"--robots", RobotList(m), "--seed", std::to_string(m.seed), "--delay-s", Num(m.radio.delay_s),
             "--jitter-s", Num(m.radio.jitter_s), "--bandwidth-mbps", Num(m.radio.bandwidth_bps / 1e6),
@@ -55,10 +69,11 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
             "--max-step", Num(nav.max_step_m), "--max-slope", Num(nav.max_slope_deg), "--robot-radius", Num(nav.radius_m),
             "--robot-height", Num(nav.height_m)};
     if (!m.time.lockstep) args.push_back("--realtime");
+    if (const std::string starts = Starts(m); m.known_starts && !starts.empty()) args.insert(args.end(), {"--starts", starts});
     // With an allocator beside it, the mapping service runs the exploration tick (with the loop
     // selector and the refiner where the stack has them).
-    const auto has = [&](const char* s) { return std::find(m.robot_services.begin(), m.robot_services.end(), s) != m.robot_services.end(); };
-    if (has("allocator")) {
+    const auto has = [&](const char* s) { return Has(m, s); };
+    if (Explores(m)) {
       args.push_back("--explore");
       if (!has("loop_selector")) args.push_back("--no-loop-selection");
       if (!has("tsp_refiner")) args.push_back("--no-refiner");
@@ -90,6 +105,26 @@ const CatalogEntry* FindService(const std::string& service) {
     if (e.service == service) return &e;
   }
   return nullptr;
+}
+
+Result<void> ResolveStarts(MissionSpec& m) {
+  bool missing = false;
+  for (const auto& r : m.robots) missing = missing || !r.has_start;
+  if (!missing) return Ok();
+  if (m.world.size.size() != 1) return Error{"world.size '" + m.world.size + "': expected S, M or L"};
+  const auto world = sim::MakeWorld({m.world.name, m.world.size[0], m.world.seed, m.world.file});
+  if (!world) return Error{"world " + m.world.name + ": " + world.error()};
+  if (world->spawns.size() < m.robots.size()) {
+    return Error{"world " + m.world.name + " has " + std::to_string(world->spawns.size()) + " start places for " + std::to_string(m.robots.size()) + " robots"};
+  }
+  for (std::size_t i = 0; i < m.robots.size(); ++i) {
+    RobotSpec& r = m.robots[i];
+    if (r.has_start) continue;
+    r.has_start = true;
+    r.start = {world->spawns[i].x, world->spawns[i].y, 0.0};
+    r.start_yaw = world->spawns[i].yaw;
+  }
+  return Ok();
 }
 
 Result<std::vector<ProcessSpec>> PlanProcesses(const MissionSpec& m, const std::string& bin_dir,

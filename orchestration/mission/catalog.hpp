@@ -31,6 +31,11 @@ struct CatalogEntry {
 const std::vector<CatalogEntry>& Catalog();
 const CatalogEntry* FindService(const std::string& service);
 
+/// Gives every robot without a start pose its place in the world's deployment area (the world is
+/// generated to find it), so that the simulator and the mapping services agree on the starts; an
+/// error names a world that cannot be made or has too few places.
+Result<void> ResolveStarts(MissionSpec& mission);
+
 /// The processes of a mission, with binaries from `bin_dir`; an unknown or missing service is an
 /// error naming it.
 Result<std::vector<ProcessSpec>> PlanProcesses(const MissionSpec& mission, const std::string& bin_dir,

@@ -58,7 +58,7 @@ void ParseRobots(const YAML::Node& n, MissionSpec& m) {
 MissionSpec Parse(const YAML::Node& root) {
   MissionSpec m = DefaultMission();
   if (!root || root.IsNull()) return m;
-  OnlyKeys(root, "", {"name", "seed", "robots", "world", "time", "radio", "relay", "stack", "settings", "out"});
+  OnlyKeys(root, "", {"name", "seed", "robots", "world", "time", "radio", "relay", "known_starts", "stack", "settings", "out"});
   if (root["name"]) m.name = String(root["name"], "name");
   if (root["seed"]) m.seed = Unsigned(root["seed"], "seed");
   if (root["robots"]) ParseRobots(root["robots"], m);
@@ -92,6 +92,7 @@ MissionSpec Parse(const YAML::Node& root) {
     }
   }
   if (root["relay"]) m.relay = Bool(root["relay"], "relay");
+  if (root["known_starts"]) m.known_starts = Bool(root["known_starts"], "known_starts");
   if (const auto s = root["stack"]) {
     OnlyKeys(s, "stack", {"mission", "robot"});
     if (s["mission"]) m.mission_services = Strings(s["mission"], "stack.mission");
@@ -222,6 +223,7 @@ std::string ToYaml(const MissionSpec& m) {
     << YAML::Key << "loss" << YAML::Value << m.radio.loss << YAML::Key << "range_m" << YAML::Value << m.radio.range_m
     << YAML::Key << "queue_limit" << YAML::Value << m.radio.queue_limit << YAML::EndMap;
   e << YAML::Key << "relay" << YAML::Value << m.relay;
+  e << YAML::Key << "known_starts" << YAML::Value << m.known_starts;
   e << YAML::Key << "stack" << YAML::Value << YAML::BeginMap << YAML::Key << "mission" << YAML::Value << YAML::Flow
     << m.mission_services << YAML::Key << "robot" << YAML::Value << YAML::Flow << m.robot_services << YAML::EndMap;
   if (!m.settings.empty()) {

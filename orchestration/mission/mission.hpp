@@ -44,6 +44,10 @@ struct MissionSpec {
 
   radio::LinkConfig radio;
   bool relay = true;  ///< robots talk through the radio (false: directly, as on real robots)
+  /// The robots know their relative start poses (one surveyed deployment area: their frames are
+  /// tied from the start); false: only verified loop closures tie them, and a robot plans jointly
+  /// only with robots so tied.
+  bool known_starts = true;
 
   std::vector<std::string> mission_services = {"sim", "radio", "recorder"};
   /// The exploring robot: mapping and the three stateless planners (the exploration tick).

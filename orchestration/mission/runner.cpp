@@ -93,6 +93,11 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
     return result;
   }
   const std::string out_abs = fs::absolute(m.out_dir).string();
+  if (auto r = ResolveStarts(m); !r) {
+    result.exit_code = 2;
+    result.error = r.error();
+    return result;
+  }
   std::ofstream(fs::path(m.out_dir) / "mission.yaml") << ToYaml(m);
 
   auto planned = PlanProcesses(m, options.bin_dir, out_abs);

@@ -63,7 +63,7 @@ TEST_P(MissionSchemaErrors, NameTheFieldAndTheReason) {
 INSTANTIATE_TEST_SUITE_P(
     Cases, MissionSchemaErrors,
     ::testing::Values(
-        Bad{"robot: 3", "robot: unknown key (allowed: name, out, radio, relay, robots, seed, settings, stack, time, world)"},
+        Bad{"robot: 3", "robot: unknown key (allowed: known_starts, name, out, radio, relay, robots, seed, settings, stack, time, world)"},
         Bad{"robots: 0", "robots: expected 1 to 16 robots, got 0"},
         Bad{"robots: many", "robots: expected a non-negative integer, got 'many'"},
         Bad{"robots: [{id: r1}, {id: r1}]", "robots[1].id: duplicate robot id 'r1'"},
