@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -104,6 +105,9 @@ SimNode::SimNode(mesh::ServiceHost& host, Simulator& sim, SimNodeOptions options
                                                                                  mesh::QosProfile::kSensorStream);
     io.status = std::make_unique<mesh::Writer<cairn_sim_VehicleStatus>>(p, "cairn/sim/" + id + "/status", mesh::QosProfile::kReliableState);
     io.plan = std::make_unique<mesh::Reader<nav_msgs_msg_dds__Path_>>(p, mesh::RosTopic(id, "plan"), mesh::QosProfile::kReliableState);
+    if (options_.await_commands) {
+      io.commands = std::make_unique<mesh::Reader<cairn_sim_CommandsSent>>(p, "cairn/sim/" + id + "/commands", mesh::QosProfile::kReliableState);
+    }
     robots_.push_back(std::move(io));
   }
   tf_ = std::make_unique<mesh::Writer<tf2_msgs_msg_dds__TFMessage_>>(p, "rt/tf", mesh::QosProfile::kSensorStream);
@@ -111,8 +115,19 @@ SimNode::SimNode(mesh::ServiceHost& host, Simulator& sim, SimNodeOptions options
   tf_in_ = std::make_unique<mesh::Reader<tf2_msgs_msg_dds__TFMessage_>>(p, "rt/tf", mesh::QosProfile::kSensorStream);
   coverage_ = std::make_unique<mesh::Writer<cairn_sim_Coverage>>(p, "cairn/eval/coverage", mesh::QosProfile::kReliableState);
   host.executor().Watch(clock_.reader(), [this] {
-    while (auto tick = clock_.Next()) OnTick(*tick);
+    while (auto tick = clock_.Next()) {
+      if (pending_.empty()) waiting_since_ = std::chrono::steady_clock::now();
+      pending_.push_back(*tick);
+    }
+    Pump();
   });
+  if (options_.await_commands) {
+    for (auto& io : robots_) {
+      host.executor().Watch(*io.plan, [this] { Pump(); });
+      host.executor().Watch(*io.commands, [this] { Pump(); });
+    }
+    host.executor().Every(std::chrono::milliseconds(100), [this] { Pump(); });
+  }
   host.rpc().Add<cairn_sim_InfoRequest, cairn_sim_InfoReply>(
       "Info", [this](const cairn_sim_InfoRequest&, cairn_sim_InfoReply& r) { return Info(r); });
   host.rpc().Add<cairn_sim_RenderRequest, cairn_sim_RenderReply>(
@@ -121,8 +136,49 @@ SimNode::SimNode(mesh::ServiceHost& host, Simulator& sim, SimNodeOptions options
   for (std::size_t i = 0; i < robots_.size(); ++i) Publish(i, robots_[i], 0, false);
 }
 
+void SimNode::Pump() {
+  // A marker that never comes (a robot's mapping service died or joined late) must not stop the
+  // mission: after a while the tick goes on without that robot, until its markers come again.
+  constexpr std::chrono::seconds kMarkerTimeout(5);
+  while (!pending_.empty()) {
+    const cairn_clock_Tick& tick = pending_.front();
+    if (options_.await_commands && tick.lockstep) {
+      std::vector<std::string> missing;
+      for (std::size_t i = 0; i < robots_.size(); ++i) {
+        if (!CommandsIn(i, tick.number)) missing.push_back(sim_.robot_id(i));
+      }
+      if (!missing.empty()) {
+        if (std::chrono::steady_clock::now() - waiting_since_ < kMarkerTimeout) return;
+        for (std::size_t i = 0; i < robots_.size(); ++i) {
+          if (std::find(missing.begin(), missing.end(), sim_.robot_id(i)) != missing.end()) robots_[i].awaited = false;
+        }
+        spdlog::warn("tick {}: no commands marker from {} ({} robot(s)) within {} s: going on without", tick.number, missing.front(), missing.size(),
+                     kMarkerTimeout.count());
+      }
+    }
+    const cairn_clock_Tick t = tick;
+    pending_.pop_front();
+    waiting_since_ = std::chrono::steady_clock::now();
+    OnTick(t);
+  }
+}
+
+bool SimNode::CommandsIn(std::size_t i, std::uint64_t tick) {
+  RobotIo& io = robots_[i];
+  TakeCommands(i, io);
+  io.commands->Take([&](const cairn_sim_CommandsSent& m, const dds_sample_info_t&) {
+    if (m.tick <= io.marker_tick) return;
+    io.marker_tick = m.tick;
+    io.marker_plan = m.plan_id;
+    io.awaited = true;
+  });
+  if (!io.awaited || tick <= 1) return true;
+  return io.marker_tick + 1 >= tick && io.plan_stamp >= io.marker_plan;
+}
+
 void SimNode::TakeCommands(std::size_t i, RobotIo& io) {
   io.plan->Take([&](const nav_msgs_msg_dds__Path_& path, const dds_sample_info_t&) {
+    io.plan_stamp = std::max<std::uint64_t>(io.plan_stamp, static_cast<std::uint64_t>(path.header.stamp.sec) * 1'000'000'000ull + path.header.stamp.nanosec);
     const std::string frame(wire::View(path.header.frame_id));
     const std::string& id = sim_.robot_id(i);
     auto reject = [&](const std::string& why) {
@@ -253,8 +309,9 @@ void SimNode::Publish(std::size_t i, RobotIo& io, std::int64_t stamp_ns, bool sc
     ToPointCloud2(sc, id + "/lidar", stamp_ns, *cloud);
     (void)io.points->Write(*cloud);
   }
-  // Status when it changes, and once a second.
-  if (s.mode != io.last_mode || io.last_status_ns < 0 || stamp_ns - io.last_status_ns >= 1'000'000'000) {
+  // Status when it changes, and once a second; every tick in lockstep (a robot's planner then
+  // waits for the tick's status, so that a refusal is seen at the same tick in every run).
+  if (options_.lockstep || s.mode != io.last_mode || io.last_status_ns < 0 || stamp_ns - io.last_status_ns >= 1'000'000'000) {
     io.last_mode = s.mode;
     io.last_status_ns = stamp_ns;
     wire::Owned<cairn_sim_VehicleStatus> st;

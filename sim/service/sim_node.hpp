@@ -3,6 +3,8 @@
 // truth and vehicle status; every second it publishes coverage.
 #pragma once
 
+#include <chrono>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -23,6 +25,9 @@ namespace cairn::sim {
 struct SimNodeOptions {
   double scan_hz = 10;   ///< scans per robot per sim second (at most one per tick)
   bool lockstep = true;
+  /// Lockstep with planning robots: tick k+1 is stepped only once every robot's marker for tick k
+  /// (cairn/sim/<robot>/commands) and the plan it names are here, so runs repeat exactly.
+  bool await_commands = false;
 };
 
 class SimNode {
@@ -44,8 +49,16 @@ class SimNode {
     std::int64_t last_status_ns = -1;
     DriveMode last_mode = DriveMode::kIdle;
     std::string rejection;  ///< why the last plan was refused, until a good one arrives
+    std::unique_ptr<mesh::Reader<cairn_sim_CommandsSent>> commands;
+    std::uint64_t plan_stamp = 0;     ///< header stamp of the last plan taken (kept or refused)
+    std::uint64_t marker_tick = 0;    ///< the robot's last end-of-tick marker ...
+    std::uint64_t marker_plan = 0;    ///< ... and the plan it names
+    bool awaited = true;              ///< false after its marker timed out, until one comes again
   };
 
+  void Pump();
+  /// Whether robot i's commands for the tick before `tick` are all here (takes what arrived).
+  bool CommandsIn(std::size_t i, std::uint64_t tick);
   void OnTick(const cairn_clock_Tick& tick);
   void TakeCommands(std::size_t i, RobotIo& io);
   void ApplyPlan(std::size_t i, RobotIo& io);
@@ -64,6 +77,8 @@ class SimNode {
   std::unique_ptr<mesh::Writer<cairn_sim_Coverage>> coverage_;
   std::int64_t now_ns_ = 0;
   std::int64_t next_coverage_ns_ = 0;
+  std::deque<cairn_clock_Tick> pending_;  ///< ticks waiting for the robots' commands
+  std::chrono::steady_clock::time_point waiting_since_;
 };
 
 /// The scan as an organized PointCloud2 (fields x y z intensity time: float32, ring: uint16; 24 bytes

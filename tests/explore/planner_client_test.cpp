@@ -177,12 +177,14 @@ refiner::RefineProblem Local() {
 TEST(PlannerClient, RefineThroughTheServiceConversionsEqualsTheCore) {
   const refiner::RefineProblem p = Local();
   refiner::RefineOptions o;
-  o.repair_ms = 20;
+  o.repair_ms = 200;
   wire::Owned<cairn_planning_RefineRequest> q;
   ASSERT_TRUE(ToRequest("r1", p, o, *q).ok());
   EXPECT_FLOAT_EQ(q->robot_clearance_m, 0.3f);
   auto call = refiner_service::FromRequest(*q);
   ASSERT_TRUE(call.ok()) << call.error();
+  EXPECT_DOUBLE_EQ(call->options.repair_ms, 200);
+  EXPECT_EQ(call->options.repair_iterations, o.repair_iterations);
   EXPECT_DOUBLE_EQ(call->problem.robot.ground_clearance_m, 0.3f);
   auto served = refiner::Refine(call->problem, call->options);
   ASSERT_TRUE(served.ok()) << served.error();

@@ -72,9 +72,11 @@ Result<Call> FromRequest(const cairn_planning_RefineRequest& q) {
   p.robot.ground_clearance_m = q.robot_clearance_m > 0 ? static_cast<double>(q.robot_clearance_m) : std::min(0.15, 0.5 * static_cast<double>(q.robot_height_m));
   if (q.budget_ms > kMaxBudgetMs) return Error{"budget_ms: " + N(q.budget_ms) + " exceeds " + N(kMaxBudgetMs)};
   const double budget = q.budget_ms == 0 ? 50.0 : static_cast<double>(q.budget_ms);
-  c.options.tsp.budget_ms = 0.2 * budget;  // a cap; V_info this small is solved exactly (Held-Karp) or by the kicks
+  // Caps only: V_info this small is solved exactly (Held-Karp) or by the kicks, and the repair
+  // stops after its iterations, so the same request gives the same path.
+  c.options.tsp.budget_ms = budget;
   c.options.tsp.max_kicks = 200;
-  c.options.repair_ms = 0.4 * budget;
+  c.options.repair_ms = 4 * budget;
   c.options.tsp.seed = q.seed;
   c.options.seed = q.seed;
   return c;

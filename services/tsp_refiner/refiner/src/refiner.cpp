@@ -3,6 +3,7 @@
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/base/terminationconditions/IterationTerminationCondition.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/datastructures/NearestNeighborsLinear.h>
@@ -302,7 +303,10 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
         planner.setNearestNeighbors<ompl::NearestNeighborsLinear>();  // GNAT's pivots draw from the process-wide generator
         planner.setProblemDefinition(pdef);
         planner.setup();
-        if (planner.solve(ob::timedPlannerTerminationCondition(o.repair_ms / 1000.0)) == ob::PlannerStatus::EXACT_SOLUTION) {
+        ob::IterationTerminationCondition iterations(static_cast<unsigned>(std::max(1, o.repair_iterations)));
+        const ob::PlannerTerminationCondition stop =
+            ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(o.repair_ms / 1000.0), iterations);
+        if (planner.solve(stop) == ob::PlannerStatus::EXACT_SOLUTION) {
           const auto pts = Shortcut(OmplSpace::Points(*pdef->getSolutionPath()->as<og::PathGeometric>()), checker, rng);
           bool ok = true;
           for (std::size_t q = 0; q + 1 < pts.size() && ok; ++q) ok = checker.SegmentFree(pts[q], pts[q + 1]);
@@ -312,7 +316,7 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
             continue;
           }
         }
-        reason = "blocked; no collision-free detour found in " + std::to_string(static_cast<int>(o.repair_ms)) + " ms";
+        reason = "blocked; no collision-free detour found in " + std::to_string(o.repair_iterations) + " RRT-Connect iterations";
       }
       r.blocked.push_back({a, clean[std::min(j, clean.size() - 1)], reason});
       cut = true;

@@ -5,11 +5,11 @@
 // path: the graph's shortest paths joined, every segment checked with FCL against the occupancy,
 // shortcut (random pairs of its points joined where the checker allows, from this call's own
 // generator seeded by `seed`) and smoothed with OMPL's B-spline, and checked again. The same
-// request gives the same path, in any process (no clock but the repair's).
+// request gives the same path, in any process (the clocks are only caps a loaded machine may hit).
 //
 // A segment that is in collision (the graph is older than the occupancy) is re-planned with
-// OMPL's RRT-Connect for repair_ms; if that fails the segment is reported in `blocked` and the
-// path ends before it. A path never passes through an occupied voxel.
+// OMPL's RRT-Connect for repair_iterations (repair_ms of wall time at most); if that fails the
+// segment is reported in `blocked` and the path ends before it. A path never passes through an occupied voxel.
 #pragma once
 
 #include <string>
@@ -48,7 +48,8 @@ struct RefineProblem {
 
 struct RefineOptions {
   tsp::TspOptions tsp;          ///< budget, kicks, seed of the ordering
-  double repair_ms = 20;        ///< RRT-Connect budget per blocked segment
+  int repair_iterations = 3000; ///< RRT-Connect iterations per blocked segment (no clock: repeatable) ...
+  double repair_ms = 200;       ///< ... and a wall-time cap
   bool smooth = true;
   std::uint64_t seed = 1;       ///< OMPL's random generator
 };
