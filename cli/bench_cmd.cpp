@@ -92,15 +92,20 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--world-seed", t.world_seed, "world generator seed")->capture_default_str();
   ex->add_option("--robots", t.robots, "team size")->capture_default_str()->check(CLI::Range(1, 16));
   ex->add_option("--planner", t.planner, "mtsp, mtsp+loop, mdvrp, mdvrp+loop")->capture_default_str()->check(CLI::IsMember(evaluation::PlannerVariants()));
-  ex->add_option("--localization", t.localization, "ours, ours-scpp, dense")->capture_default_str()->check(CLI::IsMember(evaluation::LocalizationVariants()));
+  ex->add_option("--localization", t.localization, "ours, ours-scpp, dense, odom (no loop closure)")->capture_default_str()->check(CLI::IsMember(evaluation::LocalizationVariants()));
   ex->add_option("--seed", t.seed, "odometry drift and LiDAR noise")->capture_default_str();
+  ex->add_option("--drift-scale", t.drift_scale, "odometry drift relative to the default")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--limit", t.limit_s, "sim time at most [s]")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
   ex->add_option("--coverage-goal", t.coverage_goal, "stop at this explored share")->capture_default_str()->check(CLI::Range(0.05, 1.0));
   ex->add_option("--delay-s", t.delay_s, "radio one-way delay [s]")->capture_default_str()->check(CLI::Range(0.0, 60.0));
   ex->add_option("--bandwidth-mbps", t.bandwidth_mbps, "radio goodput cap per link [Mbit/s], 0: none")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  static bool unknown_starts = false;
+  ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
+  ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   ex->add_flag("-q,--quiet", quiet, "no progress lines");
   ex->callback([] {
     t.size = size[0];
+    t.known_starts = !unknown_starts;
     auto progress = [](const std::string& line) { if (!quiet) std::fprintf(stderr, "%s\n", line.c_str()); };
     auto r = evaluation::RunTrial(t, progress);
     if (!r) throw Failure(r.error(), 2);

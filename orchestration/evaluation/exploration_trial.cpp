@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "cairn/geometry/se3.hpp"
+#include "cairn/sim/render.hpp"
 #include "cairn/sim/worldgen.hpp"
 #include "team_run.hpp"
 
@@ -18,7 +20,8 @@ const std::vector<std::string>& PlannerVariants() {
 const std::vector<std::string>& LocalizationVariants() {
   // LiDAR-Iris is not a team.idl descriptor (its binary code is not sent between robots): it
   // takes part in Table I (recall) only.
-  static const std::vector<std::string> v = {"ours", "ours-scpp", "dense"};
+  // odom: no loop closure, the raw odometry (stands in for standalone Fast-LIO2).
+  static const std::vector<std::string> v = {"ours", "ours-scpp", "dense", "odom"};
   return v;
 }
 
@@ -35,6 +38,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"seed", r.spec.seed},
           {"delay_s", r.spec.delay_s},
           {"bandwidth_mbps", r.spec.bandwidth_mbps},
+          {"known_starts", r.spec.known_starts},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
           {"exploration_s", r.exploration_s ? nlohmann::json(*r.exploration_s) : nlohmann::json(nullptr)},
@@ -64,7 +68,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   const auto& pv = PlannerVariants();
   const auto& lv = LocalizationVariants();
   if (std::find(pv.begin(), pv.end(), spec.planner) == pv.end()) return Error{"planner '" + spec.planner + "': expected mtsp, mtsp+loop, mdvrp or mdvrp+loop"};
-  if (std::find(lv.begin(), lv.end(), spec.localization) == lv.end()) return Error{"localization '" + spec.localization + "': expected ours, ours-scpp or dense"};
+  if (std::find(lv.begin(), lv.end(), spec.localization) == lv.end()) return Error{"localization '" + spec.localization + "': expected ours, ours-scpp, dense or odom"};
   if (spec.robots < 1 || spec.robots > 16) return Error{"robots: " + std::to_string(spec.robots) + " (1..16)"};
   if (!(spec.limit_s > 0)) return Error{"limit_s must be > 0"};
   const auto t0 = std::chrono::steady_clock::now();
@@ -86,6 +90,10 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mapper::SetVehicleLimits(mc, nav.max_step_m, nav.max_slope_deg, nav.radius_m, nav.height_m);
   mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : "sga";
   mc.dense_baseline = spec.localization == "dense";
+  mc.loop_closure = spec.localization != "odom";
+  if (spec.known_starts) {
+    for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
+  }
   TeamRun run(std::move(*world), specs, mc, sc);
   explore::ExploreOptions eo;
   eo.mdvrp = spec.planner.rfind("mdvrp", 0) == 0;
@@ -151,6 +159,15 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.refusals = x.refusals;
   r.last_planning_error = x.last_error;
   if (x.errors > 0 && progress) progress("  planning errors: " + std::to_string(x.errors) + " (last: " + x.last_error + ")");
+  if (!spec.plot.empty()) {
+    sim::RenderOptions ro;
+    for (std::size_t i = 0; i < run.size(); ++i) {
+      sim::Trajectory t{r.robots[i], {}};
+      for (const TrackPoint& p : run.tracks()[i]) t.points.push_back(p.p.head<2>());
+      ro.trajectories.push_back(std::move(t));
+    }
+    if (auto ok = sim::WritePng(spec.plot, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return Error{"plot: " + ok.error()};
+  }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

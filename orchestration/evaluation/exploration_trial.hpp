@@ -34,6 +34,8 @@ struct TrialSpec {
   bool refine = true;              ///< the local TSP refiner (false: the graph path)
   double delay_s = 0;              ///< radio one-way delay [s] (0 and no bandwidth cap: ideal radio)
   double bandwidth_mbps = 0;       ///< radio goodput cap per directed link [Mbit/s], 0: none
+  bool known_starts = true;        ///< relative start poses known (false: frames tied by loop closures only)
+  std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
 };
 
 struct TrialResult {

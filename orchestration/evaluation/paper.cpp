@@ -279,7 +279,7 @@ Result<Built> Table7(const PaperOptions& o) {
   Built b;
   b.title = "Tables VII-VIII: exploration x localization (exploration time [s] / ATE [m])";
   const std::vector<std::string> planners = o.quick ? std::vector<std::string>{"mtsp", "mdvrp+loop"} : PlannerVariants();
-  const std::vector<std::string> locs = {"ours", "ours-scpp"};
+  const std::vector<std::string> locs = o.quick ? std::vector<std::string>{"ours", "ours-scpp"} : std::vector<std::string>{"odom", "ours-scpp", "ours"};
   std::vector<TrialSpec> specs;
   for (const auto& p : planners) {
     for (const auto& l : locs) {

@@ -83,7 +83,7 @@ sim::SimRobotSpec HeadingDriftRobot(const std::string& id, sim::Pose2 start, dou
 }
 
 TeamRun::TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper::MapperConfig config, sim::SimConfig sim_config)
-    : sim_(std::move(world), sim_config, specs), kf_dist_m_(config.kf_dist_m), kf_yaw_deg_(config.kf_yaw_deg) {
+    : sim_(std::move(world), sim_config, specs), kf_dist_m_(config.kf_dist_m), kf_yaw_deg_(config.kf_yaw_deg), kf_still_s_(config.kf_still_s) {
   config.team.clear();
   for (const auto& s : specs) config.team.push_back(s.id);
   for (const auto& s : specs) {
@@ -99,7 +99,7 @@ TeamRun::TeamRun(sim::World world, std::vector<sim::SimRobotSpec> specs, mapper:
 
 void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) {
   explorers_.assign(mappers_.size(), explore::Explorer(options));
-  peer_tasks_.assign(mappers_.size(), {});
+  peers_.assign(mappers_.size(), {});
   plans_.assign(mappers_.size(), {});
   plan_ids_.assign(mappers_.size(), 0);
   next_mark_s_.assign(mappers_.size(), 0.0);
@@ -126,16 +126,16 @@ void TeamRun::ExplorationTick() {
     if (mappers_[i]->keyframe_count() == 0) continue;
     own[i] = mappers_[i]->UpdateTasks();
     wire::Owned<cairn_team_TaskViewpoints> w;
-    mapping_service::ToWire(mappers_[i]->robot(), own[i], mappers_[i]->graph(), *w);
+    mapping_service::ToWire(mappers_[i]->robot(), explorers_[i].Unvisited(own[i]), explorers_[i].goal(), mappers_[i]->graph(), *w);
     (void)wire::SetString(w->header.source, mappers_[i]->robot());
     const auto n = wire::SerializedSize(wire::Reflect<cairn_team_TaskViewpoints>::Info(), w.get());
     ChannelBytes& c = traffic_["task_viewpoints"];
     ++c.messages;
     c.bytes += n ? *n : 0;
     c.delivered_bytes += (n ? *n : 0) * (mappers_.size() - 1);
-    auto tasks = mapping_service::FromWire(*w, mappers_[i]->robot());
+    auto report = mapping_service::FromWire(*w, mappers_[i]->robot());
     for (std::size_t j = 0; j < mappers_.size(); ++j) {
-      if (j != i && tasks) peer_tasks_[j][mappers_[i]->robot()] = *tasks;
+      if (j != i && report) peers_[j][mappers_[i]->robot()] = *report;
     }
   }
   bool busy = false;
@@ -143,7 +143,7 @@ void TeamRun::ExplorationTick() {
     explore::TickInput in;
     in.now_s = sim_.time_s();
     in.own_tasks = own[i];
-    in.peer_tasks = peer_tasks_[i];
+    in.peers = peers_[i];
     auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
     if (!plan) {
       ++stats_.errors;
@@ -268,7 +268,8 @@ Result<void> TeamRun::Run(double seconds) {
       tracks_[i].push_back({sim_.time_s(), sim_.vehicle(i).T_world_base().translation()});
       const Eigen::Isometry3d T_odom = sim_.odometry(i).T_odom_base();
       const Eigen::Isometry3d d = last_kf_odom_[i].inverse() * T_odom;
-      if (mappers_[i]->keyframe_count() > 0 && d.translation().norm() < kf_dist_m_ && Eigen::AngleAxisd(d.linear()).angle() < kf_yaw_deg_ * M_PI / 180) {
+      const bool still_long = kf_still_s_ > 0 && !truth_[i].empty() && sim_.time_s() - truth_[i].back().t + 1e-9 >= kf_still_s_;
+      if (mappers_[i]->keyframe_count() > 0 && d.translation().norm() < kf_dist_m_ && Eigen::AngleAxisd(d.linear()).angle() < kf_yaw_deg_ * M_PI / 180 && !still_long) {
         continue;  // no keyframe: a scan would change nothing
       }
       const auto stamp = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));

@@ -104,7 +104,7 @@ class TeamRun {
   std::vector<Eigen::Isometry3d> last_kf_odom_;
   std::map<std::string, ChannelBytes> traffic_;
   std::uint64_t path_id_ = 0;
-  double kf_dist_m_, kf_yaw_deg_;
+  double kf_dist_m_, kf_yaw_deg_, kf_still_s_;  ///< the mappers' keyframe rules (a scan only when one is due)
   struct InFlight {
     std::size_t from;
     const char* channel;
@@ -117,7 +117,7 @@ class TeamRun {
   std::vector<explore::Explorer> explorers_;
   explore::LocalPlanners planners_;
   double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;
-  std::vector<std::map<std::string, std::vector<explore::TeamTask>>> peer_tasks_;  ///< per receiver
+  std::vector<std::map<std::string, explore::PeerReport>> peers_;  ///< per receiver: what each peer said last
   std::vector<std::vector<Eigen::Vector3d>> plans_;  ///< per robot, odometry frame
   std::vector<std::uint64_t> plan_ids_;              ///< per robot, the plan's id
   std::vector<double> next_mark_s_;                  ///< a refusal is marked at most every 2 s

@@ -124,6 +124,12 @@ TEST(Selector, UtilityFallsWithDistanceAndTopKIsRanked) {
       EXPECT_LT(s->selected[i].utility, s->selected[i - 1].utility);
     }
   }
+  // A floor on the utility keeps only the candidates above it (the two nearest here).
+  SelectorOptions floor = o;
+  floor.min_utility = 0.5 * (s->selected[1].utility + s->selected[2].utility);
+  const auto worth = SelectLoops(predicted, peers, region, {}, 0.0, floor);
+  ASSERT_EQ(worth->selected.size(), 2u);
+  EXPECT_EQ(worth->selected[1].keyframe, 1u);
   o.top_k = 2;
   EXPECT_EQ(SelectLoops(predicted, peers, region, {}, 0.0, o)->selected.size(), 2u);
   // Keyframes outside R_p take no part.

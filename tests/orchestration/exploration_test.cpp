@@ -16,10 +16,13 @@ TrialSpec Short(const std::string& planner, double seconds = 25) {
 }
 
 TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
-  // Long enough for the loops of the start (all robots together) to leave the cooldown gate.
-  auto a = RunTrial(Short("mdvrp+loop", 45));
+  // Long enough for the loops of the start (all robots together) to leave the cooldown gate, and
+  // odometry poor enough (5x the default drift) that loops are worth a detour.
+  TrialSpec spec = Short("mdvrp+loop", 45);
+  spec.drift_scale = 5;
+  auto a = RunTrial(spec);
   ASSERT_TRUE(a.ok()) << a.error();
-  auto b = RunTrial(Short("mdvrp+loop", 45));
+  auto b = RunTrial(spec);
   ASSERT_TRUE(b.ok()) << b.error();
   EXPECT_EQ(a->planning_errors, 0u) << a->last_planning_error;
   EXPECT_GT(a->plans, 30u);

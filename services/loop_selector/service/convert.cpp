@@ -104,6 +104,8 @@ Result<Call> FromRequest(const cairn_planning_SelectLoopsRequest& q) {
   c.options.measurement_noise = *R;
   c.options.gamma_d = q.gamma_d;
   c.options.top_k = q.top_k;
+  if (!std::isfinite(q.min_utility) || q.min_utility < 0) return Error{"min_utility: must be finite and >= 0"};
+  c.options.min_utility = q.min_utility;
   if (!std::isfinite(q.cooldown_s) || q.cooldown_s < 0) return Error{"cooldown_s: must be finite and >= 0"};
   c.options.cooldown_s = q.cooldown_s;
   c.now_s = static_cast<double>(q.now_ns) * 1e-9;

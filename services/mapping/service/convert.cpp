@@ -425,7 +425,10 @@ Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_d
 
 Result<Eigen::Isometry3d> FromOdometry(const nav_msgs_msg_dds__Odometry_& odom) { return FromPose(odom.pose.pose, "odometry pose"); }
 
-void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out) {
+void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const std::optional<Eigen::Vector3d>& goal,
+            const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out) {
+  out.has_goal = goal.has_value();
+  if (goal) out.goal = {goal->x(), goal->y(), goal->z()};
   auto v = wire::Resize(out.viewpoints, static_cast<std::uint32_t>(tasks.size()));
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const auto& p = tasks[i];
@@ -438,14 +441,19 @@ void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& ta
   }
 }
 
-Result<std::vector<explore::TeamTask>> FromWire(const cairn_team_TaskViewpoints& m, const std::string& from) {
-  std::vector<explore::TeamTask> tasks;
+Result<explore::PeerReport> FromWire(const cairn_team_TaskViewpoints& m, const std::string& from) {
+  explore::PeerReport out;
   for (const auto& v : wire::Elements(m.viewpoints)) {
     const Eigen::Vector3d p(v.position.x, v.position.y, v.position.z);
     if (!p.allFinite() || !std::isfinite(v.gain) || v.gain < 0) return Error{"viewpoint " + std::to_string(v.id) + " is not finite or has a negative gain"};
-    tasks.push_back({p, v.gain, from});
+    out.tasks.push_back({p, v.gain, from});
   }
-  return tasks;
+  if (m.has_goal) {
+    const Eigen::Vector3d g(m.goal.x, m.goal.y, m.goal.z);
+    if (!g.allFinite()) return Error{"goal is not finite"};
+    out.goal = g;
+  }
+  return out;
 }
 
 }  // namespace cairn::mapping_service

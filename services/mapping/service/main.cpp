@@ -3,6 +3,7 @@
 // State survives a restart through the store (--store).
 #include <CLI/CLI.hpp>
 
+#include "cairn/geometry/se3.hpp"
 #include "cairn/mesh/names.hpp"
 #include "mapping_node.hpp"
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> team;
   bool realtime = false, direct = false;
   double sensor_height = 0.75;
+  std::string starts;
   app.add_option("--robot", options.robot, "this robot's id")->required();
   app.add_option("--team", team, "every robot's id, the same list on every robot (comma separated)")->required()->delimiter(',');
   app.add_option("--store", options.store_path, "the robot's record store (SQLite); recovered on start");
@@ -40,12 +42,16 @@ int main(int argc, char** argv) {
   bool no_refiner = false;
   app.add_flag("--no-refiner", no_refiner, "drive the graph path, without the TSP refiner's local plan");
   app.add_option("--lambda", x.lambda, "weight of the longest route in the allocation (Eq. 8)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
+  app.add_option("--min-loop-utility", x.selector.min_utility, "information gain a loop waypoint must promise (0: the top K whatever they gain)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   app.add_option("--region", x.region_half_m, "half side of the local planning region R_p [m]")->capture_default_str()->check(CLI::Range(3.0, 100.0));
   app.add_option("--allocator-iterations", x.allocator_iterations, "the allocator's ruin-and-recreate rounds (no clock)")->capture_default_str()->check(CLI::Range(1, 100000));
   app.add_option("--absent-after", options.absent_after_s, "a peer silent this long [s] has its tasks shared out")->capture_default_str()->check(CLI::Range(1.0, 3600.0));
   app.add_option("--allocator", options.allocator, "allocator instance to call (default <robot>/allocator)");
   app.add_option("--loop-selector", options.loop_selector, "loop selector instance to call (default <robot>/loop_selector)");
   app.add_option("--refiner", options.refiner, "TSP refiner instance to call (default <robot>/tsp_refiner)");
+  app.add_option("--starts", starts, "known start poses 'x,y,yaw;...' in --team order, in one deployment frame (default: unknown, robots are tied by loop closures only)");
+  bool no_loop_closure = false;
+  app.add_flag("--no-loop-closure", no_loop_closure, "odometry only: no descriptors sent, no loops sought (the standalone-LIO baseline)");
   app.add_flag("--dense-baseline", config.dense_baseline, "also broadcast every keyframe cloud (DCL-SLAM style, for comparison)");
   app.add_flag("--direct", direct, "team messages straight on cairn/team/* (real robots) instead of through the radio relay");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
@@ -54,6 +60,18 @@ int main(int argc, char** argv) {
     if (auto ok = cairn::mesh::ValidateRobotIds(team); !ok) throw ConfigError("--team: " + ok.error());
     if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
     config.team = team;
+    config.loop_closure = !no_loop_closure;
+    if (!starts.empty()) {
+      const auto poses = cairn::geometry::ParsePlanarPoses(starts);
+      if (!poses) throw ConfigError("--starts: " + poses.error());
+      if (poses->size() != team.size()) {
+        throw ConfigError("--starts: " + std::to_string(poses->size()) + " poses for a team of " + std::to_string(team.size()));
+      }
+      for (std::size_t i = 0; i < team.size(); ++i) {
+        const Eigen::Vector3d& p = (*poses)[i];
+        config.starts[team[i]] = cairn::geometry::PlanarPose(p.x(), p.y(), p.z());
+      }
+    }
     cairn::mapper::SetVehicleLimits(config, max_step, max_slope, radius, height);
     config.T_base_sensor = Eigen::Isometry3d(Eigen::Translation3d(0, 0, sensor_height));
     options.lockstep = !realtime;

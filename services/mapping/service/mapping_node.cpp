@@ -77,6 +77,18 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
   }
   host.executor().Watch(odom_, [this] { Pump(); });
   host.executor().Watch(points_, [this] { Pump(); });
+  if (options_.explore) {
+    // The base's controller (refusals) and the plans; in lockstep the end-of-tick marker that
+    // lets the simulator step the next tick with this tick's plan in hand.
+    vehicle_ = std::make_unique<mesh::Reader<cairn_sim_VehicleStatus>>(host.participant(), "cairn/sim/" + options_.robot + "/status",
+                                                                       mesh::QosProfile::kReliableState);
+    host.executor().Watch(*vehicle_, [this] { Pump(); });
+    plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
+    if (options_.lockstep) {
+      commands_ = std::make_unique<mesh::Writer<cairn_sim_CommandsSent>>(host.participant(), "cairn/sim/" + options_.robot + "/commands",
+                                                                         mesh::QosProfile::kReliableState);
+    }
+  }
 }
 
 void MappingNode::JoinClock() {
@@ -87,6 +99,8 @@ void MappingNode::JoinClock() {
     for (mesh::RawReader* r : team_.readers()) up = up && r->WaitForWriters(1, std::chrono::seconds(30));
     if (!up) spdlog::warn("the radio relay is not reachable yet; joining the clock anyway");
   }
+  // Likewise the simulator's reader of our end-of-tick markers (it waits for them).
+  if (commands_ && !commands_->WaitForReaders(1, std::chrono::seconds(30))) spdlog::warn("no simulator reads our commands marker yet; joining the clock anyway");
   clock_ = std::make_unique<mesh::ClockFollower>(host_.participant(), host_.identity().instance(), mesh::stage::kRobots, options_.lockstep);
   // A tick is worked once the radio closed its deliveries for it (relay + lockstep: the packets
   // and the tick come from different writers, so either may arrive first).
@@ -145,6 +159,13 @@ void MappingNode::DrainSensors() {
     scans_.emplace_back(stamp, std::move(*scan));
     while (scans_.size() > kScansKept) scans_.pop_front();
   });
+  if (vehicle_) {
+    vehicle_->Take([&](const cairn_sim_VehicleStatus& st, const dds_sample_info_t&) {
+      if (st.stamp_ns < status_ns_) return;
+      status_ns_ = st.stamp_ns;
+      blocked_ = st.mode == cairn_sim_BLOCKED && wire::View(st.reason).rfind("obstacle", 0) == 0;
+    });
+  }
 }
 
 bool MappingNode::SensorsComplete(std::int64_t tick_ns) const {
@@ -153,6 +174,8 @@ bool MappingNode::SensorsComplete(std::int64_t tick_ns) const {
   // them makes the run repeat exactly.
   if (odometry_.empty() || odometry_.rbegin()->first < tick_ns) return false;
   if (scan_period_ns_ > 0 && last_scan_ns_ + scan_period_ns_ <= tick_ns) return false;
+  // The vehicle's status of this tick (the simulator sends it every tick in lockstep).
+  if (vehicle_ && status_ns_ >= 0 && status_ns_ < tick_ns) return false;
   return true;
 }
 
@@ -208,9 +231,9 @@ void MappingNode::TakeTeam() {
     else if (name == "task_viewpoints") {
       const auto& m = *static_cast<const cairn_team_TaskViewpoints*>(message);
       const std::string from(wire::View(m.header.source));
-      auto tasks = FromWire(m, from);
-      if (!tasks) return Count("task_viewpoints", tasks.error());
-      peer_tasks_[from] = std::move(*tasks);
+      auto report = FromWire(m, from);
+      if (!report) return Count("task_viewpoints", report.error());
+      peers_[from] = std::move(*report);
       heard_ns_[from] = now_ns_;
     }
   });
@@ -309,22 +332,14 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   next_tasks_ns_ = now_ns + 1'000'000'000;
   own_tasks_ = mapper_.UpdateTasks();
   wire::Owned<cairn_team_TaskViewpoints> msg;
-  ToWire(options_.robot, own_tasks_, mapper_.graph(), *msg);
+  ToWire(options_.robot, explorer_.Unvisited(own_tasks_), explorer_.goal(), mapper_.graph(), *msg);
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 
 void MappingNode::TakeRefusals(std::int64_t now_ns) {
   // The vehicle stopped at an obstacle the map does not show (not at another robot): the place
   // becomes an obstacle in the map and the graph, and the robot plans again at once.
-  if (!vehicle_) {
-    vehicle_ = std::make_unique<mesh::Reader<cairn_sim_VehicleStatus>>(host_.participant(), "cairn/sim/" + options_.robot + "/status",
-                                                                       mesh::QosProfile::kReliableState);
-  }
-  bool blocked = false;
-  vehicle_->Take([&](const cairn_sim_VehicleStatus& st, const dds_sample_info_t&) {
-    blocked = st.mode == cairn_sim_BLOCKED && wire::View(st.reason).rfind("obstacle", 0) == 0;
-  });
-  if (!blocked || now_ns < next_refusal_ns_) return;
+  if (!blocked_ || now_ns < next_refusal_ns_) return;
   if (auto ok = mapper_.MarkBlocked(); !ok) return Count("refusal", ok.error());
   ++refusals_;
   next_refusal_ns_ = now_ns + 2'000'000'000;
@@ -336,7 +351,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   explore::TickInput in;
   in.now_s = static_cast<double>(now_ns) * 1e-9;
   in.own_tasks = own_tasks_;
-  in.peer_tasks = peer_tasks_;
+  in.peers = peers_;
   for (const std::string& r : mapper_.config().team) {
     const auto heard = heard_ns_.find(r);
     if (r == options_.robot || heard == heard_ns_.end()) continue;  // never heard: not tied either
@@ -361,8 +376,8 @@ void MappingNode::Explore(std::int64_t now_ns) {
     poses[i].pose.position = {p.x(), p.y(), p.z()};
     poses[i].pose.orientation.w = 1;
   }
-  if (!plan_) plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host_.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
   if (auto ok = plan_->Write(*msg); !ok) return Count("explore", ok.error());
+  plan_id_ = static_cast<std::uint64_t>(now_ns);
   ++plans_;
   plans_refined_ += plan->refined ? 1 : 0;
   loop_waypoints_ += plan->loop_waypoints.size();
@@ -383,6 +398,13 @@ void MappingNode::OnTick(const cairn_clock_Tick& tick) {
   UpdateCounters();
   if (options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep) {
     if (auto ok = team_.EndTick(tick.number); !ok) Count("send", ok.error());
+  }
+  if (commands_ && tick.lockstep) {
+    wire::Owned<cairn_sim_CommandsSent> marker;
+    (void)wire::SetString(marker->robot, options_.robot);
+    marker->tick = tick.number;
+    marker->plan_id = plan_id_;
+    if (auto ok = commands_->Write(*marker); !ok) Count("commands marker", ok.error());
   }
   clock_->Ack(tick.number, std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - begin).count());
 }

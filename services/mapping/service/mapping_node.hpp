@@ -85,12 +85,16 @@ class MappingNode {
   std::int64_t next_tasks_ns_ = 0;
   std::int64_t now_ns_ = 0;  ///< the tick being worked
   std::vector<frontier::Viewpoint> own_tasks_;
-  std::map<std::string, std::vector<explore::TeamTask>> peer_tasks_;  ///< in each sender's frame
+  std::map<std::string, explore::PeerReport> peers_;  ///< what each peer said last, in its frame
   std::map<std::string, std::int64_t> heard_ns_;  ///< each peer's last task message (sim time)
   std::unique_ptr<explore::Planners> planners_;
   explore::Explorer explorer_;
   explore::TickPlan last_plan_;
   std::unique_ptr<mesh::Reader<cairn_sim_VehicleStatus>> vehicle_;  ///< the base's controller: refusals
+  std::int64_t status_ns_ = -1;  ///< stamp of the latest vehicle status
+  bool blocked_ = false;         ///< ... and whether it says blocked by an obstacle
+  std::unique_ptr<mesh::Writer<cairn_sim_CommandsSent>> commands_;  ///< lockstep: the end-of-tick marker for the simulator
+  std::uint64_t plan_id_ = 0;    ///< stamp of the last plan written [ns]
   std::int64_t next_refusal_ns_ = 0;
   std::size_t refusals_ = 0;
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;

@@ -124,6 +124,7 @@ Result<void> ToRequest(const explore::LoopQuery& in, cairn_planning_SelectLoopsR
   geometry::ToUpperTriangle(in.options.measurement_noise, q.measurement_noise);
   q.gamma_d = in.options.gamma_d;
   q.top_k = static_cast<std::uint32_t>(in.options.top_k);
+  q.min_utility = in.options.min_utility;
   auto cool = wire::Resize(q.cooldown, static_cast<std::uint32_t>(in.recent.size()));
   for (std::size_t i = 0; i < in.recent.size(); ++i) {
     const auto& e = in.recent[i];
@@ -178,7 +179,7 @@ Result<void> ToRequest(const std::string& robot, const refiner::RefineProblem& p
   q.robot_radius_m = static_cast<float>(p.robot.radius_m);
   q.robot_height_m = static_cast<float>(p.robot.height_m);
   q.robot_clearance_m = static_cast<float>(p.robot.ground_clearance_m);
-  q.budget_ms = static_cast<std::uint32_t>(std::lround(o.repair_ms / 0.4));
+  q.budget_ms = static_cast<std::uint32_t>(std::lround(o.repair_ms / 4));  // the service caps the repair at 4 x budget
   q.seed = o.seed;
   return Ok();
 }

@@ -125,6 +125,7 @@ Result<Selection> SelectLoops(const std::vector<PredictedPose>& predicted, const
     c.log_det_s = LogDet(InnovationCovariance(predicted[best], m, o.measurement_noise));
     c.log_det_r = log_det_r;
     c.utility = (c.log_det_s - c.log_det_r) * std::exp(-o.gamma_d * best_d);
+    if (c.utility < o.min_utility) continue;
     candidates.push_back(c);
   }
   std::sort(candidates.begin(), candidates.end(), [](const LoopCandidate& a, const LoopCandidate& b) {

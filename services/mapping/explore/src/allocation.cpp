@@ -31,7 +31,7 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   Allocation a;
   for (std::size_t k = 0; k < robots.size(); ++k) {
     if (!robots[k].allFinite()) return Error{"allocation: robot " + std::to_string(k) + " position is not finite"};
-    const int n = graph.Nearest(robots[k], options.snap_m);
+    const int n = graph.NearestConnected(robots[k], options.snap_m);
     if (n < 0) return Error{"allocation: robot " + std::to_string(k) + " at " + Where(robots[k]) + " is farther than " + std::to_string(options.snap_m) + " m from the graph"};
     a.robot_nodes.push_back(n);
   }
@@ -40,7 +40,7 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   for (int n : a.robot_nodes) from_robot.push_back(graph.Distances(n));
   std::vector<int> candidates;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const int n = tasks[t].position.allFinite() ? graph.Nearest(tasks[t].position, options.snap_m) : -1;
+    const int n = tasks[t].position.allFinite() ? graph.NearestConnected(tasks[t].position, options.snap_m) : -1;
     const bool reached = n >= 0 && std::any_of(from_robot.begin(), from_robot.end(), [&](const std::vector<double>& d) {
                            return std::isfinite(d[static_cast<std::size_t>(n)]);
                          });
@@ -80,7 +80,7 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
 }
 
 Result<std::vector<Eigen::Vector3d>> GraphPath(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double snap_m) {
-  const int a = graph.Nearest(from, snap_m), b = graph.Nearest(to, snap_m);
+  const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
   if (a < 0) return Error{"path: start " + Where(from) + " is off the graph"};
   if (b < 0) return Error{"path: goal " + Where(to) + " is off the graph"};
   const auto path = graph.ShortestPath(a, b);

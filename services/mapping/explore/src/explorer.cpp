@@ -124,6 +124,13 @@ std::vector<geometry::Matrix6d> DriftCovariances(const mapper::Mapper& mapper, c
   return out;
 }
 
+std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewpoint> tasks) const {
+  std::erase_if(tasks, [&](const frontier::Viewpoint& v) {
+    return std::any_of(visited_.begin(), visited_.end(), [&](const Eigen::Vector3d& p) { return (p - v.position).head<2>().norm() < options_.visited_radius_m; });
+  });
+  return tasks;
+}
+
 Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
   TickPlan plan;
   if (mapper.keyframe_count() == 0) {
@@ -131,73 +138,119 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     return plan;
   }
   const std::string& self = mapper.robot();
-  // 1. Depots and tasks.
+  // 1. Depots and tasks. A peer's committed goal is its own: its route starts there.
+  const Eigen::Isometry3d T_now = mapper.CurrentPose();
+  const Eigen::Vector3d here = T_now.translation();
   std::vector<Eigen::Vector3d> positions;
+  std::vector<Eigen::Vector3d> claimed;  // peers' goals, our frame ...
+  std::vector<std::pair<Eigen::Vector3d, std::string>> claimers;  // ... and where those peers are
+  std::size_t me = 0;
   for (const std::string& r : mapper.config().team) {
     if (r != self && input.absent.count(r)) continue;
-    if (const auto T = mapper.LatestPose(r)) {
-      plan.depots.push_back(r);
-      positions.push_back(T->translation());
+    const auto T = mapper.LatestPose(r);
+    if (!T) continue;
+    Eigen::Vector3d at = T->translation();
+    if (r == self) {
+      me = plan.depots.size();
+    } else if (const auto peer = input.peers.find(r); peer != input.peers.end() && peer->second.goal) {
+      if (const auto F = mapper.FrameOf(r)) {
+        at = *F * *peer->second.goal;
+        claimed.push_back(at);
+        claimers.emplace_back(T->translation(), r);
+      }
     }
+    plan.depots.push_back(r);
+    positions.push_back(at);
   }
   std::vector<TeamTask> tasks;
   for (const auto& v : input.own_tasks) tasks.push_back({v.position, v.gain_m3, self});
-  for (const auto& [peer, list] : input.peer_tasks) {
+  for (const auto& [peer, report] : input.peers) {
     const auto T = mapper.FrameOf(peer);
     if (!T || peer == self) continue;  // not tied: its frame means nothing here
-    for (const auto& t : list) tasks.push_back({*T * t.position, t.gain_m3, peer});
+    for (const auto& t : report.tasks) tasks.push_back({*T * t.position, t.gain_m3, peer});
   }
   // A goal the robot stood on is done, whether or not its frontier went away (what is left
   // unknown there is out of the sensor's view from that viewpoint).
-  const Eigen::Isometry3d T_now = mapper.CurrentPose();
-  const Eigen::Vector3d here = T_now.translation();
   if (goal_ && (*goal_ - here).head<2>().norm() <= options_.commit_m) {
     visited_.push_back(*goal_);
     goal_.reset();
   }
-  std::erase_if(tasks, [&](const TeamTask& t) {
-    return std::any_of(visited_.begin(), visited_.end(), [&](const Eigen::Vector3d& v) { return (v - t.position).head<2>().norm() < options_.visited_radius_m; });
-  });
+  const auto near = [&](const std::vector<Eigen::Vector3d>& places, const Eigen::Vector3d& p, double radius) {
+    return std::any_of(places.begin(), places.end(), [&](const Eigen::Vector3d& v) { return (v - p).head<2>().norm() < radius; });
+  };
+  std::erase_if(tasks, [&](const TeamTask& t) { return near(visited_, t.position, options_.visited_radius_m); });
   tasks = MergeTasks(std::move(tasks), options_.merge_radius_m);
   plan.team_tasks = tasks.size();
-  if (tasks.empty()) {
-    plan.idle_reason = "no task left";
+  // Our goal stays while a task is still there (a peer may have seen its frontier go); then it
+  // is our depot, and its task is not allocated again.
+  if (goal_ && !std::any_of(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return (t.position - *goal_).head<2>().norm() < options_.merge_radius_m; })) {
+    goal_.reset();
+  }
+  // ... and while the graph still leads there (a refusal or a correction may have cut the way).
+  if (goal_ && !GraphPath(mapper.graph(), here, *goal_)) goal_.reset();
+  // Two robots that chose one place (each before it heard the other): the nearer keeps it
+  // (equal: the first in the team list), as both decide alike.
+  for (std::size_t c = 0; c < claimed.size() && goal_; ++c) {
+    if ((claimed[c] - *goal_).head<2>().norm() >= options_.merge_radius_m) continue;
+    const double ours = (*goal_ - here).head<2>().norm(), theirs = (*goal_ - claimers[c].first).head<2>().norm();
+    const auto& team = mapper.config().team;
+    const bool first = std::find(team.begin(), team.end(), self) < std::find(team.begin(), team.end(), claimers[c].second);
+    if (theirs < ours || (theirs == ours && !first)) goal_.reset();
+  }
+  if (goal_) positions[me] = *goal_;
+  std::vector<Eigen::Vector3d> taken = claimed;
+  if (goal_) taken.push_back(*goal_);
+  std::erase_if(tasks, [&](const TeamTask& t) { return near(taken, t.position, options_.merge_radius_m); });
+  if (tasks.empty() && !goal_) {
+    plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
     return plan;
   }
-  // 2. Allocation.
-  AllocationOptions ao;
-  ao.lambda = options_.mdvrp ? options_.lambda : 0.0;
-  ao.closed = !options_.mdvrp;
-  auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
-  if (!alloc) return Error{alloc.error()};
-  if (alloc->problem.tasks.empty()) {
-    plan.idle_reason = "no task reachable on the graph";
-    return plan;
-  }
-  mdvrp::Options mo;
-  mo.budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine
-  mo.max_iterations = options_.allocator_iterations;
-  mo.seed = 1;
+  // 2. Allocation (of what is not taken; our goal comes first).
   auto t0 = Steady::now();
-  auto solution = planners.Allocate(alloc->problem, mo, plan.depots);
-  plan.allocate_ms = Ms(t0);
-  if (!solution) return Error{"allocate: " + solution.error()};
-  const std::size_t me = static_cast<std::size_t>(std::find(plan.depots.begin(), plan.depots.end(), self) - plan.depots.begin());
-  if (me >= solution->routes.size() || solution->routes[me].empty()) {
-    plan.idle_reason = "the others take every task";
+  if (goal_) plan.route.push_back(*goal_);
+  if (!tasks.empty()) {
+    AllocationOptions ao;
+    ao.lambda = options_.mdvrp ? options_.lambda : 0.0;
+    ao.closed = !options_.mdvrp;
+    auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
+    if (!alloc) return Error{alloc.error()};
+    if (!alloc->problem.tasks.empty()) {
+      mdvrp::Options mo;
+      mo.budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine
+      mo.max_iterations = options_.allocator_iterations;
+      mo.seed = 1;
+      t0 = Steady::now();
+      auto solution = planners.Allocate(alloc->problem, mo, plan.depots);
+      plan.allocate_ms = Ms(t0);
+      if (!solution) return Error{"allocate: " + solution.error()};
+      const auto R = static_cast<int>(plan.depots.size());
+      if (me < solution->routes.size()) {
+        for (int node : solution->routes[me]) {
+          const int t = node - R;
+          if (t < 0 || t >= static_cast<int>(alloc->task_index.size())) return Error{"allocate: task node " + std::to_string(node) + " out of range"};
+          plan.route.push_back(tasks[alloc->task_index[static_cast<std::size_t>(t)]].position);
+        }
+      }
+    } else if (!goal_) {
+      plan.idle_reason = "no task reachable on the graph";
+      return plan;
+    }
+  }
+  if (plan.route.empty()) {
+    // The others' routes cover every task (or none is reachable from our depot in the problem):
+    // a robot standing still explores nothing, so it takes the nearest task it can drive to.
+    std::vector<const TeamTask*> near_first;
+    for (const TeamTask& t : tasks) near_first.push_back(&t);
+    std::sort(near_first.begin(), near_first.end(), [&](const TeamTask* a, const TeamTask* b) {
+      return (a->position - here).head<2>().squaredNorm() < (b->position - here).head<2>().squaredNorm();
+    });
+    for (std::size_t k = 0; k < near_first.size() && k < 8 && plan.route.empty(); ++k) {
+      if (GraphPath(mapper.graph(), here, near_first[k]->position)) plan.route.push_back(near_first[k]->position);
+    }
+  }
+  if (plan.route.empty()) {
+    plan.idle_reason = "no task reachable from here";
     return plan;
-  }
-  const auto R = static_cast<int>(plan.depots.size());
-  for (int node : solution->routes[me]) {
-    const int t = node - R;
-    if (t < 0 || t >= static_cast<int>(alloc->task_index.size())) return Error{"allocate: task node " + std::to_string(node) + " out of range"};
-    plan.route.push_back(tasks[alloc->task_index[static_cast<std::size_t>(t)]].position);
-  }
-  // Commitment: a goal still on our route comes first until reached (re-allocating every second
-  // would turn the robot back and forth between near-equal routes).
-  if (goal_) {
-    const auto kept = std::find_if(plan.route.begin(), plan.route.end(), [&](const Eigen::Vector3d& p) { return (p - *goal_).norm() < 1.0; });
-    if (kept != plan.route.end()) std::rotate(plan.route.begin(), kept, kept + 1);
   }
   goal_ = plan.route.front();
 

@@ -184,6 +184,23 @@ int FusedGraph::Nearest(const Eigen::Vector3d& p, double max_distance_m) const {
   return static_cast<int>(hash_.Nearest(p, max_distance_m, at));
 }
 
+int FusedGraph::NearestConnected(const Eigen::Vector3d& p, double max_distance_m) const {
+  const int n = Nearest(p, max_distance_m);
+  if (n < 0 || !Adjacent(n).empty()) return n;
+  // Rare (the nearest node is isolated): every node in reach.
+  int best = -1;
+  double best_d = max_distance_m;
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    if (!nodes_[i].alive || nodes_[i].adjacent.empty()) continue;
+    const double d = (nodes_[i].position - p).norm();
+    if (d <= best_d) {
+      best_d = d;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
 std::optional<GraphPath> FusedGraph::ShortestPath(int from, int to) const {
   if (!Alive(from) || !Alive(to)) return std::nullopt;
   const Eigen::Vector3d& goal = Position(to);

@@ -45,6 +45,10 @@ struct Region {
 struct SelectorOptions {
   double gamma_d = 0.1;               ///< distance decay of Eq. 20 [1/m]
   std::size_t top_k = 3;              ///< K of Algorithm 2
+  /// Candidates whose utility is below this are dropped (0: Algorithm 2 as published, the top K
+  /// whatever they gain). The gain log det S - log det R is > 0 for any drift; a threshold keeps
+  /// a well-localized robot from detouring for loops that would teach it little.
+  double min_utility = 0;
   double cooldown_s = 30;             ///< a loop closed this recently ...
   double cooldown_radius_m = 5;       ///< ... this close to a keyframe closes its gate
   geometry::Matrix6d measurement_noise = (geometry::Vector6d() << 0.01, 0.01, 0.01, 1e-4, 1e-4, 1e-4).finished().asDiagonal();  ///< R

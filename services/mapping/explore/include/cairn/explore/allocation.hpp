@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,13 @@ struct TeamTask {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< the viewpoint (a graph node's position)
   double gain_m3 = 0;
   std::string owner;  ///< the robot that found it
+};
+
+/// What a peer said at its last tick (TaskViewpoints), in its own frame: its unvisited tasks and
+/// the goal it is driving to.
+struct PeerReport {
+  std::vector<TeamTask> tasks;
+  std::optional<Eigen::Vector3d> goal;
 };
 
 struct AllocationOptions {

@@ -72,6 +72,15 @@ class LocalPlanners final : public Planners {
   Result<refiner::RefineResult> Refine(const refiner::RefineProblem& problem, const refiner::RefineOptions& options) override;
 };
 
+/// The loop selector as exploration uses it: Algorithm 2 with a floor on the information gain
+/// (about 0.2 m of drift on a candidate near the path), so that a well-localized robot does not
+/// detour for every peer keyframe it passes.
+inline loop_selector::SelectorOptions ExplorationSelector() {
+  loop_selector::SelectorOptions o;
+  o.min_utility = 3.0;
+  return o;
+}
+
 struct ExploreOptions {
   bool mdvrp = true;                      ///< false: the mTSP baseline (closed tours, min-sum)
   bool loop_aware = true;                 ///< loop selection and loop waypoints (Sec. IV-B)
@@ -81,9 +90,9 @@ struct ExploreOptions {
   double merge_radius_m = 2.0;            ///< tasks this close are one place
   double region_half_m = 15.0;            ///< R_p: a square of twice this side around the robot [m]
   double step_m = 1.0;                    ///< predicted poses every this far along the segment [m]
-  loop_selector::SelectorOptions selector;
+  loop_selector::SelectorOptions selector = ExplorationSelector();
   std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
-  double repair_ms = 20;
+  double repair_ms = 200;                 ///< the refiner's wall-time cap on a repair (its iterations decide)
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
 };
@@ -91,7 +100,7 @@ struct ExploreOptions {
 struct TickInput {
   double now_s = 0;
   std::vector<frontier::Viewpoint> own_tasks;                  ///< Mapper::UpdateTasks
-  std::map<std::string, std::vector<TeamTask>> peer_tasks;     ///< each in its robot's own frame
+  std::map<std::string, PeerReport> peers;                     ///< each in its robot's own frame
   std::set<std::string> absent;                                ///< robots that stopped answering
 };
 
@@ -112,7 +121,16 @@ class Explorer {
  public:
   explicit Explorer(ExploreOptions options = {}) : options_(std::move(options)) {}
   /// An error names a planner that failed; a tick with nothing to do returns an empty path.
+  ///
+  /// Coordination without a server: every robot solves the team's allocation itself, from what
+  /// each peer last said. A goal a robot committed to is its own: the others plan that robot's
+  /// route from its goal (its depot is the goal) and leave the goal's task to it, so two robots do
+  /// not head for one place and routes do not flip while a robot drives.
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
+  /// What this robot tells the team at a tick: its tasks less the goals it reached ...
+  std::vector<frontier::Viewpoint> Unvisited(std::vector<frontier::Viewpoint> tasks) const;
+  /// ... and the goal it is committed to.
+  const std::optional<Eigen::Vector3d>& goal() const { return goal_; }
   const ExploreOptions& options() const { return options_; }
 
  private:

@@ -62,6 +62,9 @@ class FusedGraph {
   std::uint64_t LastApplied(const std::string& robot) const;
 
   int Nearest(const Eigen::Vector3d& p, double max_distance_m) const;  ///< node or -1
+  /// The nearest node with an edge, or -1: where a robot or a task joins the graph (an isolated
+  /// node, e.g. one whose edges a refusal cut, leads nowhere).
+  int NearestConnected(const Eigen::Vector3d& p, double max_distance_m) const;
   /// Node of a robot's vertex, or -1.
   int NodeOf(const std::string& robot, std::uint32_t vertex) const;
   std::optional<GraphPath> ShortestPath(int from, int to) const;  ///< A*
