@@ -38,9 +38,6 @@ bool Has(const MissionSpec& m, const char* service) {
   return std::find(m.robot_services.begin(), m.robot_services.end(), service) != m.robot_services.end();
 }
 
-/// The robots explore: their mapping service runs the exploration tick (it has an allocator).
-bool Explores(const MissionSpec& m) { return Has(m, "mapping") && Has(m, "allocator"); }
-
 std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m, const std::string& robot,
                                      const std::string& out_dir) {
   std::vector<std::string> args;
@@ -85,6 +82,8 @@ std::vector<std::string> ServiceArgs(const CatalogEntry& e, const MissionSpec& m
 }
 
 }  // namespace
+
+bool Explores(const MissionSpec& m) { return Has(m, "mapping") && Has(m, "allocator"); }
 
 const std::vector<CatalogEntry>& Catalog() {
   static const std::vector<CatalogEntry> catalog = {

@@ -31,6 +31,9 @@ struct CatalogEntry {
 const std::vector<CatalogEntry>& Catalog();
 const CatalogEntry* FindService(const std::string& service);
 
+/// The robots explore: their mapping service runs the exploration tick (the stack has an allocator).
+bool Explores(const MissionSpec& mission);
+
 /// Gives every robot without a start pose its place in the world's deployment area (the world is
 /// generated to find it), so that the simulator and the mapping services agree on the starts; an
 /// error names a world that cannot be made or has too few places.

@@ -12,11 +12,13 @@
 
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/discovery.hpp"
+#include "cairn/mesh/names.hpp"
 #include "cairn/mesh/rpc.hpp"
 #include "cairn/mesh/service_host.hpp"
 #include "cairn/mission.reflect.hpp"
 #include "cairn/recorder.reflect.hpp"
 #include "cairn/sim.reflect.hpp"
+#include "cairn/team.reflect.hpp"
 #include "cairn/wire/json.hpp"
 #include "cairn/wire/sample.hpp"
 #include "mission/catalog.hpp"
@@ -233,26 +235,65 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
     }
   }
 
-  // The mission proper: tick until the time limit or the coverage goal.
+  // The mission proper: tick until the time limit, the coverage goal, or until no robot has had
+  // anything to explore for kIdleEnd. In lockstep the samples these decisions read (coverage,
+  // the robots' states) are waited for after each tick: they come on other writers than the
+  // clock's acknowledgements, and the same seed must end at the same tick.
+  constexpr double kIdleEnd = 10.0;  // [s] of sim time
   std::unique_ptr<mesh::Reader<cairn_sim_Coverage>> coverage;
   if (m.time.coverage_goal > 0) coverage = std::make_unique<mesh::Reader<cairn_sim_Coverage>>(participant, "cairn/eval/coverage", mesh::QosProfile::kReliableState);
-  bool goal_reached = false;
+  std::map<std::string, std::unique_ptr<mesh::Reader<cairn_team_RobotState>>> states;
+  std::map<std::string, std::pair<std::int64_t, cairn_team_RobotMode>> robot_state;  // latest stamp, mode
+  if (Explores(m)) {
+    for (const auto& r : m.robots) {
+      states[r.id] = std::make_unique<mesh::Reader<cairn_team_RobotState>>(participant, mesh::RobotStateTopic(r.id), mesh::QosProfile::kReliableState);
+    }
+  }
+  bool goal_reached = false, no_frontier = false;
+  std::int64_t coverage_ns = -1, next_coverage_ns = 0;  // the simulator's cadence: the first tick, then whole seconds
+  double last_busy_s = 0;
+  const auto take_samples = [&](std::int64_t tick_ns) {
+    const auto until = Steady::now() + std::chrono::seconds(2);
+    while (true) {
+      if (coverage) {
+        coverage->Take([&](const cairn_sim_Coverage& c, const dds_sample_info_t&) {
+          coverage_ns = std::max(coverage_ns, c.stamp_ns);
+          goal_reached = goal_reached || c.fraction >= m.time.coverage_goal;
+        });
+      }
+      for (auto& [id, reader] : states) {
+        reader->Take([&](const cairn_team_RobotState& st, const dds_sample_info_t&) {
+          auto& [stamp, mode] = robot_state[id];
+          if (st.header.stamp_ns >= stamp) stamp = st.header.stamp_ns, mode = st.mode;
+        });
+      }
+      if (!m.time.lockstep || tick_ns < 0) return;
+      bool complete = !coverage || tick_ns < next_coverage_ns || coverage_ns >= tick_ns;
+      for (const auto& [id, st] : robot_state) complete = complete && st.first >= tick_ns;  // robots heard from once
+      if (complete || Steady::now() > until) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (tick_ns >= next_coverage_ns) next_coverage_ns = (tick_ns / 1'000'000'000 + 1) * 1'000'000'000;
+  };
   const auto run_start = Steady::now();
   auto last_report = Steady::now() - std::chrono::seconds(1);
   auto stalled_since = Steady::now();
   while (exit_code == 0) {
     if (interrupted()) break;
     if (sim_s >= m.time.limit_s - 1e-9) break;
-    if (coverage) {
-      coverage->Take([&](const cairn_sim_Coverage& c, const dds_sample_info_t&) { goal_reached = goal_reached || c.fraction >= m.time.coverage_goal; });
-      if (goal_reached) break;
-    }
+    if (!m.time.lockstep) take_samples(-1);
+    if (goal_reached || no_frontier) break;
     const mesh::ClockSource::Step step = clock.Advance(std::chrono::milliseconds(200));
     std::string note;
     if (step.complete) {
       ticks = step.tick;
       sim_s = static_cast<double>(step.time_ns) * 1e-9;
       stalled_since = Steady::now();
+      if (m.time.lockstep) take_samples(step.time_ns);
+      bool busy = false;
+      for (const auto& [id, st] : robot_state) busy = busy || st.second == cairn_team_EXPLORING;
+      if (busy) last_busy_s = sim_s;
+      no_frontier = !states.empty() && sim_s - last_busy_s >= kIdleEnd;
     } else {
       std::string who;
       for (const auto& w : step.waiting_for) who += (who.empty() ? "" : ", ") + w;
@@ -306,7 +347,7 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
   json summary = {
       {"mission", m.name},
       {"out_dir", out_abs},
-      {"ended", exit_code != 0 ? "failed" : (interrupted_run ? "stopped" : (goal_reached ? "coverage goal" : "time limit"))},
+      {"ended", exit_code != 0 ? "failed" : (interrupted_run ? "stopped" : (goal_reached ? "coverage goal" : no_frontier ? "no reachable frontier" : "time limit"))},
       {"error", failure},
       {"robots", m.robots.size()},
       {"lockstep", m.time.lockstep},

@@ -258,7 +258,7 @@ void SimNode::OnTick(const cairn_clock_Tick& tick) {
   }
   if (now_ns_ >= next_coverage_ns_) {
     PublishCoverage(now_ns_);
-    next_coverage_ns_ = now_ns_ + 1'000'000'000;
+    next_coverage_ns_ = (now_ns_ / 1'000'000'000 + 1) * 1'000'000'000;  // on whole seconds, which the orchestrator expects
   }
   if (options_.lockstep && tick.lockstep) {
     clock_.Ack(tick.number, std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - begin).count());

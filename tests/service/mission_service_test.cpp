@@ -65,8 +65,8 @@ TEST(MissionService, DefaultMissionRunsToItsLimitAndWritesResults) {
 
 // With a mapping service and an allocator per robot, the robots explore: the mapping services
 // allocate their frontier tasks and drive to them, and the team covers more than it sees from
-// its deployment area.
-TEST(MissionService, MappingAndAllocatorsExplore) {
+// its deployment area. Lockstep through the mesh: the same mission again gives the same run.
+TEST(MissionService, MappingAndAllocatorsExploreAndTheSameMissionRepeats) {
   setenv("CAIRN_LEASE_S", "2", 1);
   MissionSpec idle = ShortMission(30.0);
   idle.robot_services = {"mapping"};
@@ -82,8 +82,18 @@ TEST(MissionService, MappingAndAllocatorsExplore) {
   ASSERT_EQ(b.exit_code, 0) << b.error;
   const double idle_covered = a.summary["metrics"]["coverage"]["covered_m2"].get<double>();
   const double explored = b.summary["metrics"]["coverage"]["covered_m2"].get<double>();
-  // The allocator works to a wall-time budget, so runs differ: 340-441 m^2 seen against 274.
   EXPECT_GT(explored, 1.1 * idle_covered) << "idle " << idle_covered << " m^2, exploring " << explored << " m^2";
+  MissionSpec again = explore;
+  again.out_dir += "-again";
+  fs::remove_all(again.out_dir);
+  const MissionResult d = RunMission(again, testing::TestDomain(), o);
+  ASSERT_EQ(d.exit_code, 0) << d.error;
+  auto same = [](nlohmann::json x) {
+    x.erase("compute");  // wall times
+    return x;
+  };
+  EXPECT_EQ(same(b.summary["metrics"]["exploration"]), same(d.summary["metrics"]["exploration"]));
+  EXPECT_EQ(b.summary["metrics"]["coverage"]["covered_m2"], d.summary["metrics"]["coverage"]["covered_m2"]);
   for (const char* r : {"r1/mapping", "r2/mapping", "r3/mapping"}) {
     const auto& c = b.summary["metrics"]["services"][r]["counters"];
     EXPECT_GT(c["plans_sent"].get<double>(), 5) << r;

@@ -38,4 +38,6 @@ std::string EvalTopic(std::string_view robot, std::string_view name) {
   return "cairn/eval/" + std::string(robot) + "/" + std::string(name);
 }
 
+std::string RobotStateTopic(std::string_view robot) { return "cairn/robots/" + std::string(robot) + "/state"; }
+
 }  // namespace cairn::mesh

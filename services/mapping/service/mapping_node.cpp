@@ -84,6 +84,7 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
                                                                        mesh::QosProfile::kReliableState);
     host.executor().Watch(*vehicle_, [this] { Pump(); });
     plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
+    state_ = std::make_unique<mesh::Writer<cairn_team_RobotState>>(host.participant(), mesh::RobotStateTopic(options_.robot), mesh::QosProfile::kReliableState);
     if (options_.lockstep) {
       commands_ = std::make_unique<mesh::Writer<cairn_sim_CommandsSent>>(host.participant(), "cairn/sim/" + options_.robot + "/commands",
                                                                          mesh::QosProfile::kReliableState);
@@ -336,6 +337,24 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 
+void MappingNode::PublishState(std::int64_t now_ns) {
+  // Every tick, for the operator and the orchestrator (the mission ends once no robot has had
+  // anything to explore for a while).
+  if (!state_) return;
+  wire::Owned<cairn_team_RobotState> st;
+  (void)wire::SetString(st->header.source, options_.robot);
+  st->header.stamp_ns = now_ns;
+  const Eigen::Isometry3d T = mapper_.CurrentPose();
+  const Eigen::Quaterniond q(T.linear());
+  st->T_world_base.position = {T.translation().x(), T.translation().y(), T.translation().z()};
+  st->T_world_base.orientation = {q.x(), q.y(), q.z(), q.w()};
+  st->keyframe = mapper_.keyframe_count();
+  st->mode = mode_;
+  const int node = mapper_.graph().NearestConnected(T.translation(), 2.0);
+  st->node = node < 0 ? 0xffffffffu : static_cast<std::uint32_t>(node);
+  if (auto ok = state_->Write(*st); !ok) Count("state", ok.error());
+}
+
 void MappingNode::TakeRefusals(std::int64_t now_ns) {
   // The vehicle stopped at an obstacle the map does not show (not at another robot): the place
   // becomes an obstacle in the map and the graph, and the robot plans again at once.
@@ -365,6 +384,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   if (!plan) return Count("explore", plan.error());
   planning_ms_total_ += plan->allocate_ms + plan->select_ms + plan->refine_ms;
   last_plan_ = *plan;
+  mode_ = plan->path.size() >= 2 ? cairn_team_EXPLORING : plan->idle_reason == "no task left" ? cairn_team_DONE : cairn_team_IDLE;
   if (plan->path.size() < 2) return;
   const std::vector<Eigen::Vector3d> path = explore::InOdometryFrame(mapper_, plan->path);
   wire::Owned<nav_msgs_msg_dds__Path_> msg;
@@ -399,6 +419,7 @@ void MappingNode::OnTick(const cairn_clock_Tick& tick) {
   if (options_.team_mode == mesh::TeamMode::kRelay && tick.lockstep) {
     if (auto ok = team_.EndTick(tick.number); !ok) Count("send", ok.error());
   }
+  PublishState(tick.time_ns);
   if (commands_ && tick.lockstep) {
     wire::Owned<cairn_sim_CommandsSent> marker;
     (void)wire::SetString(marker->robot, options_.robot);

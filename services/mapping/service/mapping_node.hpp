@@ -65,6 +65,7 @@ class MappingNode {
   void PublishTasks(std::int64_t now_ns);
   void Explore(std::int64_t now_ns);
   void TakeRefusals(std::int64_t now_ns);
+  void PublishState(std::int64_t now_ns);
   void Count(const std::string& what, const std::string& error);
   void UpdateCounters();
 
@@ -95,6 +96,8 @@ class MappingNode {
   bool blocked_ = false;         ///< ... and whether it says blocked by an obstacle
   std::unique_ptr<mesh::Writer<cairn_sim_CommandsSent>> commands_;  ///< lockstep: the end-of-tick marker for the simulator
   std::uint64_t plan_id_ = 0;    ///< stamp of the last plan written [ns]
+  std::unique_ptr<mesh::Writer<cairn_team_RobotState>> state_;  ///< cairn/robots/<robot>/state, every tick
+  cairn_team_RobotMode mode_ = cairn_team_IDLE;  ///< from the last exploration tick
   std::int64_t next_refusal_ns_ = 0;
   std::size_t refusals_ = 0;
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;

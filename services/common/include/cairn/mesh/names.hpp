@@ -26,4 +26,8 @@ std::string RosTopic(std::string_view robot, std::string_view name);
 /// "cairn/eval/<robot>/<name>": evaluation-only topics (ground truth) no robot service may read.
 std::string EvalTopic(std::string_view robot, std::string_view name);
 
+/// "cairn/robots/<robot>/state": a robot's RobotState (team.idl), every tick of its mapping
+/// service, for the operator and the orchestrator.
+std::string RobotStateTopic(std::string_view robot);
+
 }  // namespace cairn::mesh
