@@ -2,12 +2,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 
 #include "cairn/mesh/discovery.hpp"
 #include "cairn/mesh/names.hpp"
+#include "cairn/mesh/team.hpp"
+#include "cairn/wire/cdr.hpp"
 #include "cairn/radio.reflect.hpp"
 #include "cairn/wire/json.hpp"
 #include "cairn/wire/sample.hpp"
@@ -76,6 +79,12 @@ RecorderNode::RecorderNode(mesh::ServiceHost& host, RecorderOptions options)
       host.executor().Watch(*r, [this] { DrainTracks(); });
     }
   }
+  for (const auto& robot : options_.robots) {
+    sent_.push_back(std::make_unique<mesh::Reader<cairn_radio_Packet>>(p, mesh::RadioTxTopic(robot), mesh::QosProfile::kEvent));
+    host.executor().Watch(*sent_.back(), [this] { DrainLoops(); });
+  }
+  loops_direct_ = std::make_unique<mesh::Reader<cairn_team_LoopClosure>>(p, mesh::TeamTopic("loop_closure"), mesh::QosProfile::kEvent);
+  host.executor().Watch(*loops_direct_, [this] { DrainLoops(); });
   coverage_reader_ = std::make_unique<mesh::Reader<cairn_sim_Coverage>>(p, "cairn/eval/coverage", mesh::QosProfile::kReliableState);
   host.executor().Watch(*coverage_reader_, [this] { DrainCoverage(); });
   host.executor().Watch(clock_.reader(), [this] {
@@ -109,6 +118,23 @@ void RecorderNode::DrainCoverage() {
   });
 }
 
+void RecorderNode::DrainLoops() {
+  const auto& info = wire::Reflect<cairn_team_LoopClosure>::Info();
+  for (auto& reader : sent_) {
+    reader->Take([&](const cairn_radio_Packet& packet, const dds_sample_info_t&) {
+      if (packet.kind != cairn_radio_DATA || wire::View(packet.channel) != "loop_closure") return;
+      wire::Owned<cairn_team_LoopClosure> loop;
+      if (!wire::Deserialize(info, std::span<const std::uint8_t>(packet.payload._buffer, packet.payload._length), loop.get())) return;
+      AddLoop(*loop);
+    });
+  }
+  loops_direct_->Take([&](const cairn_team_LoopClosure& loop, const dds_sample_info_t&) { AddLoop(loop); });
+}
+
+void RecorderNode::AddLoop(const cairn_team_LoopClosure& loop) {
+  loops_.insert({std::string(wire::View(loop.robot_a)), loop.keyframe_a, std::string(wire::View(loop.robot_b)), loop.keyframe_b});
+}
+
 std::string RecorderNode::RenderTrajectories() {
   const auto& req_info = wire::Reflect<cairn_sim_RenderRequest>::Info();
   const auto& rep_info = wire::Reflect<cairn_sim_RenderReply>::Info();
@@ -124,6 +150,18 @@ std::string RecorderNode::RenderTrajectories() {
     for (std::size_t i = 0; i < t.gt.size(); ++i) pts[i] = {t.gt[i].p[0], t.gt[i].p[1], t.gt[i].p[2]};
     ++k;
   }
+  // Loop closures as rings where the truth had the first keyframe of each pair (its stamp from
+  // the robot's estimated trajectory, one pose per keyframe).
+  std::vector<std::array<double, 3>> marks;
+  for (const auto& [robot, keyframe, other, other_keyframe] : loops_) {
+    const auto t = tracks_.find(robot);
+    if (t == tracks_.end() || keyframe >= t->second.est.size() || t->second.gt.empty()) continue;
+    const double stamp = t->second.est[keyframe].t;
+    const auto at = std::lower_bound(t->second.gt.begin(), t->second.gt.end(), stamp, [](const PoseSample& s, double v) { return s.t < v; });
+    marks.push_back((at == t->second.gt.end() ? t->second.gt.back() : *at).p);
+  }
+  auto m = wire::Resize(req->marks, static_cast<std::uint32_t>(marks.size()));
+  for (std::size_t i = 0; i < marks.size(); ++i) m[i] = {marks[i][0], marks[i][1], marks[i][2]};
   wire::Owned<cairn_sim_RenderReply> rep;
   const mesh::Status st = sim_.Call("Render", *req, rep, std::chrono::milliseconds(30000));
   if (!st.ok()) {
@@ -327,6 +365,7 @@ mesh::Status RecorderNode::Finalize(const cairn_recorder_FinalizeRequest& q, cai
   }
   exploration["loop_closures_inter"] = loops_inter;
   exploration["loop_closures_intra"] = loops_intra;
+  exploration["loop_closures_announced"] = loops_.size();  // what the robots sent each other (marked on trajectories.png)
   exploration["compute"] = {{"keyframe_ms_mean", mappers ? keyframe_ms / mappers : 0.0}, {"planning_ms_total", planning_ms}};
 
   json metrics = {{"reason", std::string(wire::View(q.reason))},

@@ -5,17 +5,22 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "cairn/mesh/clock.hpp"
 #include "cairn/mesh/service_host.hpp"
+#include "cairn/radio.reflect.hpp"
 #include "cairn/recorder.reflect.hpp"
 #include "cairn/sim.reflect.hpp"
+#include "cairn/team.reflect.hpp"
 #include "nav_msgs/msg/Odometry.reflect.hpp"
 #include "nav_msgs/msg/Path.reflect.hpp"
 
@@ -48,6 +53,9 @@ class RecorderNode {
   void OnTick(const cairn_clock_Tick& tick);
   void DrainTracks();
   void DrainCoverage();
+  /// The loop closures the robots announce (through the radio or directly), for the plot.
+  void DrainLoops();
+  void AddLoop(const cairn_team_LoopClosure& loop);
   /// Asks the simulator to draw the ground-truth trajectories over the world.
   std::string RenderTrajectories();
   void SampleTraffic();
@@ -63,6 +71,9 @@ class RecorderNode {
   nlohmann::json last_coverage_;
   std::vector<std::pair<double, double>> coverage_;  ///< (t, fraction)
   std::map<std::string, Track> tracks_;
+  std::vector<std::unique_ptr<mesh::Reader<cairn_radio_Packet>>> sent_;  ///< what each robot gave the radio
+  std::unique_ptr<mesh::Reader<cairn_team_LoopClosure>> loops_direct_;   ///< direct team mode
+  std::set<std::tuple<std::string, std::uint32_t, std::string, std::uint32_t>> loops_;  ///< (robot, keyframe) pairs
   std::int64_t now_ns_ = 0;
   std::int64_t next_sample_ns_ = 0;
   nlohmann::json last_radio_;  ///< last radio Stats, as JSON

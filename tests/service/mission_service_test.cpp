@@ -83,6 +83,8 @@ TEST(MissionService, MappingAndAllocatorsExploreAndTheSameMissionRepeats) {
   const double idle_covered = a.summary["metrics"]["coverage"]["covered_m2"].get<double>();
   const double explored = b.summary["metrics"]["coverage"]["covered_m2"].get<double>();
   EXPECT_GT(explored, 1.1 * idle_covered) << "idle " << idle_covered << " m^2, exploring " << explored << " m^2";
+  // The loops the robots announced reach the recorder (the rings of trajectories.png).
+  EXPECT_GT(b.summary["metrics"]["exploration"]["loop_closures_announced"].get<double>(), 5);
   MissionSpec again = explore;
   again.out_dir += "-again";
   fs::remove_all(again.out_dir);
