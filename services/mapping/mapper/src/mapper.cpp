@@ -291,13 +291,19 @@ Result<void> Mapper::MarkBlocked() {
   Eigen::Vector3d forward = T.linear().col(0);
   forward.z() = 0;
   if (forward.norm() < 1e-6) return Error{"blocked: the robot faces straight up or down"};
-  const Eigen::Vector3d at = T.translation() + ahead_m * forward.normalized();
-  // Hits from above the body's clearance (what the graph's FCL check sees) to its height (what
-  // the traversability's obstacle band sees), weighted so that a few passing rays do not clear them.
-  constexpr int kWeight = 20;
+  // The bumper says "ahead", not where across the front: the front quarter is marked (three
+  // discs, straight on and 35 degrees either side), so the next plan turns away instead of trying
+  // the same obstacle a hand's width off.
+  constexpr int kWeight = 20;  // so that a few passing rays do not clear them
   const double res = config_.map.resolution_m;
-  for (double z = config_.subgraph.robot.ground_clearance_m + 0.5 * res; z < config_.traversability.robot_height_m; z += res) {
-    map_.AddFootprint(at + Eigen::Vector3d(0, 0, z), radius_m, kWeight);
+  for (const double bearing : {0.0, 0.61, -0.61}) {
+    const Eigen::Vector3d dir = Eigen::AngleAxisd(bearing, Eigen::Vector3d::UnitZ()) * forward.normalized();
+    const Eigen::Vector3d at = T.translation() + ahead_m * dir;
+    // Hits from above the body's clearance (what the graph's FCL check sees) to its height (what
+    // the traversability's obstacle band sees).
+    for (double z = config_.subgraph.robot.ground_clearance_m + 0.5 * res; z < config_.traversability.robot_height_m; z += res) {
+      map_.AddFootprint(at + Eigen::Vector3d(0, 0, z), radius_m, kWeight);
+    }
   }
   ++stats_.blocked_marks;
   UpdateLocalMap(own_.back().odometry.keyframe, false);
