@@ -242,26 +242,28 @@ Result<Built> Table6(const PaperOptions& o) {
   }
   auto r = RunAll(specs, o);
   if (!r) return Error{r.error()};
-  b.table.header = {"planner", "exploration time [s]", "reached", "distance [m]", "loop closures", "overlap [m]", "path balance", "ATE [m]"};
+  b.table.header = {"planner", "exploration time [s]", "reached", "coverage [%]", "distance [m]", "loop closures", "overlap [m]", "overlap share [%]", "path balance", "ATE [m]"};
   std::map<std::string, std::map<std::string, double>> means;
   b.bars = {{"exploration time [s]", {}}, {"distance [m]", {}}, {"overlap [m]", {}}};
   for (std::size_t p = 0; p < planners.size(); ++p) {
-    std::vector<double> time, dist, loops, overlap, balance, ate;
+    std::vector<double> time, coverage, dist, loops, overlap, share, balance, ate;
     int reached = 0;
     for (int s = 0; s < seeds; ++s) {
       const auto& t = (*r)[p * static_cast<std::size_t>(seeds) + static_cast<std::size_t>(s)];
       reached += t.exploration_s ? 1 : 0;
       time.push_back(t.exploration_s ? *t.exploration_s : t.sim_s);  // not reached: censored at the limit
+      coverage.push_back(100 * t.coverage);
       dist.push_back(t.total_distance_m);
       loops.push_back(static_cast<double>(t.loops_inter));
       overlap.push_back(t.overlap_m);
+      share.push_back(t.total_distance_m > 0 ? 100 * t.overlap_m / t.total_distance_m : 0.0);
       balance.push_back(t.balance);
       ate.push_back(MeanAte(t));
     }
     auto pm = [&](const std::vector<double>& v, int d) { return F(Mean(v), d) + " +- " + F(Std(v), d); };
-    b.table.rows.push_back({planners[p], pm(time, 1), std::to_string(reached) + "/" + std::to_string(seeds), pm(dist, 1), pm(loops, 1), pm(overlap, 1), pm(balance, 3),
-                            pm(ate, 3)});
-    means[planners[p]] = {{"time", Mean(time)}, {"distance", Mean(dist)}, {"overlap", Mean(overlap)}};
+    b.table.rows.push_back({planners[p], pm(time, 1), std::to_string(reached) + "/" + std::to_string(seeds), pm(coverage, 1), pm(dist, 1), pm(loops, 1), pm(overlap, 1),
+                            pm(share, 1), pm(balance, 3), pm(ate, 3)});
+    means[planners[p]] = {{"time", Mean(time)}, {"coverage", Mean(coverage)}, {"distance", Mean(dist)}, {"overlap", Mean(overlap)}, {"share", Mean(share)}};
     b.categories.push_back(planners[p]);
     b.bars[0].values.push_back(Mean(time));
     b.bars[1].values.push_back(Mean(dist));
@@ -270,7 +272,8 @@ Result<Built> Table6(const PaperOptions& o) {
   auto gain = [&](const char* k) { return 100.0 * (means["mdvrp+loop"][k] - means["mtsp"][k]) / means["mtsp"][k]; };
   b.notes = "Coverage goal " + F(100 * Base(o).coverage_goal, 0) + " % of the explorable area, limit " + F(Base(o).limit_s, 0) +
             " s (a run that does not reach it counts the limit). mdvrp+loop vs mtsp: time " + F(gain("time"), 1) + " %, distance " + F(gain("distance"), 1) +
-            " %, overlap " + F(gain("overlap"), 1) + " %. Paper: -15.4 % time, -14.3 % distance, over 50 % less overlap.";
+            " %, overlap " + F(gain("overlap"), 1) + " %, overlap share " + F(gain("share"), 1) + " %, coverage " + F(gain("coverage"), 1) +
+            " %. Paper: -15.4 % time, -14.3 % distance, over 50 % less overlap. Overlap share: overlap per metre driven.";
   b.y_label = "s / m";
   return b;
 }
