@@ -103,6 +103,35 @@ TEST(MissionService, MappingAndAllocatorsExploreAndTheSameMissionRepeats) {
   }
 }
 
+// In a closed room the LiDARs see everything from where the robots stand: no task ever comes, and
+// the mission ends once no robot has explored for 10 s, not at its limit.
+TEST(MissionService, AMissionWithNothingLeftToExploreEnds) {
+  setenv("CAIRN_LEASE_S", "2", 1);
+  MissionSpec m = ShortMission(60.0);
+  m.robot_services = {"mapping", "allocator"};
+  m.time.coverage_goal = 0;
+  const fs::path room = fs::path(m.out_dir).string() + "-room.yaml";
+  {
+    std::ofstream f(room);
+    f << "name: room\nbounds: [[-8, -8], [8, 8]]\n"
+         "boxes:\n"
+         "  - {center: [0, 6.5, 1.25], size: [13, 0.5, 2.5], material: wall}\n"
+         "  - {center: [0, -6.5, 1.25], size: [13, 0.5, 2.5], material: wall}\n"
+         "  - {center: [6.5, 0, 1.25], size: [0.5, 13, 2.5], material: wall}\n"
+         "  - {center: [-6.5, 0, 1.25], size: [0.5, 13, 2.5], material: wall}\n"
+         "spawns: [[-2, 0, 0], [0, 0, 0], [2, 0, 0]]\n";
+  }
+  m.world.name = "file";
+  m.world.file = room.string();
+  RunOptions o;
+  o.bin_dir = BinDir();
+  const MissionResult r = RunMission(m, testing::TestDomain(), o);
+  ASSERT_EQ(r.exit_code, 0) << r.error;
+  EXPECT_EQ(r.summary["ended"], "no reachable frontier");
+  EXPECT_LT(r.summary["sim_time_s"].get<double>(), 20.0);
+  fs::remove(room);
+}
+
 TEST(MissionService, StopFromOutsideEndsItCleanly) {
   setenv("CAIRN_LEASE_S", "2", 1);
   const MissionSpec m = ShortMission(100000.0);
