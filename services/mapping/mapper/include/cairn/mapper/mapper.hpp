@@ -96,9 +96,9 @@ struct MapperConfig {
   bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
 };
 
-/// The vehicle's limits as the robot model: what is traversable and which graph edges pass the
-/// FCL check (the clearance is a step plus a voxel: the ground voxel under a vertex reaches one
-/// voxel up).
+/// The vehicle's limits as the robot model: what is traversable (steps tested at half the
+/// vehicle's: a step splits over two map cells) and which graph edges pass the FCL check (the
+/// clearance is a step plus a voxel: the ground voxel under a vertex reaches one voxel up).
 void SetVehicleLimits(MapperConfig& config, double max_step_m, double max_slope_deg, double radius_m, double height_m);
 
 /// What the store keeps; replayed in order it rebuilds the mapper.
