@@ -100,6 +100,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--delay-s", t.delay_s, "radio one-way delay [s]")->capture_default_str()->check(CLI::Range(0.0, 60.0));
   ex->add_option("--bandwidth-mbps", t.bandwidth_mbps, "radio goodput cap per link [Mbit/s], 0: none")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   static bool unknown_starts = false;
+  ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   ex->add_flag("-q,--quiet", quiet, "no progress lines");

@@ -39,6 +39,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"delay_s", r.spec.delay_s},
           {"bandwidth_mbps", r.spec.bandwidth_mbps},
           {"known_starts", r.spec.known_starts},
+          {"min_loop_utility", r.spec.min_loop_utility},
+          {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
           {"exploration_s", r.exploration_s ? nlohmann::json(*r.exploration_s) : nlohmann::json(nullptr)},
@@ -99,6 +101,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.mdvrp = spec.planner.rfind("mdvrp", 0) == 0;
   eo.loop_aware = spec.planner.find("+loop") != std::string::npos;
   eo.refine = spec.refine;
+  eo.selector.min_utility = spec.min_loop_utility;
   run.EnableExploration(eo);
   if (spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
     radio::LinkConfig link;
@@ -157,6 +160,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.idle = x.idle;
   r.planning_errors = x.errors;
   r.refusals = x.refusals;
+  r.shared_goals = x.shared_goals;
   r.last_planning_error = x.last_error;
   if (x.errors > 0 && progress) progress("  planning errors: " + std::to_string(x.errors) + " (last: " + x.last_error + ")");
   if (!spec.plot.empty()) {

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cairn/explore/explorer.hpp"
 #include "cairn/result.hpp"
 
 namespace cairn::evaluation {
@@ -35,6 +36,7 @@ struct TrialSpec {
   double delay_s = 0;              ///< radio one-way delay [s] (0 and no bandwidth cap: ideal radio)
   double bandwidth_mbps = 0;       ///< radio goodput cap per directed link [Mbit/s], 0: none
   bool known_starts = true;        ///< relative start poses known (false: frames tied by loop closures only)
+  double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
 };
 
@@ -58,6 +60,7 @@ struct TrialResult {
   std::size_t plans = 0, loop_waypoints = 0;
   std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason
   std::size_t planning_errors = 0, refusals = 0;
+  std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::string last_planning_error;
   double wall_s = 0;
 };

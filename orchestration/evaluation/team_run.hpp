@@ -44,6 +44,7 @@ struct ExplorationStats {
   std::size_t errors = 0;
   std::string last_error;
   std::map<std::string, std::size_t> idle;  ///< ticks without a path, by reason
+  std::size_t shared_goals = 0;  ///< (tick, robot pair) with both robots' goals within 2 m (the same place)
 };
 
 class TeamRun {

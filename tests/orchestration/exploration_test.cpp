@@ -16,10 +16,10 @@ TrialSpec Short(const std::string& planner, double seconds = 25) {
 }
 
 TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
-  // Long enough for the loops of the start (all robots together) to leave the cooldown gate, and
-  // odometry poor enough (5x the default drift) that loops are worth a detour.
+  // Long enough for the loops of the start (all robots together) to leave the cooldown gate; the
+  // selector as published (no floor on the gain), so that loop waypoints come in 45 s.
   TrialSpec spec = Short("mdvrp+loop", 45);
-  spec.drift_scale = 5;
+  spec.min_loop_utility = 0;
   auto a = RunTrial(spec);
   ASSERT_TRUE(a.ok()) << a.error();
   auto b = RunTrial(spec);
@@ -31,6 +31,9 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // covers more (and every robot drives).
   EXPECT_GT(a->coverage, 0.2);
   for (double d : a->distance_m) EXPECT_GT(d, 5.0);
+  // Goal claims: robots seldom head for one place (this run: 2 robot-pair ticks; without the
+  // claims, 6).
+  EXPECT_LE(a->shared_goals, 3u);
   // Lockstep in one process: the same plans, the same paths.
   EXPECT_EQ(a->distance_m, b->distance_m);
   EXPECT_EQ(a->coverage, b->coverage);

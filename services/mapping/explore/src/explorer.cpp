@@ -171,7 +171,14 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   }
   // A goal the robot stood on is done, whether or not its frontier went away (what is left
   // unknown there is out of the sensor's view from that viewpoint).
-  if (goal_ && (*goal_ - here).head<2>().norm() <= options_.commit_m) {
+  // The goal's place on the graph counts too: a viewpoint off the connected graph is reached
+  // through its nearest connected node, where the path to it ends.
+  const auto reached = [&](const Eigen::Vector3d& goal) {
+    if ((goal - here).head<2>().norm() <= options_.commit_m) return true;
+    const int n = mapper.graph().NearestConnected(goal, AllocationOptions{}.snap_m);
+    return n >= 0 && (mapper.graph().Position(n) - here).head<2>().norm() <= options_.commit_m;
+  };
+  if (goal_ && reached(*goal_)) {
     visited_.push_back(*goal_);
     goal_.reset();
   }
@@ -386,6 +393,15 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     plan.refined = true;
     plan.refine_blocked = refined->blocked.size();
     plan.path = refined->path;
+    // Cut short by what the occupancy shows (the graph is older), where the robot already is: the
+    // goal cannot be reached from here for now. It is given up (as if visited), and the next tick
+    // allocates without it; else the robot would stand at the cut for good.
+    if (!refined->blocked.empty() && (plan.path.back() - here).head<2>().norm() <= options_.commit_m) {
+      visited_.push_back(*goal_);
+      goal_.reset();
+      plan.path.clear();
+      plan.idle_reason = "the way to the goal is blocked";
+    }
     return plan;
   }
   // The refiner could not help (no local vertex, a cut at the start): the global path's segment.
