@@ -174,15 +174,6 @@ void TeamRun::ExplorationTick() {
       if (gi && gj && F && (*gi - *F * *gj).head<2>().norm() < explorers_[i].options().merge_radius_m) ++stats_.shared_goals;
     }
   }
-  // Two robots heading for one place (in the first one's frame).
-  for (std::size_t i = 0; i < mappers_.size(); ++i) {
-    for (std::size_t j = i + 1; j < mappers_.size(); ++j) {
-      const auto& gi = explorers_[i].goal();
-      const auto& gj = explorers_[j].goal();
-      const auto F = mappers_[i]->FrameOf(mappers_[j]->robot());
-      if (gi && gj && F && (*gi - *F * *gj).head<2>().norm() < explorers_[i].options().merge_radius_m) ++stats_.shared_goals;
-    }
-  }
   if (busy || sim_.time_s() < 1.0) last_busy_s_ = sim_.time_s();
 }
 

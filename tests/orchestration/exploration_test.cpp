@@ -31,9 +31,9 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // covers more (and every robot drives).
   EXPECT_GT(a->coverage, 0.2);
   for (double d : a->distance_m) EXPECT_GT(d, 5.0);
-  // Goal claims: robots seldom head for one place (this run: 2 robot-pair ticks; without the
-  // claims, 6).
-  EXPECT_LE(a->shared_goals, 3u);
+  // Goal claims: robots seldom head for one place (this run: 1 robot-pair tick; without the
+  // claims, 3).
+  EXPECT_LE(a->shared_goals, 1u);
   // Lockstep in one process: the same plans, the same paths.
   EXPECT_EQ(a->distance_m, b->distance_m);
   EXPECT_EQ(a->coverage, b->coverage);
