@@ -143,16 +143,14 @@ void SimNode::Pump() {
   while (!pending_.empty()) {
     const cairn_clock_Tick& tick = pending_.front();
     if (options_.await_commands && tick.lockstep) {
-      std::vector<std::string> missing;
+      std::vector<std::size_t> missing;
       for (std::size_t i = 0; i < robots_.size(); ++i) {
-        if (!CommandsIn(i, tick.number)) missing.push_back(sim_.robot_id(i));
+        if (!CommandsIn(i, tick.number)) missing.push_back(i);
       }
       if (!missing.empty()) {
         if (std::chrono::steady_clock::now() - waiting_since_ < kMarkerTimeout) return;
-        for (std::size_t i = 0; i < robots_.size(); ++i) {
-          if (std::find(missing.begin(), missing.end(), sim_.robot_id(i)) != missing.end()) robots_[i].awaited = false;
-        }
-        spdlog::warn("tick {}: no commands marker from {} ({} robot(s)) within {} s: going on without", tick.number, missing.front(), missing.size(),
+        for (std::size_t i : missing) robots_[i].awaited = false;
+        spdlog::warn("tick {}: no commands marker from {} ({} robot(s)) within {} s: going on without", tick.number, sim_.robot_id(missing.front()), missing.size(),
                      kMarkerTimeout.count());
       }
     }

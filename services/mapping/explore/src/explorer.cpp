@@ -24,6 +24,11 @@ Eigen::Isometry3d PoseAt(const Eigen::Vector3d& p, double yaw) {
 
 double Yaw(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
 
+/// Whether `p` lies within `radius` of one of `places` in the x-y plane.
+bool Near(const std::vector<Eigen::Vector3d>& places, const Eigen::Vector3d& p, double radius) {
+  return std::any_of(places.begin(), places.end(), [&](const Eigen::Vector3d& v) { return (v - p).head<2>().norm() < radius; });
+}
+
 // The polyline from its start to its first crossing of the region's boundary going out (or its
 // end), resampled every step_m.
 std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& path, const loop_selector::Region& region, double step_m,
@@ -125,9 +130,7 @@ std::vector<geometry::Matrix6d> DriftCovariances(const mapper::Mapper& mapper, c
 }
 
 std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewpoint> tasks) const {
-  std::erase_if(tasks, [&](const frontier::Viewpoint& v) {
-    return std::any_of(visited_.begin(), visited_.end(), [&](const Eigen::Vector3d& p) { return (p - v.position).head<2>().norm() < options_.visited_radius_m; });
-  });
+  std::erase_if(tasks, [&](const frontier::Viewpoint& v) { return Near(visited_, v.position, options_.visited_radius_m); });
   return tasks;
 }
 
@@ -142,8 +145,11 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   const Eigen::Isometry3d T_now = mapper.CurrentPose();
   const Eigen::Vector3d here = T_now.translation();
   std::vector<Eigen::Vector3d> positions;
-  std::vector<Eigen::Vector3d> claimed;  // peers' goals, our frame ...
-  std::vector<std::pair<Eigen::Vector3d, std::string>> claimers;  // ... and where those peers are
+  struct Claim {
+    Eigen::Vector3d goal, claimer_at;  // a peer's goal and where the peer is, our frame
+    std::string claimer;
+  };
+  std::vector<Claim> claims;
   std::size_t me = 0;
   for (const std::string& r : mapper.config().team) {
     if (r != self && input.absent.count(r)) continue;
@@ -155,8 +161,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     } else if (const auto peer = input.peers.find(r); peer != input.peers.end() && peer->second.goal) {
       if (const auto F = mapper.FrameOf(r)) {
         at = *F * *peer->second.goal;
-        claimed.push_back(at);
-        claimers.emplace_back(T->translation(), r);
+        claims.push_back({at, T->translation(), r});
       }
     }
     plan.depots.push_back(r);
@@ -182,10 +187,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     visited_.push_back(*goal_);
     goal_.reset();
   }
-  const auto near = [&](const std::vector<Eigen::Vector3d>& places, const Eigen::Vector3d& p, double radius) {
-    return std::any_of(places.begin(), places.end(), [&](const Eigen::Vector3d& v) { return (v - p).head<2>().norm() < radius; });
-  };
-  std::erase_if(tasks, [&](const TeamTask& t) { return near(visited_, t.position, options_.visited_radius_m); });
+  std::erase_if(tasks, [&](const TeamTask& t) { return Near(visited_, t.position, options_.visited_radius_m); });
   tasks = MergeTasks(std::move(tasks), options_.merge_radius_m);
   plan.team_tasks = tasks.size();
   // Our goal stays while a task is still there (a peer may have seen its frontier go); then it
@@ -197,23 +199,26 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   if (goal_ && !GraphPath(mapper.graph(), here, *goal_)) goal_.reset();
   // Two robots that chose one place (each before it heard the other): the nearer keeps it
   // (equal: the first in the team list), as both decide alike.
-  for (std::size_t c = 0; c < claimed.size() && goal_; ++c) {
-    if ((claimed[c] - *goal_).head<2>().norm() >= options_.merge_radius_m) continue;
-    const double ours = (*goal_ - here).head<2>().norm(), theirs = (*goal_ - claimers[c].first).head<2>().norm();
-    const auto& team = mapper.config().team;
-    const bool first = std::find(team.begin(), team.end(), self) < std::find(team.begin(), team.end(), claimers[c].second);
+  const auto& team = mapper.config().team;
+  std::vector<Eigen::Vector3d> taken;
+  for (const Claim& c : claims) {
+    taken.push_back(c.goal);
+    if (!goal_ || (c.goal - *goal_).head<2>().norm() >= options_.merge_radius_m) continue;
+    const double ours = (*goal_ - here).head<2>().norm(), theirs = (*goal_ - c.claimer_at).head<2>().norm();
+    const bool first = std::find(team.begin(), team.end(), self) < std::find(team.begin(), team.end(), c.claimer);
     if (theirs < ours || (theirs == ours && !first)) goal_.reset();
   }
-  if (goal_) positions[me] = *goal_;
-  std::vector<Eigen::Vector3d> taken = claimed;
-  if (goal_) taken.push_back(*goal_);
-  std::erase_if(tasks, [&](const TeamTask& t) { return near(taken, t.position, options_.merge_radius_m); });
+  if (goal_) {
+    positions[me] = *goal_;
+    taken.push_back(*goal_);
+  }
+  std::erase_if(tasks, [&](const TeamTask& t) { return Near(taken, t.position, options_.merge_radius_m); });
   if (tasks.empty() && !goal_) {
     plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
     return plan;
   }
   // 2. Allocation (of what is not taken; our goal comes first).
-  auto t0 = Steady::now();
+  Steady::time_point t0;
   if (goal_) plan.route.push_back(*goal_);
   if (!tasks.empty()) {
     AllocationOptions ao;
