@@ -170,6 +170,18 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
       for (const TrackPoint& p : run.tracks()[i]) t.points.push_back(p.p.head<2>());
       ro.trajectories.push_back(std::move(t));
     }
+    // The first robot's fused graph, placed by where it believes it is now.
+    if (run.size() > 0) {
+      const auto& m = run.mapper(0);
+      const Eigen::Isometry3d T_world_map = run.sim().vehicle(0).T_world_base() * m.CurrentPose().inverse();
+      const topo::FusedGraph& g = m.graph();
+      for (int n = 0; n < g.node_capacity(); ++n) {
+        if (!g.Alive(n)) continue;
+        for (const auto& [k, cost] : g.Adjacent(n)) {
+          if (k > n && g.Alive(k)) ro.segments.push_back({(T_world_map * g.Position(n)).head<2>(), (T_world_map * g.Position(k)).head<2>()});
+        }
+      }
+    }
     if (auto ok = sim::WritePng(spec.plot, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return Error{"plot: " + ok.error()};
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -116,6 +116,15 @@ Image RenderTopDown(const World& world, const NavGrid& nav, const RenderOptions&
       }
     }
   }
+  for (const auto& [a, b] : o.segments) {
+    const int steps = std::max(1, static_cast<int>((b - a).norm() / (0.5 * mpp)));
+    for (int s = 0; s <= steps; ++s) {
+      int px, py;
+      const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(s) / steps);
+      pixel(p.x(), p.y(), px, py);
+      img.Set(px, py, {90, 90, 90});
+    }
+  }
   // Trajectories.
   for (std::size_t t = 0; t < o.trajectories.size(); ++t) {
     const auto col = kTrack[t % kTrack.size()];

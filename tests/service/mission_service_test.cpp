@@ -103,8 +103,9 @@ TEST(MissionService, MappingAndAllocatorsExploreAndTheSameMissionRepeats) {
   }
 }
 
-// In a closed room the LiDARs see everything from where the robots stand: no task ever comes, and
-// the mission ends once no robot has explored for 10 s, not at its limit.
+// In a closed room the LiDARs see nearly everything from where the robots stand: the few places
+// they hide from each other are seen within seconds, and the mission ends once no robot has
+// explored for 10 s, long before its limit.
 TEST(MissionService, AMissionWithNothingLeftToExploreEnds) {
   setenv("CAIRN_LEASE_S", "2", 1);
   MissionSpec m = ShortMission(60.0);
@@ -128,7 +129,7 @@ TEST(MissionService, AMissionWithNothingLeftToExploreEnds) {
   const MissionResult r = RunMission(m, testing::TestDomain(), o);
   ASSERT_EQ(r.exit_code, 0) << r.error;
   EXPECT_EQ(r.summary["ended"], "no reachable frontier");
-  EXPECT_LT(r.summary["sim_time_s"].get<double>(), 20.0);
+  EXPECT_LT(r.summary["sim_time_s"].get<double>(), 30.0);
   fs::remove(room);
 }
 

@@ -72,7 +72,9 @@ TEST(Vehicle, RespectsSpeedAndTurnRateLimits) {
   }
 }
 
-TEST(Vehicle, ARobotInTheWayBlocksAndIsReported) {
+TEST(Vehicle, ARobotInTheWayBlocksAndIsReportedThenItGoesAround) {
+  // r2 stands on r1's path: r1 stops short of it and says why; after 2 s of waiting it plans
+  // around r2 and arrives, never closer than the two footprints allow.
   World w;
   w.min = {-20, -20};
   w.max = {20, 20};
@@ -80,26 +82,34 @@ TEST(Vehicle, ARobotInTheWayBlocksAndIsReported) {
   w.spawns = {{-5, 0, 0}, {0, 0, 3.14159}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, {}}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, {}}});
   sim.SetPath(0, {{-5, 0}, {5, 0}}, 1);
-  for (int k = 0; k < 100; ++k) sim.Step(0.1);
-  const auto& s = sim.vehicle(0).state();
-  EXPECT_EQ(s.mode, DriveMode::kBlocked);
-  EXPECT_NE(s.reason.find("another robot in the way"), std::string::npos) << s.reason;
-  EXPECT_GE(std::hypot(s.x - 0, s.y - 0), 2 * NavParams{}.radius_m - 1e-6);
+  const double gap = 2 * NavParams{}.radius_m;
+  std::string reason;
+  for (int k = 0; k < 300 && sim.vehicle(0).state().mode != DriveMode::kArrived; ++k) {
+    sim.Step(0.1);
+    const auto& s = sim.vehicle(0).state();
+    if (s.mode == DriveMode::kBlocked && reason.empty()) reason = s.reason;
+    ASSERT_GE(std::hypot(s.x - 0, s.y - 0), gap - 1e-6);
+  }
+  EXPECT_NE(reason.find("another robot in the way"), std::string::npos) << reason;
+  EXPECT_EQ(sim.vehicle(0).state().mode, DriveMode::kArrived) << sim.vehicle(0).state().reason;
+  EXPECT_NEAR(sim.vehicle(0).state().x, 5, 0.35);
 }
 
 TEST(Vehicle, AtAWallItTurnsOnTheSpotToAPathThatLeadsAway) {
-  // Driven against a wall, then given a path back along its side: the footprint is a disc, so
-  // it turns where it stands and goes (it used to stay blocked, trying to creep forward).
+  // Driven against a wall too long to go around within the local planner's reach, then given a
+  // path back along its side: the footprint is a disc, so it turns where it stands and goes (it
+  // used to stay blocked, trying to creep forward).
   World w;
   w.min = {-20, -20};
   w.max = {20, 20};
   w.terrain = FlatTerrain(w.min, w.max);
-  w.boxes.push_back({{3, 0, 1}, {1, 10, 2}, 0, Material::kWall});
+  w.boxes.push_back({{3, 0, 1}, {1, 40, 2}, 0, Material::kWall});
   w.spawns = {{-5, 0, 0}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}});
   sim.SetPath(0, {{-5, 0}, {10, 0}}, 1);
   for (int k = 0; k < 200; ++k) sim.Step(0.1);
   ASSERT_EQ(sim.vehicle(0).state().mode, DriveMode::kBlocked);
+  EXPECT_NE(sim.vehicle(0).state().reason.find("obstacle ahead"), std::string::npos) << sim.vehicle(0).state().reason;
   const double x0 = sim.vehicle(0).state().x;
   sim.SetPath(0, {{x0, 0}, {x0 - 1.5, 0.8}, {x0 - 1.5, 6}}, 2);  // first, a waypoint 150 deg off its heading
   for (int k = 0; k < 200 && sim.vehicle(0).state().mode != DriveMode::kArrived; ++k) sim.Step(0.1);
@@ -107,6 +117,61 @@ TEST(Vehicle, AtAWallItTurnsOnTheSpotToAPathThatLeadsAway) {
   EXPECT_EQ(s.mode, DriveMode::kArrived) << s.reason;
   EXPECT_NEAR(s.y, 6, 0.35);
   EXPECT_GE(NearestObstacle(w, sim.nav(), s.x, s.y), sim.nav().params().radius_m);
+}
+
+TEST(Vehicle, GoesAroundAParkedCarOnItsPathAndBackOntoIt) {
+  // A car across a straight path (the global plan did not know it): the base's local planner
+  // drives around it and the vehicle arrives, never touching it. Without the detour it stops.
+  World w;
+  w.min = {-20, -20};
+  w.max = {20, 20};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.boxes.push_back({{0, 0.3, 0.75}, {4.5, 1.8, 1.5}, 0.2, Material::kCar});
+  w.spawns = {{-8, 0, 0}};
+  for (const double radius : {10.0, 0.0}) {
+    VehicleParams p;
+    p.detour_radius_m = radius;
+    Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), p, DriftParams::None()}});
+    sim.SetPath(0, {{-8, 0}, {8, 0}}, 1);
+    for (int k = 0; k < 600 && sim.vehicle(0).state().mode != DriveMode::kArrived; ++k) {
+      sim.Step(0.1);
+      const auto& s = sim.vehicle(0).state();
+      ASSERT_GE(NearestObstacle(w, sim.nav(), s.x, s.y), sim.nav().params().radius_m) << "at (" << s.x << ", " << s.y << ")";
+    }
+    const auto& s = sim.vehicle(0).state();
+    if (radius > 0) {
+      EXPECT_EQ(s.mode, DriveMode::kArrived) << s.reason;
+      EXPECT_NEAR(s.x, 8, 0.35);
+      EXPECT_GT(s.odometer_m, 16.5);  // longer than the straight line: it went around
+    } else {
+      EXPECT_EQ(s.mode, DriveMode::kBlocked);
+      EXPECT_LT(s.x, -2);
+    }
+  }
+}
+
+TEST(Vehicle, TwoRobotsMeetingHeadOnGetPastEachOther) {
+  // Each one's path runs through the other: after waiting 2 s for the other to move, each plans
+  // around it (they used to wait for each other for good).
+  World w;
+  w.min = {-20, -20};
+  w.max = {20, 20};
+  w.terrain = FlatTerrain(w.min, w.max);
+  w.spawns = {{-6, 0, 0}, {6, 0, 3.14159}};
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, DriftParams::None()}});
+  sim.SetPath(0, {{-6, 0}, {6, 0}}, 1);
+  sim.SetPath(1, {{6, 0}, {-6, 0}}, 2);
+  const double gap = 2 * sim.nav().params().radius_m;
+  for (int k = 0; k < 600; ++k) {
+    if (sim.vehicle(0).state().mode == DriveMode::kArrived && sim.vehicle(1).state().mode == DriveMode::kArrived) break;
+    sim.Step(0.1);
+    const auto &a = sim.vehicle(0).state(), &b = sim.vehicle(1).state();
+    ASSERT_GE(std::hypot(a.x - b.x, a.y - b.y), gap - 1e-6);
+  }
+  EXPECT_EQ(sim.vehicle(0).state().mode, DriveMode::kArrived) << sim.vehicle(0).state().reason;
+  EXPECT_EQ(sim.vehicle(1).state().mode, DriveMode::kArrived) << sim.vehicle(1).state().reason;
+  EXPECT_NEAR(sim.vehicle(0).state().x, 6, 0.35);
+  EXPECT_NEAR(sim.vehicle(1).state().x, -6, 0.35);
 }
 
 TEST(Vehicle, LongRandomDrivesNeverEnterObstaclesOrEachOther) {

@@ -193,6 +193,55 @@ TEST(Subgraph, EdgesKeepTheFootprintOffObstaclesAndTheWallSplitsTheYard) {
   EXPECT_NEAR(path->cost, fused.Distances(from)[static_cast<std::size_t>(to)], 1e-9);
 }
 
+TEST(Subgraph, GroundCutOffOrUnknownForNowKeepsItsEdgesGroundSeenBlockedLosesThem) {
+  // The graph is rebuilt from grids that change as the robot moves: ground that another
+  // obstacle cuts off from the robot (unreachable) or that is out of the map's reach for now
+  // (unknown) must not cost the graph its vertices or edges (it split into islands that came and
+  // went); ground seen blocked must.
+  Mapped m({{0, -12}, {0, 12}, {8, 12}, {8, -12}});
+  SubgraphConfig config;
+  config.horizon_m = 50;
+  SubgraphBuilder builder(config);
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  std::vector<Eigen::Vector2d> seeds;
+  for (const auto& T : m.poses) seeds.push_back(T.translation().head<2>());
+  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0, {}, seeds);
+  const SubgraphDelta built = builder.Update(0, m.poses[0], m.map, g, pose);
+  ASSERT_GT(built.edges.size(), 1000u);
+
+  TraversabilityGrid later = g;
+  for (int y = 0; y < later.ny; ++y) {
+    for (int x = 0; x < later.nx; ++x) {
+      CellLabel& l = later.labels[later.Index(x, y)];
+      const Eigen::Vector2d c = later.Centre(x, y);
+      if (c.x() > 5.5 && l == CellLabel::kTraversable) l = CellLabel::kUnreachable;
+      if (c.y() > 8) l = CellLabel::kUnknown;
+    }
+  }
+  const SubgraphDelta unchanged = builder.Update(0, m.poses[0], m.map, later, pose);
+  EXPECT_TRUE(unchanged.removed.empty()) << unchanged.removed.size() << " vertices removed";
+  EXPECT_TRUE(unchanged.removed_edges.empty()) << unchanged.removed_edges.size() << " edges removed";
+
+  const Eigen::Vector2d block(-3, -4);
+  for (int y = 0; y < later.ny; ++y) {
+    for (int x = 0; x < later.nx; ++x) {
+      if ((later.Centre(x, y) - block).norm() < 1.0) later.labels[later.Index(x, y)] = CellLabel::kObstacle;
+    }
+  }
+  const SubgraphDelta cut = builder.Update(0, m.poses[0], m.map, later, pose);
+  EXPECT_FALSE(cut.removed.empty());  // (their edges go with them)
+  const double reach = 1.0 + config.robot.radius_m + 0.2;
+  std::unordered_map<std::uint32_t, Eigen::Vector2d> at;
+  for (const auto& v : built.vertices) at[v.id] = (m.poses[0] * v.offset).head<2>();
+  for (std::uint32_t id : cut.removed) EXPECT_LT((at.at(id) - block).norm(), reach) << "vertex at " << at.at(id).transpose();
+  for (const auto& e : cut.removed_edges) {
+    const Eigen::Vector2d a = at.at(e.a), b = at.at(e.b);
+    double d = 1e9;
+    for (int i = 0; i <= 20; ++i) d = std::min(d, (a + (b - a) * (i / 20.0) - block).norm());
+    EXPECT_LT(d, reach) << "edge " << a.transpose() << " -> " << b.transpose();
+  }
+}
+
 // A* against Dijkstra on every pair of a sample, and the path's edges add up to its cost.
 TEST(FusedGraph, AStarMatchesDijkstra) {
   Mapped m({{0, 0}, {-8, 0}, {-8, -10}});
@@ -283,14 +332,14 @@ TEST(Subgraph, ApplyingTheDeltasRebuildsTheGraph) {
   const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
   std::vector<SubgraphDelta> log;
   log.push_back(live.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose));
-  // An obstacle appears where there were vertices: some go, with their edges.
+  // An obstacle appears across edges: the edges through what is seen of it go.
   sim::World w = m.world;
   w.boxes.push_back({{-3, 0, 0.6}, {1.2, 1.2, 1.2}, 0, sim::Material::kProp});
   sim::Scene scene(w);
   m.poses.push_back(SensorAt(-1, 0));
   m.map.Integrate(Scan(scene, m.lidar, m.poses.back(), 5), m.poses.back());
   log.push_back(live.Update(2, m.poses.back(), m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose));
-  EXPECT_FALSE(log.back().removed.empty());
+  EXPECT_FALSE(log.back().removed_edges.empty());
   SubgraphBuilder replay;
   for (const auto& d : log) replay.Apply(d);
   EXPECT_EQ(replay.vertex_count(), live.vertex_count());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "cairn/geometry/se3.hpp"
 
@@ -61,6 +62,51 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
   }
   if ((out.back() - path.back()).norm() > 1e-6) out.push_back(path.back());
   return out;
+}
+
+// The robot's own keyframes from the one nearest to `here` back in time, until one whose graph
+// node lies in a component that holds a task (at most max_m of track); empty when there is none.
+std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double max_m) {
+  const topo::FusedGraph& graph = mapper.graph();
+  const double snap_m = AllocationOptions{}.snap_m;
+  // Connected components of the graph; those a task snaps to.
+  std::vector<int> component(static_cast<std::size_t>(graph.node_capacity()), -1);
+  int components = 0;
+  for (int n = 0; n < graph.node_capacity(); ++n) {
+    if (!graph.Alive(n) || component[static_cast<std::size_t>(n)] >= 0) continue;
+    std::vector<int> stack = {n};
+    component[static_cast<std::size_t>(n)] = components;
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      for (const auto& [m, cost] : graph.Adjacent(k)) {
+        if (m < 0 || m >= graph.node_capacity() || component[static_cast<std::size_t>(m)] >= 0) continue;
+        component[static_cast<std::size_t>(m)] = components;
+        stack.push_back(m);
+      }
+    }
+    ++components;
+  }
+  std::vector<bool> with_task(static_cast<std::size_t>(components), false);
+  for (const TeamTask& t : tasks) {
+    if (const int n = graph.NearestConnected(t.position, snap_m); n >= 0) with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] = true;
+  }
+  const auto track = mapper.KeyframePoses(mapper.robot());
+  if (track.empty()) return {};
+  std::size_t nearest = 0;
+  for (std::size_t i = 1; i < track.size(); ++i) {
+    if ((track[i].T_world_base.translation() - here).squaredNorm() < (track[nearest].T_world_base.translation() - here).squaredNorm()) nearest = i;
+  }
+  std::vector<Eigen::Vector3d> path = {here};
+  double length = 0;
+  for (std::size_t i = nearest + 1; i-- > 0 && length <= max_m;) {
+    const Eigen::Vector3d p = track[i].T_world_base.translation();
+    length += (p - path.back()).norm();
+    path.push_back(p);
+    const int n = graph.NearestConnected(p, snap_m);
+    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length > 1.0) return path;
+  }
+  return {};
 }
 
 }  // namespace
@@ -244,21 +290,36 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
         }
       }
     } else if (!goal_) {
-      plan.idle_reason = "no task reachable on the graph";
+      plan.idle_reason = "no task reachable on the graph";  // by any robot: nothing to go back for
       return plan;
     }
   }
+  const topo::FusedGraph& graph = mapper.graph();
+  const double snap_m = AllocationOptions{}.snap_m;
   if (plan.route.empty()) {
     // The others' routes cover every task (or none is reachable from our depot in the problem):
-    // a robot standing still explores nothing, so it takes the nearest task it can drive to.
-    std::vector<const TeamTask*> near_first;
-    for (const TeamTask& t : tasks) near_first.push_back(&t);
-    std::sort(near_first.begin(), near_first.end(), [&](const TeamTask* a, const TeamTask* b) {
-      return (a->position - here).head<2>().squaredNorm() < (b->position - here).head<2>().squaredNorm();
-    });
-    for (std::size_t k = 0; k < near_first.size() && k < 8 && plan.route.empty(); ++k) {
-      if (GraphPath(mapper.graph(), here, near_first[k]->position)) plan.route.push_back(near_first[k]->position);
+    // a robot standing still explores nothing, so it takes the task nearest over the graph.
+    if (const int from = graph.NearestConnected(here, snap_m); from >= 0) {
+      const std::vector<double> d = graph.Distances(from);
+      double best = std::numeric_limits<double>::infinity();
+      for (const TeamTask& t : tasks) {
+        const int n = graph.NearestConnected(t.position, snap_m);
+        if (n >= 0 && d[static_cast<std::size_t>(n)] < best) {
+          best = d[static_cast<std::size_t>(n)];
+          plan.route.assign(1, t.position);
+        }
+      }
     }
+  }
+  if (plan.route.empty() && !tasks.empty()) {
+    // On an island of the graph (what the map shows now cut its edges, a robot passing by among
+    // them): back along the robot's own track, which it drove, to where the graph leads to a task.
+    plan.path = Backtrack(mapper, tasks, here, options_.backtrack_m);
+    if (plan.path.size() >= 2) {
+      plan.backtrack = true;
+      return plan;
+    }
+    plan.path.clear();
   }
   if (plan.route.empty()) {
     plan.idle_reason = "no task reachable from here";

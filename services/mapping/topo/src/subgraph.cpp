@@ -75,15 +75,22 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
   const collision::Occupancy occupancy = map.Occupied({lo.x() - margin.x(), lo.y() - margin.y(), z_min - 0.5},
                                                       {hi.x() + margin.x(), hi.y() + margin.y(), z_max + config_.robot.height_m + 0.5});
   const collision::CollisionChecker checker(occupancy, config_.robot);
+  // A new edge needs its whole sweep seen traversable; an existing one goes only when the sweep is
+  // seen blocked. Ground that is unknown for now, or cut off from the robot by something in
+  // between, says nothing about the edge (dropping such edges split the graph into islands that
+  // came and went as the robot moved: 206 components of 1181 nodes at 113 s in urban-S).
   auto edge_valid = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return grid.SegmentTraversable(a.head<2>(), b.head<2>(), radius) && checker.SegmentFree(a, b);
+  };
+  auto edge_blocked = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return grid.SegmentBlocked(a.head<2>(), b.head<2>(), radius) || !checker.SegmentFree(a, b);
   };
 
   // Vertices whose footprint is now seen blocked.
   for (const auto& [id, p] : position) {
     const CellLabel here = grid.LabelAt(p.head<2>());
     if (!in_horizon(p) || here == CellLabel::kUnknown || here == CellLabel::kUnreachable) continue;
-    if (!grid.FootprintTraversable(p.head<2>(), radius)) delta.removed.push_back(id);
+    if (grid.FootprintBlocked(p.head<2>(), radius)) delta.removed.push_back(id);
   }
   std::sort(delta.removed.begin(), delta.removed.end());
   for (std::uint32_t id : delta.removed) {
@@ -118,9 +125,8 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
       const Eigen::Vector3d& q = position.at(n);
       const auto adj = adjacency_.find(id);
       const bool existing = adj != adjacency_.end() && adj->second.count(n);
-      const bool valid = edge_valid(p, q);
-      if (existing && !valid) delta.removed_edges.push_back({key.first, key.second, (p - q).norm()});
-      if (!existing && valid) delta.edges.push_back({key.first, key.second, (p - q).norm()});
+      if (existing && edge_blocked(p, q)) delta.removed_edges.push_back({key.first, key.second, (p - q).norm()});
+      if (!existing && edge_valid(p, q)) delta.edges.push_back({key.first, key.second, (p - q).norm()});
     }
   }
   if (delta.empty()) return delta;  // nothing to say: no sequence number spent

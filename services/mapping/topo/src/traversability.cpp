@@ -30,6 +30,19 @@ bool TraversabilityGrid::FootprintTraversable(const Eigen::Vector2d& p, double r
   return true;
 }
 
+bool TraversabilityGrid::FootprintBlocked(const Eigen::Vector2d& p, double radius_m) const {
+  const Eigen::Vector2i c = CellOf(p);
+  const int r = static_cast<int>(std::ceil(radius_m / resolution_m));
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      if ((Centre(c.x() + dx, c.y() + dy) - p).norm() > radius_m + 0.5 * resolution_m && (dx != 0 || dy != 0)) continue;
+      const CellLabel l = Label(c.x() + dx, c.y() + dy);
+      if (l == CellLabel::kObstacle || l == CellLabel::kUntraversable) return true;
+    }
+  }
+  return false;
+}
+
 bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
   const double len = (b - a).norm();
   const int n = std::max(1, static_cast<int>(std::ceil(len / (0.5 * resolution_m))));
@@ -38,6 +51,14 @@ bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eige
     if (radius_m > 0 ? !FootprintTraversable(p, radius_m) : LabelAt(p) != CellLabel::kTraversable) return false;
   }
   return true;
+}
+
+bool TraversabilityGrid::SegmentBlocked(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * resolution_m))));
+  for (int i = 0; i <= n; ++i) {
+    if (FootprintBlocked(a + (b - a) * (static_cast<double>(i) / n), radius_m)) return true;
+  }
+  return false;
 }
 
 std::size_t TraversabilityGrid::Count(CellLabel label) const { return static_cast<std::size_t>(std::count(labels.begin(), labels.end(), label)); }

@@ -30,6 +30,8 @@ struct RenderOptions {
   double metres_per_pixel = 0.1;
   std::vector<Trajectory> trajectories;
   std::vector<Eigen::Vector2d> marks;  ///< drawn as rings (e.g. loop closures)
+  /// Thin dark lines under the trajectories (e.g. a robot's topological graph, world frame).
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> segments;
 };
 
 /// Top-down map: blocked cells coloured by the tallest thing there, explorable ground light,

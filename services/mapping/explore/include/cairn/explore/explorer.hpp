@@ -95,6 +95,7 @@ struct ExploreOptions {
   double repair_ms = 200;                 ///< the refiner's wall-time cap on a repair (its iterations decide)
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
+  double backtrack_m = 60;                ///< how far back along its own track a robot on a graph island goes [m]
 };
 
 struct TickInput {
@@ -114,6 +115,7 @@ struct TickPlan {
   std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered
   std::size_t refine_blocked = 0;
   bool refined = false;                   ///< false: the graph path (the refiner failed)
+  bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
 };
 
