@@ -33,11 +33,17 @@ double NearestObstacle(const World& w, const NavGrid& nav, double x, double y) {
   return best;
 }
 
-TEST(Vehicle, ReachesItsGoalAlongThePath) {
+// Flat ground from -half to half in x and y, nothing on it yet.
+World FlatWorld(double half) {
   World w;
-  w.min = {-20, -20};
-  w.max = {20, 20};
+  w.min = {-half, -half};
+  w.max = {half, half};
   w.terrain = FlatTerrain(w.min, w.max);
+  return w;
+}
+
+TEST(Vehicle, ReachesItsGoalAlongThePath) {
+  World w = FlatWorld(20);
   w.spawns = {{-10, 0, 0}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}});
   sim.SetPath(0, {{-10, 0}, {0, 0}, {0, 10}, {8, 10}}, 7);
@@ -52,10 +58,7 @@ TEST(Vehicle, ReachesItsGoalAlongThePath) {
 }
 
 TEST(Vehicle, RespectsSpeedAndTurnRateLimits) {
-  World w;
-  w.min = {-30, -30};
-  w.max = {30, 30};
-  w.terrain = FlatTerrain(w.min, w.max);
+  World w = FlatWorld(30);
   w.spawns = {{0, 0, 0}};
   VehicleParams p;
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), p, DriftParams::None()}});
@@ -75,10 +78,7 @@ TEST(Vehicle, RespectsSpeedAndTurnRateLimits) {
 TEST(Vehicle, ARobotInTheWayBlocksAndIsReportedThenItGoesAround) {
   // r2 stands on r1's path: r1 stops short of it and says why; after 2 s of waiting it plans
   // around r2 and arrives, never closer than the two footprints allow.
-  World w;
-  w.min = {-20, -20};
-  w.max = {20, 20};
-  w.terrain = FlatTerrain(w.min, w.max);
+  World w = FlatWorld(20);
   w.spawns = {{-5, 0, 0}, {0, 0, 3.14159}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, {}}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, {}}});
   sim.SetPath(0, {{-5, 0}, {5, 0}}, 1);
@@ -99,10 +99,7 @@ TEST(Vehicle, AtAWallItTurnsOnTheSpotToAPathThatLeadsAway) {
   // Driven against a wall too long to go around within the local planner's reach, then given a
   // path back along its side: the footprint is a disc, so it turns where it stands and goes (it
   // used to stay blocked, trying to creep forward).
-  World w;
-  w.min = {-20, -20};
-  w.max = {20, 20};
-  w.terrain = FlatTerrain(w.min, w.max);
+  World w = FlatWorld(20);
   w.boxes.push_back({{3, 0, 1}, {1, 40, 2}, 0, Material::kWall});
   w.spawns = {{-5, 0, 0}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}});
@@ -122,10 +119,7 @@ TEST(Vehicle, AtAWallItTurnsOnTheSpotToAPathThatLeadsAway) {
 TEST(Vehicle, GoesAroundAParkedCarOnItsPathAndBackOntoIt) {
   // A car across a straight path (the global plan did not know it): the base's local planner
   // drives around it and the vehicle arrives, never touching it. Without the detour it stops.
-  World w;
-  w.min = {-20, -20};
-  w.max = {20, 20};
-  w.terrain = FlatTerrain(w.min, w.max);
+  World w = FlatWorld(20);
   w.boxes.push_back({{0, 0.3, 0.75}, {4.5, 1.8, 1.5}, 0.2, Material::kCar});
   w.spawns = {{-8, 0, 0}};
   for (const double radius : {10.0, 0.0}) {
@@ -153,10 +147,7 @@ TEST(Vehicle, GoesAroundAParkedCarOnItsPathAndBackOntoIt) {
 TEST(Vehicle, TwoRobotsMeetingHeadOnGetPastEachOther) {
   // Each one's path runs through the other: after waiting 2 s for the other to move, each plans
   // around it (they used to wait for each other for good).
-  World w;
-  w.min = {-20, -20};
-  w.max = {20, 20};
-  w.terrain = FlatTerrain(w.min, w.max);
+  World w = FlatWorld(20);
   w.spawns = {{-6, 0, 0}, {6, 0, 3.14159}};
   Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, DriftParams::None()}});
   sim.SetPath(0, {{-6, 0}, {6, 0}}, 1);

@@ -149,15 +149,27 @@ TEST(Traversability, LabelsMatchTheWorld) {
   EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
 }
 
+// The yard driven around the wall (up one side, down the other), its traversability grid with
+// every keyframe as a seed, and a builder whose horizon covers it all.
+struct AroundTheWall {
+  Mapped m{{{0, -12}, {0, 12}, {8, 12}, {8, -12}}};
+  SubgraphConfig config = [] {
+    SubgraphConfig c;
+    c.horizon_m = 50;
+    return c;
+  }();
+  SubgraphBuilder builder{config};
+  KeyframePose pose = [this](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  TraversabilityGrid g = [this] {
+    std::vector<Eigen::Vector2d> seeds;
+    for (const auto& T : m.poses) seeds.push_back(T.translation().head<2>());
+    return ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0, {}, seeds);
+  }();
+};
+
 TEST(Subgraph, EdgesKeepTheFootprintOffObstaclesAndTheWallSplitsTheYard) {
-  Mapped m({{0, -12}, {0, 12}, {8, 12}, {8, -12}});
-  SubgraphConfig config;
-  config.horizon_m = 50;
-  SubgraphBuilder builder(config);
-  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
-  std::vector<Eigen::Vector2d> seeds;
-  for (const auto& T : m.poses) seeds.push_back(T.translation().head<2>());
-  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0, {}, seeds);
+  AroundTheWall y;
+  auto& [m, config, builder, pose, g] = y;
   const SubgraphDelta d = builder.Update(0, m.poses[0], m.map, g, pose);
   EXPECT_EQ(d.seq, 1u);
   EXPECT_GT(d.vertices.size(), 500u);
@@ -198,14 +210,8 @@ TEST(Subgraph, GroundCutOffOrUnknownForNowKeepsItsEdgesGroundSeenBlockedLosesThe
   // obstacle cuts off from the robot (unreachable) or that is out of the map's reach for now
   // (unknown) must not cost the graph its vertices or edges (it split into islands that came and
   // went); ground seen blocked must.
-  Mapped m({{0, -12}, {0, 12}, {8, 12}, {8, -12}});
-  SubgraphConfig config;
-  config.horizon_m = 50;
-  SubgraphBuilder builder(config);
-  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
-  std::vector<Eigen::Vector2d> seeds;
-  for (const auto& T : m.poses) seeds.push_back(T.translation().head<2>());
-  const TraversabilityGrid g = ComputeTraversability(m.map, {-28, -28}, {28, 28}, 0.0, {}, seeds);
+  AroundTheWall y;
+  auto& [m, config, builder, pose, g] = y;
   const SubgraphDelta built = builder.Update(0, m.poses[0], m.map, g, pose);
   ASSERT_GT(built.edges.size(), 1000u);
 

@@ -18,29 +18,31 @@ CellLabel TraversabilityGrid::LabelAt(const Eigen::Vector2d& p) const {
   return Label(c.x(), c.y());
 }
 
-bool TraversabilityGrid::FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const {
-  const Eigen::Vector2i c = CellOf(p);
-  const int r = static_cast<int>(std::ceil(radius_m / resolution_m));
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      if ((Centre(c.x() + dx, c.y() + dy) - p).norm() > radius_m + 0.5 * resolution_m && (dx != 0 || dy != 0)) continue;
-      if (Label(c.x() + dx, c.y() + dy) != CellLabel::kTraversable) return false;
-    }
-  }
-  return true;
-}
+namespace {
 
-bool TraversabilityGrid::FootprintBlocked(const Eigen::Vector2d& p, double radius_m) const {
-  const Eigen::Vector2i c = CellOf(p);
-  const int r = static_cast<int>(std::ceil(radius_m / resolution_m));
+// Whether `pred` holds for the label of some cell under a disc of radius_m at p (its centre cell
+// always counts).
+template <typename Pred>
+bool AnyUnderFootprint(const TraversabilityGrid& g, const Eigen::Vector2d& p, double radius_m, Pred pred) {
+  const Eigen::Vector2i c = g.CellOf(p);
+  const int r = static_cast<int>(std::ceil(radius_m / g.resolution_m));
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
-      if ((Centre(c.x() + dx, c.y() + dy) - p).norm() > radius_m + 0.5 * resolution_m && (dx != 0 || dy != 0)) continue;
-      const CellLabel l = Label(c.x() + dx, c.y() + dy);
-      if (l == CellLabel::kObstacle || l == CellLabel::kUntraversable) return true;
+      if ((g.Centre(c.x() + dx, c.y() + dy) - p).norm() > radius_m + 0.5 * g.resolution_m && (dx != 0 || dy != 0)) continue;
+      if (pred(g.Label(c.x() + dx, c.y() + dy))) return true;
     }
   }
   return false;
+}
+
+}  // namespace
+
+bool TraversabilityGrid::FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const {
+  return !AnyUnderFootprint(*this, p, radius_m, [](CellLabel l) { return l != CellLabel::kTraversable; });
+}
+
+bool TraversabilityGrid::FootprintBlocked(const Eigen::Vector2d& p, double radius_m) const {
+  return AnyUnderFootprint(*this, p, radius_m, [](CellLabel l) { return l == CellLabel::kObstacle || l == CellLabel::kUntraversable; });
 }
 
 bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
