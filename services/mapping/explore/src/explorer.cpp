@@ -65,10 +65,10 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
 }
 
 // The robot's own keyframes from the one nearest to `here` back in time, until one whose graph
-// node lies in a component that holds a task (at most max_m of track); empty when there is none.
-std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double max_m) {
+// node lies in a component that holds a task (at most max_m of track; points join the graph within
+// snap_m); empty when there is none, else `here` and at least one keyframe.
+std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double snap_m, double max_m) {
   const topo::FusedGraph& graph = mapper.graph();
-  const double snap_m = AllocationOptions{}.snap_m;
   // Connected components of the graph; those a task snaps to.
   std::vector<int> component(static_cast<std::size_t>(graph.node_capacity()), -1);
   int components = 0;
@@ -314,12 +314,11 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   if (plan.route.empty() && !tasks.empty()) {
     // On an island of the graph (what the map shows now cut its edges, a robot passing by among
     // them): back along the robot's own track, which it drove, to where the graph leads to a task.
-    plan.path = Backtrack(mapper, tasks, here, options_.backtrack_m);
-    if (plan.path.size() >= 2) {
+    if (auto back = Backtrack(mapper, tasks, here, snap_m, options_.backtrack_m); !back.empty()) {
+      plan.path = std::move(back);
       plan.backtrack = true;
       return plan;
     }
-    plan.path.clear();
   }
   if (plan.route.empty()) {
     plan.idle_reason = "no task reachable from here";
