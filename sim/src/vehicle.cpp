@@ -277,10 +277,11 @@ bool Vehicle::PlanDetour(const NavGrid& nav, const std::vector<Eigen::Vector2d>&
   if (!nav.CellOf(s_.x, s_.y, ci, cj) || path_.size() < 2) return false;
   const int w = 2 * r + 1;
   const auto centre = [&](int a, int b) { return Eigen::Vector2d(nav.origin() + Eigen::Vector2d((ci - r + a + 0.5) * c, (cj - r + b + 0.5) * c)); };
-  const auto open = [&](int a, int b) {
-    if (a < 0 || b < 0 || a >= w || b >= w || (a - r) * (a - r) + (b - r) * (b - r) > r * r) return false;
-    return clear(centre(a, b));
-  };
+  std::vector<char> free_cell(static_cast<std::size_t>(w) * w, 0);  // each cell tested once
+  for (int b = 0; b < w; ++b) {
+    for (int a = 0; a < w; ++a) free_cell[static_cast<std::size_t>(b) * w + a] = (a - r) * (a - r) + (b - r) * (b - r) <= r * r && clear(centre(a, b));
+  }
+  const auto open = [&](int a, int b) { return a >= 0 && b >= 0 && a < w && b < w && free_cell[static_cast<std::size_t>(b) * w + a]; };
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> dist(static_cast<std::size_t>(w) * w, kInf);
   std::vector<int> parent(dist.size(), -1);
@@ -313,8 +314,9 @@ bool Vehicle::PlanDetour(const NavGrid& nav, const std::vector<Eigen::Vector2d>&
   // the least extra distance (detour length less the path length it replaces).
   const Eigen::Vector2d pos(s_.x, s_.y);
   const auto local = [&](const Eigen::Vector2d& p) {
-    const int a = static_cast<int>(std::floor((p.x() - nav.origin().x()) / c)) - ci + r;
-    const int b = static_cast<int>(std::floor((p.y() - nav.origin().y()) / c)) - cj + r;
+    int i = 0, j = 0;
+    if (!nav.CellOf(p.x(), p.y(), i, j)) return -1;
+    const int a = i - ci + r, b = j - cj + r;
     return a < 0 || b < 0 || a >= w || b >= w ? -1 : b * w + a;
   };
   double s = 0, blocked_at = -1, best = 1e18;
