@@ -69,6 +69,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   pp->add_option("--out", po.out_dir, "results directory")->capture_default_str();
   pp->add_option("--jobs", po.jobs, "trials at once")->capture_default_str()->check(CLI::Range(1, 64));
   pp->add_option("--seeds", po.seeds, "table 6's seeds (default 10, quick 2)")->check(CLI::Range(1, 100));
+  pp->add_option("--drift-scale", po.drift_scale, "odometry drift of every trial relative to the default")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   pp->add_flag("-q,--quiet", quiet, "no progress lines");
   pp->callback([] {
     if (!quiet) po.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -101,6 +102,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--bandwidth-mbps", t.bandwidth_mbps, "radio goodput cap per link [Mbit/s], 0: none")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   static bool unknown_starts = false;
   ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   ex->add_flag("-q,--quiet", quiet, "no progress lines");

@@ -40,6 +40,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"bandwidth_mbps", r.spec.bandwidth_mbps},
           {"known_starts", r.spec.known_starts},
           {"min_loop_utility", r.spec.min_loop_utility},
+          {"max_loop_detour_m", r.spec.max_loop_detour_m},
           {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
@@ -102,6 +103,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.loop_aware = spec.planner.find("+loop") != std::string::npos;
   eo.refine = spec.refine;
   eo.selector.min_utility = spec.min_loop_utility;
+  eo.max_loop_detour_m = spec.max_loop_detour_m;
   run.EnableExploration(eo);
   if (spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
     radio::LinkConfig link;

@@ -37,6 +37,7 @@ struct TrialSpec {
   double bandwidth_mbps = 0;       ///< radio goodput cap per directed link [Mbit/s], 0: none
   bool known_starts = true;        ///< relative start poses known (false: frames tied by loop closures only)
   double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
+  double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
 };
 

@@ -110,8 +110,9 @@ struct Table {
 
 TrialSpec Base(const PaperOptions& o) {
   TrialSpec s;
-  s.limit_s = o.quick ? 40 : 240;
-  s.coverage_goal = o.quick ? 0.3 : 0.8;
+  s.limit_s = o.quick ? 40 : 300;
+  s.coverage_goal = o.quick ? 0.3 : 0.7;
+  s.drift_scale = o.drift_scale;
   return s;
 }
 
@@ -126,6 +127,8 @@ TrialSpec Drive(const PaperOptions& o, double quick_s, double full_s) {
 struct Built {
   std::string title, notes;
   Table table;
+  Table trials;  ///< one row per trial (tableN_trials.csv), where the table aggregates
+
   std::vector<std::string> categories;
   std::vector<report::BarSeries> bars;
   std::string y_label;
@@ -243,6 +246,7 @@ Result<Built> Table6(const PaperOptions& o) {
   auto r = RunAll(specs, o);
   if (!r) return Error{r.error()};
   b.table.header = {"planner", "exploration time [s]", "reached", "coverage [%]", "distance [m]", "loop closures", "overlap [m]", "overlap share [%]", "path balance", "ATE [m]"};
+  b.trials.header = {"planner", "seed", "finished", "sim time [s]", "exploration time [s]", "coverage [%]", "distance [m]", "loop closures", "overlap [m]", "path balance", "ATE [m]"};
   std::map<std::string, std::map<std::string, double>> means;
   b.bars = {{"exploration time [s]", {}}, {"distance [m]", {}}, {"overlap [m]", {}}};
   for (std::size_t p = 0; p < planners.size(); ++p) {
@@ -251,7 +255,11 @@ Result<Built> Table6(const PaperOptions& o) {
     for (int s = 0; s < seeds; ++s) {
       const auto& t = (*r)[p * static_cast<std::size_t>(seeds) + static_cast<std::size_t>(s)];
       reached += t.exploration_s ? 1 : 0;
-      time.push_back(t.exploration_s ? *t.exploration_s : t.sim_s);  // not reached: censored at the limit
+      // Not reached: censored at the limit, also where the team ended earlier with nothing it could
+      // reach (its sim time would count a failure as fast).
+      time.push_back(t.exploration_s ? *t.exploration_s : t.spec.limit_s);
+      b.trials.rows.push_back({planners[p], std::to_string(t.spec.seed), t.finished, F(t.sim_s, 1), t.exploration_s ? F(*t.exploration_s, 1) : "", F(100 * t.coverage, 1),
+                               F(t.total_distance_m, 1), std::to_string(t.loops_inter), F(t.overlap_m, 1), F(t.balance, 3), F(MeanAte(t), 3)});
       coverage.push_back(100 * t.coverage);
       dist.push_back(t.total_distance_m);
       loops.push_back(static_cast<double>(t.loops_inter));
@@ -372,12 +380,20 @@ Result<PaperTable> RunPaperTable(int number, const PaperOptions& o) {
   t.number = number;
   t.title = b->title;
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  t.markdown = "### " + b->title + "\n\n" + b->table.Markdown() + "\n" + b->notes + "\n\n_Produced in " + F(t.seconds, 0) + " s" + (o.quick ? " (quick)" : "") + "._\n";
+  t.markdown = "### " + b->title + "\n\n" + b->table.Markdown() + "\n" + b->notes + "\n\n_Produced in " + F(t.seconds, 0) + " s" + (o.quick ? " (quick)" : "") +
+               (o.drift_scale != 1.0 ? ", odometry drift " + F(o.drift_scale, 1) + "x the default" : "") + "._\n";
   const std::string stem = o.out_dir + "/table" + std::to_string(number);
   for (const auto& [path, text] : {std::pair{stem + ".md", t.markdown}, std::pair{stem + ".csv", b->table.Csv()},
                                    std::pair{stem + ".svg", report::BarChart(b->categories, b->bars, {b->title, "", b->y_label})}}) {
     std::ofstream f(path);
     f << text;
+    if (!f) return Error{"cannot write " + path};
+    t.files.push_back(path);
+  }
+  if (!b->trials.header.empty()) {
+    const std::string path = stem + "_trials.csv";
+    std::ofstream f(path);
+    f << b->trials.Csv();
     if (!f) return Error{"cannot write " + path};
     t.files.push_back(path);
   }

@@ -28,6 +28,7 @@ struct PaperOptions {
   std::string out_dir = "results/paper";
   int jobs = 2;                 ///< trials at once
   int seeds = 0;                ///< table 6's seeds; 0: 10 (quick: 2)
+  double drift_scale = 1.0;     ///< every trial's odometry drift relative to the default
   std::function<void(const std::string&)> progress;
 };
 

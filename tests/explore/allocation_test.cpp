@@ -106,5 +106,27 @@ TEST(Allocation, PathsFollowTheGraphAndTasksMerge) {
   EXPECT_EQ(merged[1].position, Eigen::Vector3d(5, 5, 0));
 }
 
+TEST(Allocation, OnTheWayKeepsThePlacesThatLengthenTheDriveLittle) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  // From (0, 0) to (0, 9) on the wall's left: (2, 4) adds 4 m, (3, 3) 6 m, (6, 2) lies behind the
+  // wall (adds 24 m), (21, 0) is on the island and (40, 40) off the graph.
+  const std::vector<Eigen::Vector3d> places = {{6, 2, 0}, {2, 4, 0}, {21, 0, 0}, {3, 3, 0}, {40, 40, 0}};
+  const std::size_t from = l.Id(0, 0), to = l.Id(0, 9);
+  for (double cap : {0.0, 4.0, 5.9, 6.0, 23.9, 24.0, 100.0}) {
+    std::vector<std::size_t> expected;
+    for (std::size_t i = 0; i < places.size(); ++i) {
+      const std::size_t n = l.Id(places[i].x(), places[i].y());
+      if ((places[i] - l.at[n]).norm() > 1e-9) continue;  // not a lattice vertex
+      const double extra = l.floyd[from][n] + l.floyd[n][to] - l.floyd[from][to];
+      if (std::isfinite(extra) && extra <= cap) expected.push_back(i);
+    }
+    EXPECT_EQ(OnTheWay(g, {0, 0, 0}, {0, 9, 0}, places, cap, 10), expected) << "cap " << cap;
+  }
+  EXPECT_EQ(OnTheWay(g, {0, 0, 0}, {0, 9, 0}, places, 6.0, 10), (std::vector<std::size_t>{1, 3}));
+  EXPECT_EQ(OnTheWay(g, {0, 0, 0}, {0, 9, 0}, places, 100.0, 2), (std::vector<std::size_t>{0, 1}));  // the first two, best first
+  EXPECT_TRUE(OnTheWay(g, {0, 0, 0}, {21, 0, 0}, places, 100.0, 10).empty());  // the end cannot be reached
+}
+
 }  // namespace
 }  // namespace cairn::explore

@@ -175,6 +175,7 @@ TEST(CliFiles, BenchPaperQuickWritesTheTrafficTableAndDenseSendsMore) {
   const double ours = std::stod(total.substr(6)), dense = std::stod(total.substr(total.find(',', 6) + 1));
   EXPECT_GT(dense, 1.5 * ours) << total;
   ExpectUsageError(Cairn({"bench", "paper", "--table", "8x"}), "--table");
+  ExpectUsageError(Cairn({"bench", "paper", "--drift-scale", "-1"}), "--drift-scale");
   std::filesystem::remove_all(dir);
 }
 

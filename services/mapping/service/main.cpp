@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-refiner", no_refiner, "drive the graph path, without the TSP refiner's local plan");
   app.add_option("--lambda", x.lambda, "weight of the longest route in the allocation (Eq. 8)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   app.add_option("--min-loop-utility", x.selector.min_utility, "information gain a loop waypoint must promise (0: the top K whatever they gain)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--max-loop-detour", x.max_loop_detour_m, "metres a loop waypoint may add to the drive (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   app.add_option("--region", x.region_half_m, "half side of the local planning region R_p [m]")->capture_default_str()->check(CLI::Range(3.0, 100.0));
   app.add_option("--allocator-iterations", x.allocator_iterations, "the allocator's ruin-and-recreate rounds (no clock)")->capture_default_str()->check(CLI::Range(1, 100000));
   app.add_option("--absent-after", options.absent_after_s, "a peer silent this long [s] has its tasks shared out")->capture_default_str()->check(CLI::Range(1.0, 3600.0));

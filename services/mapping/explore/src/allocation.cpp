@@ -79,6 +79,23 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   return a;
 }
 
+std::vector<std::size_t> OnTheWay(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to, const std::vector<Eigen::Vector3d>& places,
+                                  double max_detour_m, std::size_t keep, double snap_m) {
+  std::vector<std::size_t> out;
+  const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
+  if (a < 0 || b < 0) return out;
+  const std::vector<double> d_from = graph.Distances(a), d_to = graph.Distances(b);
+  const double direct = d_from[static_cast<std::size_t>(b)];
+  if (!std::isfinite(direct)) return out;
+  for (std::size_t i = 0; i < places.size() && out.size() < keep; ++i) {
+    const int n = graph.NearestConnected(places[i], snap_m);
+    if (n < 0) continue;
+    const double via = d_from[static_cast<std::size_t>(n)] + d_to[static_cast<std::size_t>(n)];
+    if (std::isfinite(via) && via - direct <= max_detour_m) out.push_back(i);
+  }
+  return out;
+}
+
 Result<std::vector<Eigen::Vector3d>> GraphPath(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double snap_m) {
   const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
   if (a < 0) return Error{"path: start " + Where(from) + " is off the graph"};

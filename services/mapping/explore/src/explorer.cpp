@@ -352,7 +352,6 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   const Eigen::Vector3d local_end = goal_inside || !exit ? plan.route.front() : *exit;
 
   // 4. Loop selection along the segment.
-  std::vector<loop_selector::LoopCandidate> selected;
   if (options_.loop_aware) {
     LoopQuery q;
     q.robot = self;
@@ -396,15 +395,24 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
       }
     }
     if (!q.peers.empty()) {
+      const std::size_t keep = q.options.top_k;
+      if (options_.max_loop_detour_m > 0) q.options.top_k = 4 * keep;  // room for the detour filter
       t0 = Steady::now();
       auto sel = planners.SelectLoops(q);
       plan.select_ms = Ms(t0);
       if (!sel) return Error{"select loops: " + sel.error()};
       plan.loops_in_region = sel->in_region;
-      selected = sel->selected;
-      for (const auto& c : selected) {
+      for (const auto& c : sel->selected) {
         const auto& m = std::find_if(q.peers.begin(), q.peers.end(), [&](const auto& p) { return p.robot == c.robot && p.keyframe == c.keyframe; });
         if (m != q.peers.end()) plan.loop_waypoints.push_back(m->T_world_body.translation());
+      }
+      if (options_.max_loop_detour_m > 0) {
+        // Revisits on the way, not trips back: at the start all robots' keyframes lie together and
+        // anchored, so the best candidates of a robot that has left pull it home (urban-S seed 2, 150 s:
+        // 55 % coverage with the loop waypoints as they come, 72 % without them or with this cap).
+        std::vector<Eigen::Vector3d> near;
+        for (std::size_t i : OnTheWay(mapper.graph(), here, local_end, plan.loop_waypoints, options_.max_loop_detour_m, keep)) near.push_back(plan.loop_waypoints[i]);
+        plan.loop_waypoints = std::move(near);
       }
     }
   }

@@ -49,6 +49,12 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
 /// Tasks within `radius_m` of a higher-gain one are the same place seen by two robots: dropped.
 std::vector<TeamTask> MergeTasks(std::vector<TeamTask> tasks, double radius_m);
 
+/// Of `places` (best first), the indices of the first `keep` that lengthen the drive from `from`
+/// to `to` over the graph by at most max_detour_m; places off the graph or cut off from it are
+/// left out, and all are when `to` cannot be reached.
+std::vector<std::size_t> OnTheWay(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to, const std::vector<Eigen::Vector3d>& places,
+                                  double max_detour_m, std::size_t keep, double snap_m = 2.0);
+
 /// The graph path from the node nearest `from` to the node nearest `to`, as node positions.
 Result<std::vector<Eigen::Vector3d>> GraphPath(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                                double snap_m = 2.0);

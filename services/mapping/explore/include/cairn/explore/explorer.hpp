@@ -91,6 +91,9 @@ struct ExploreOptions {
   double region_half_m = 15.0;            ///< R_p: a square of twice this side around the robot [m]
   double step_m = 1.0;                    ///< predicted poses every this far along the segment [m]
   loop_selector::SelectorOptions selector = ExplorationSelector();
+  /// A loop waypoint may lengthen the drive to the local end by at most this over the graph [m]
+  /// (0: any, Algorithm 2's top K as they come).
+  double max_loop_detour_m = 4.0;
   std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
   double repair_ms = 200;                 ///< the refiner's wall-time cap on a repair (its iterations decide)
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
