@@ -128,7 +128,6 @@ struct Built {
   std::string title, notes;
   Table table;
   Table trials;  ///< one row per trial (tableN_trials.csv), where the table aggregates
-
   std::vector<std::string> categories;
   std::vector<report::BarSeries> bars;
   std::string y_label;
