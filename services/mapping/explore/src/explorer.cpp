@@ -411,7 +411,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
         // anchored, so the best candidates of a robot that has left pull it home (urban-S seed 2, 150 s:
         // 55 % coverage with the loop waypoints as they come, 72 % without them or with this cap).
         std::vector<Eigen::Vector3d> near;
-        for (std::size_t i : OnTheWay(mapper.graph(), here, local_end, plan.loop_waypoints, options_.max_loop_detour_m, keep)) near.push_back(plan.loop_waypoints[i]);
+        for (std::size_t i : OnTheWay(graph, here, local_end, plan.loop_waypoints, options_.max_loop_detour_m, keep, snap_m)) near.push_back(plan.loop_waypoints[i]);
         plan.loop_waypoints = std::move(near);
       }
     }

@@ -35,6 +35,16 @@ bool AnyUnderFootprint(const TraversabilityGrid& g, const Eigen::Vector2d& p, do
   return false;
 }
 
+// Whether `pred` holds at some sample of the segment from a to b (every half cell, both ends).
+template <typename Pred>
+bool AnyAlong(const TraversabilityGrid& g, const Eigen::Vector2d& a, const Eigen::Vector2d& b, Pred pred) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * g.resolution_m))));
+  for (int i = 0; i <= n; ++i) {
+    if (pred(Eigen::Vector2d(a + (b - a) * (static_cast<double>(i) / n)))) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 bool TraversabilityGrid::FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const {
@@ -46,21 +56,11 @@ bool TraversabilityGrid::FootprintBlocked(const Eigen::Vector2d& p, double radiu
 }
 
 bool TraversabilityGrid::SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
-  const double len = (b - a).norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(len / (0.5 * resolution_m))));
-  for (int i = 0; i <= n; ++i) {
-    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(i) / n);
-    if (radius_m > 0 ? !FootprintTraversable(p, radius_m) : LabelAt(p) != CellLabel::kTraversable) return false;
-  }
-  return true;
+  return !AnyAlong(*this, a, b, [&](const Eigen::Vector2d& p) { return radius_m > 0 ? !FootprintTraversable(p, radius_m) : LabelAt(p) != CellLabel::kTraversable; });
 }
 
 bool TraversabilityGrid::SegmentBlocked(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const {
-  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * resolution_m))));
-  for (int i = 0; i <= n; ++i) {
-    if (FootprintBlocked(a + (b - a) * (static_cast<double>(i) / n), radius_m)) return true;
-  }
-  return false;
+  return AnyAlong(*this, a, b, [&](const Eigen::Vector2d& p) { return FootprintBlocked(p, radius_m); });
 }
 
 std::size_t TraversabilityGrid::Count(CellLabel label) const { return static_cast<std::size_t>(std::count(labels.begin(), labels.end(), label)); }

@@ -50,15 +50,15 @@ struct TraversabilityGrid {
   /// The label at a point (unknown outside the grid).
   CellLabel LabelAt(const Eigen::Vector2d& p) const;
   /// Every cell within radius of p is traversable (the robot's footprint fits).
-  /// Some cell under the footprint is seen blocked (an obstacle, a step or a slope); unknown and
-  /// unreachable cells are not.
-  bool FootprintBlocked(const Eigen::Vector2d& p, double radius_m) const;
-  /// The footprint swept from a to b is somewhere seen blocked.
-  bool SegmentBlocked(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const;
   bool FootprintTraversable(const Eigen::Vector2d& p, double radius_m) const;
   /// Every cell the segment crosses (sampled at half a cell) has a traversable footprint of
   /// radius (0: the cell itself).
   bool SegmentTraversable(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m = 0) const;
+  /// Some cell under the footprint is seen blocked (an obstacle, a step or a slope); unknown and
+  /// unreachable cells are not.
+  bool FootprintBlocked(const Eigen::Vector2d& p, double radius_m) const;
+  /// The footprint swept from a to b (sampled at half a cell) is somewhere seen blocked.
+  bool SegmentBlocked(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double radius_m) const;
   std::size_t Count(CellLabel label) const;
 };
 
