@@ -11,10 +11,22 @@
 namespace cairn::store {
 namespace {
 
+// This process's scratch directory, removed when the test binary exits.
+const std::filesystem::path& ScratchDir() {
+  struct Scratch {
+    std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cairn-store-" + std::to_string(::getpid()));
+    ~Scratch() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  };
+  static const Scratch scratch;
+  return scratch.dir;
+}
+
 std::string TempPath(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("cairn-store-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto p = dir / name;
+  std::filesystem::create_directories(ScratchDir());
+  const auto p = ScratchDir() / name;
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(p.string() + suffix);
   return p.string();
 }
