@@ -105,10 +105,13 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
+  static bool no_ground_lock = false;
+  ex->add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");
   ex->add_flag("-q,--quiet", quiet, "no progress lines");
   ex->callback([] {
     t.size = size[0];
     t.known_starts = !unknown_starts;
+    t.ground_lock = !no_ground_lock;
     auto progress = [](const std::string& line) { if (!quiet) std::fprintf(stderr, "%s\n", line.c_str()); };
     auto r = evaluation::RunTrial(t, progress);
     if (!r) throw Failure(r.error(), 2);

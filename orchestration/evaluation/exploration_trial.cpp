@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <set>
 
 #include "cairn/geometry/se3.hpp"
 #include "cairn/sim/render.hpp"
@@ -25,6 +27,35 @@ const std::vector<std::string>& LocalizationVariants() {
   return v;
 }
 
+namespace {
+
+// Loop edges some robot's pose graph keeps (not rejected by its last solve) whose relative pose
+// is more than max_error_m off the ground truth between the two keyframes; each loop once.
+std::size_t WrongLoops(TeamRun& run, double max_error_m) {
+  // Ground truth per (robot, keyframe): the truth sample at the keyframe's stamp.
+  std::map<pose_graph::NodeId, Eigen::Isometry3d> truth;
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    const auto& samples = run.truth(i);
+    for (const auto& kf : run.mapper(i).KeyframePoses(run.mapper(i).robot())) {
+      const auto at = std::lower_bound(samples.begin(), samples.end(), kf.stamp_s - 1e-6, [](const geometry::StampedPose& s, double t) { return s.t < t; });
+      if (at != samples.end() && std::abs(at->t - kf.stamp_s) < 1e-3) truth[(static_cast<pose_graph::NodeId>(i) << 32) | kf.keyframe] = at->T;
+    }
+  }
+  std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> wrong;
+  for (std::size_t i = 0; i < run.size(); ++i) {
+    const auto& edges = run.mapper(i).pose_graph().edges;
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+      if (edges[e].kind != pose_graph::EdgeKind::kLoop || run.mapper(i).LoopRejected(e)) continue;
+      const auto a = truth.find(edges[e].from), b = truth.find(edges[e].to);
+      if (a == truth.end() || b == truth.end()) continue;
+      if (geometry::Difference(a->second.inverse() * b->second, edges[e].T_from_to).translation > max_error_m) wrong.insert({edges[e].from, edges[e].to});
+    }
+  }
+  return wrong.size();
+}
+
+}  // namespace
+
 nlohmann::json ToJson(const TrialResult& r) {
   nlohmann::json robots = nlohmann::json::object();
   for (std::size_t i = 0; i < r.robots.size(); ++i) {
@@ -41,6 +72,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"known_starts", r.spec.known_starts},
           {"min_loop_utility", r.spec.min_loop_utility},
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
+          {"ground_lock", r.spec.ground_lock},
           {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
@@ -52,6 +84,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"balance", r.balance},
           {"loops_inter", r.loops_inter},
           {"loops_intra", r.loops_intra},
+          {"ground_locks", r.ground_locks},
+          {"loops_wrong", r.loops_wrong},
           {"traffic_bytes", r.traffic_bytes},
           {"traffic_total_bytes", r.traffic_total_bytes},
           {"keyframe_ms_mean", r.keyframe_ms_mean},
@@ -94,6 +128,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : "sga";
   mc.dense_baseline = spec.localization == "dense";
   mc.loop_closure = spec.localization != "odom";
+  mc.ground_lock.enabled = spec.ground_lock;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
   }
@@ -142,9 +177,11 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     const auto& s = run.mapper(i).stats();
     r.loops_inter += s.loops_inter_verified;
     r.loops_intra += s.loops_intra;
+    r.ground_locks += s.ground_locks;
     r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;
     r.solve_ms_last = std::max(r.solve_ms_last, s.last_solve_ms);
   }
+  r.loops_wrong = WrongLoops(run, 0.5);
   for (double d : r.distance_m) r.total_distance_m += d;
   r.overlap_m = OverlapDistance(run.tracks()).total_m;
   r.balance = PathBalance(r.distance_m);

@@ -38,6 +38,7 @@ struct TrialSpec {
   bool known_starts = true;        ///< relative start poses known (false: frames tied by loop closures only)
   double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
+  bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
 };
 
@@ -54,6 +55,8 @@ struct TrialResult {
   double balance = 0;
   std::vector<double> ate_m, ate_odom_m;  ///< per robot: estimate and raw odometry vs ground truth (keyframes)
   std::size_t loops_inter = 0, loops_intra = 0;  ///< verified by the robots (each counted once, by its verifier)
+  std::size_t ground_locks = 0;                  ///< keyframes the robots moved onto their map's ground
+  std::size_t loops_wrong = 0;                   ///< loops some robot's graph keeps that are over 0.5 m off the truth
   std::map<std::string, double> traffic_bytes;   ///< per team.idl channel, delivered payload
   double traffic_total_bytes = 0;
   double keyframe_ms_mean = 0, solve_ms_last = 0;

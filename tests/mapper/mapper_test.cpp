@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -194,6 +195,33 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
   EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
   EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
   EXPECT_TRUE(team.mapper(1).graph().MissingRanges().empty());
+}
+
+// Odometry that climbs some centimetres per metre on flat ground: without the ground lock the keyframes rise
+// with it (and ground seen from keyframes 20 m apart lies in two layers a step apart); with it
+// each keyframe's ground is laid on the map's and the estimate stays on the road.
+TEST(Mapper, TheGroundLockKeepsKeyframesOnTheGroundWhenOdometryDriftsInHeight) {
+  double end_error[2] = {0, 0};
+  for (const bool lock : {false, true}) {
+    MapperConfig config;
+    config.subgraph.horizon_m = 30;
+    config.loop_closure = false;
+    config.ground_lock.enabled = lock;
+    sim::SimRobotSpec robot = HeadingDriftRobot("a", {-15, -15, 0}, 1);
+    robot.drift.z_rate_sigma = 0.06;
+    TeamRun team(RingWorld(), {robot}, config);
+    team.legs[0] = {{{15, -15}, {15, 15}}};
+    ASSERT_TRUE(team.Run(60).ok());
+    const Mapper& m = team.mapper(0);
+    const auto est = m.Trajectory("a");
+    ASSERT_GT(est.size(), 40u);
+    const auto& truth = team.truth(0);
+    const auto at = std::min_element(truth.begin(), truth.end(), [&](const auto& a, const auto& b) { return std::abs(a.t - est.back().t) < std::abs(b.t - est.back().t); });
+    end_error[lock] = std::abs(est.back().T.translation().z() - at->T.translation().z());
+    EXPECT_EQ(m.stats().ground_locks > est.size() / 2, lock) << m.stats().ground_locks << " locks of " << est.size() << " keyframes";
+  }
+  EXPECT_GT(end_error[0], 0.3) << "the drift this test needs (with the lock: " << end_error[1] << " m)";
+  EXPECT_LT(end_error[1], 0.2 * end_error[0]) << "without the lock " << end_error[0] << " m, with it " << end_error[1] << " m";
 }
 
 // Frontier tasks found early stay in V_task when the robot drives on and they leave its horizon.

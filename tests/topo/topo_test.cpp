@@ -149,6 +149,54 @@ TEST(Traversability, LabelsMatchTheWorld) {
   EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
 }
 
+// A scan seen from a pose whose height is off by dz lies dz off the map's ground: the offset
+// comes back with the opposite sign, on a 3.4 degree slope too (it compares heights in the same
+// cells), and an offset too large for drift, a scan without ground or a map without ground
+// gives none.
+TEST(GroundLock, TheOffsetLaysTheScansGroundOnTheMaps) {
+  sim::World w;
+  w.name = "slope";
+  w.min = {-30, -30};
+  w.max = {30, 30};
+  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 1.0);
+  for (int y = 0; y < w.terrain.ny; ++y) {
+    for (int x = 0; x < w.terrain.nx; ++x) w.terrain.z[static_cast<std::size_t>(y * w.terrain.nx + x)] = static_cast<float>(0.06 * (w.terrain.origin.x() + x * w.terrain.cell));
+  }
+  w.boxes.push_back({{5, 0, 1}, {0.4, 20, 2}, 0, sim::Material::kBuilding});
+  const sim::Scene scene(w);
+  const auto lidar = *sim::LidarPreset("vlp16");
+  const auto sensor = [&](double x, double y) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(x, y, w.terrain.Height(x, y) + 0.8);
+    return T;
+  };
+  VoxelMap map;
+  std::uint64_t key = 1;
+  for (double x = -10; x <= 0; x += 2) {
+    const Eigen::Isometry3d T = sensor(x, 1.0);
+    map.Integrate(Scan(scene, lidar, T, key++), T);
+  }
+  const TraversabilityGrid grid = ComputeTraversability(map, {-25, -20}, {10, 20}, 0.0);
+  const Eigen::Isometry3d truth = sensor(-3, -1);
+  const std::vector<Eigen::Vector3f> scan = Scan(scene, lidar, truth, key++);
+  const auto offset_at = [&](double dz) {
+    Eigen::Isometry3d predicted = truth;
+    predicted.translation().z() += dz;
+    std::vector<Eigen::Vector3f> points;
+    for (const auto& p : scan) points.push_back((predicted * p.cast<double>()).cast<float>());
+    return GroundOffset(grid, points, predicted.translation() - Eigen::Vector3d(0, 0, 0.8));
+  };
+  for (const double dz : {0.0, 0.04, -0.07, 0.095}) {
+    const auto o = offset_at(dz);
+    ASSERT_TRUE(o.has_value()) << "dz " << dz;
+    EXPECT_NEAR(*o, -dz, 0.01) << "dz " << dz;
+  }
+  EXPECT_FALSE(offset_at(0.2).has_value()) << "0.2 m between keyframes is no drift";
+  EXPECT_FALSE(GroundOffset(grid, {}, truth.translation()).has_value());
+  EXPECT_FALSE(GroundOffset(ComputeTraversability(VoxelMap{}, {-25, -20}, {10, 20}, 0.0), scan, truth.translation()).has_value());
+}
+
+
 // The yard driven around the wall (up one side, down the other), its traversability grid with
 // every keyframe as a seed, and a builder whose horizon covers it all.
 struct AroundTheWall {
@@ -168,8 +216,8 @@ struct AroundTheWall {
 };
 
 TEST(Subgraph, EdgesKeepTheFootprintOffObstaclesAndTheWallSplitsTheYard) {
-  AroundTheWall y;
-  auto& [m, config, builder, pose, g] = y;
+  AroundTheWall fixture;
+  auto& [m, config, builder, pose, g] = fixture;
   const SubgraphDelta d = builder.Update(0, m.poses[0], m.map, g, pose);
   EXPECT_EQ(d.seq, 1u);
   EXPECT_GT(d.vertices.size(), 500u);
@@ -210,8 +258,8 @@ TEST(Subgraph, GroundCutOffOrUnknownForNowKeepsItsEdgesGroundSeenBlockedLosesThe
   // obstacle cuts off from the robot (unreachable) or that is out of the map's reach for now
   // (unknown) must not cost the graph its vertices or edges (it split into islands that came and
   // went); ground seen blocked must.
-  AroundTheWall y;
-  auto& [m, config, builder, pose, g] = y;
+  AroundTheWall fixture;
+  auto& [m, config, builder, pose, g] = fixture;
   const SubgraphDelta built = builder.Update(0, m.poses[0], m.map, g, pose);
   ASSERT_GT(built.edges.size(), 1000u);
 

@@ -53,6 +53,8 @@ int main(int argc, char** argv) {
   app.add_option("--starts", starts, "known start poses 'x,y,yaw;...' in --team order, in one deployment frame (default: unknown, robots are tied by loop closures only)");
   bool no_loop_closure = false;
   app.add_flag("--no-loop-closure", no_loop_closure, "odometry only: no descriptors sent, no loops sought (the standalone-LIO baseline)");
+  bool no_ground_lock = false;
+  app.add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");
   app.add_flag("--dense-baseline", config.dense_baseline, "also broadcast every keyframe cloud (DCL-SLAM style, for comparison)");
   app.add_flag("--direct", direct, "team messages straight on cairn/team/* (real robots) instead of through the radio relay");
   app.add_flag("--realtime", realtime, "follow a real-time clock instead of joining the lockstep");
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
     if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
     config.team = team;
     config.loop_closure = !no_loop_closure;
+    config.ground_lock.enabled = !no_ground_lock;
     if (!starts.empty()) {
       const auto poses = cairn::geometry::ParsePlanarPoses(starts);
       if (!poses) throw ConfigError("--starts: " + poses.error());

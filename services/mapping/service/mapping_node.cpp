@@ -300,6 +300,8 @@ void MappingNode::UpdateCounters() {
       {"cloud_requests_answered", static_cast<double>(s.requests_answered)},
       {"optimizations", static_cast<double>(s.optimizations)},
       {"reintegrated_keyframes", static_cast<double>(s.reintegrated)},
+      {"ground_locks", static_cast<double>(s.ground_locks)},
+      {"ground_lock_mean_m", s.ground_locks ? s.ground_lock_sum_m / static_cast<double>(s.ground_locks) : 0.0},
       {"keyframe_ms_mean", s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) : 0.0},
       {"graph_nodes", static_cast<double>(g.node_count())},
       {"graph_edges", static_cast<double>(g.edge_count())},

@@ -203,10 +203,10 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   kf.odometry.keyframe = static_cast<std::uint32_t>(own_.size());
   kf.odometry.stamp_ns = stamp_ns;
   kf.odometry.T_odom_keyframe = T_odom_now_;
-  kf.odometry.T_previous_keyframe = own_.empty() ? Eigen::Isometry3d::Identity() : Normalized(T_odom_last_kf_.inverse() * T_odom_now_);
+  kf.map_cloud = AsFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
+  kf.odometry.T_previous_keyframe = own_.empty() ? Eigen::Isometry3d::Identity() : GroundLocked(Normalized(T_odom_last_kf_.inverse() * T_odom_now_), kf.map_cloud);
   kf.odometry.covariance = OdometryCovariance(kf.odometry.T_previous_keyframe);
   kf.descriptor = method_->Describe(scan);
-  kf.map_cloud = AsFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
   kf.cloud = AsFloat(registration::VoxelDownsample(AsDouble(kf.map_cloud), config_.cloud_voxel_m));  // as a replay makes it
   records_.push_back(kf.odometry);
   records_.push_back(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
@@ -264,6 +264,23 @@ void Mapper::Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor,
   const Eigen::Isometry3d T_world_base = T_world_sensor * config_.T_base_sensor.inverse();
   map_.AddFootprint(T_world_base.translation(), config_.subgraph.robot.radius_m + 0.15, weight);
   if (weight > 0) kf.T_world_sensor_integrated = T_world_sensor;
+}
+
+Eigen::Isometry3d Mapper::GroundLocked(const Eigen::Isometry3d& increment, const std::vector<Eigen::Vector3f>& cloud_sensor) {
+  if (!config_.ground_lock.enabled || !grid_ || own_.empty()) return increment;
+  const Eigen::Isometry3d T_world_prev = *Estimate(self_, own_.back().odometry.keyframe);
+  const Eigen::Isometry3d T_world_base = T_world_prev * increment;
+  const Eigen::Isometry3f T_world_sensor = (T_world_base * config_.T_base_sensor).cast<float>();
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(cloud_sensor.size());
+  for (const Eigen::Vector3f& p : cloud_sensor) points.push_back(T_world_sensor * p);
+  const auto dz = topo::GroundOffset(*grid_, points, T_world_base.translation(), config_.ground_lock);
+  if (!dz) return increment;
+  ++stats_.ground_locks;
+  stats_.ground_lock_sum_m += std::abs(*dz);
+  Eigen::Isometry3d locked = T_world_base;
+  locked.translation().z() += *dz;
+  return Normalized(T_world_prev.inverse() * locked);
 }
 
 void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
@@ -415,20 +432,24 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
   auto chain_cov = [&](const KeyframeOdometry& from, const Eigen::Isometry3d& T) {
     return kept.keyframe == from.keyframe + 1 ? kept.covariance : OdometryCovariance(T) * 4.0;
   };
+  // Between consecutive keyframes the sender's increment (its ground lock included), else the
+  // odometry poses' difference.
+  const auto increment = [](const KeyframeOdometry& a, const KeyframeOdometry& b) {
+    return b.keyframe == a.keyframe + 1 ? b.T_previous_keyframe : Eigen::Isometry3d(a.T_odom_keyframe.inverse() * b.T_odom_keyframe);
+  };
   if (before != nullptr) {
-    const Eigen::Isometry3d T_prev_kf = before->T_odom_keyframe.inverse() * kept.T_odom_keyframe;
+    const Eigen::Isometry3d T_prev_kf = increment(*before, kept);
     Check(optimizer_.AddNode(node, *Estimate(*peer, before->keyframe) * T_prev_kf));
     Check(optimizer_.AddEdge({Node(*peer, before->keyframe), node, T_prev_kf, chain_cov(*before, T_prev_kf).inverse(), EdgeKind::kOdometry}));
   } else if (after != nullptr) {
-    const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
-    Check(optimizer_.AddNode(node, *Estimate(*peer, after->keyframe) * T_kf_next.inverse()));
+    Check(optimizer_.AddNode(node, *Estimate(*peer, after->keyframe) * increment(kept, *after).inverse()));
   } else {
     // The peer's first keyframe here: where the known starts put it, else in its own frame.
     const auto predicted = StartPrediction(*peer, kept);
     Check(optimizer_.AddNode(node, predicted ? *predicted : kept.T_odom_keyframe));
   }
   if (after != nullptr) {
-    const Eigen::Isometry3d T_kf_next = kept.T_odom_keyframe.inverse() * after->T_odom_keyframe;
+    const Eigen::Isometry3d T_kf_next = increment(kept, *after);
     const geometry::Matrix6d cov = after->keyframe == m.keyframe + 1 ? after->covariance : OdometryCovariance(T_kf_next) * 4.0;
     Check(optimizer_.AddEdge({node, Node(*peer, after->keyframe), T_kf_next, cov.inverse(), EdgeKind::kOdometry}));
   }

@@ -225,4 +225,30 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
   return g;
 }
 
+std::optional<double> GroundOffset(const TraversabilityGrid& grid, const std::vector<Eigen::Vector3f>& points_map, const Eigen::Vector3d& base,
+                                   const GroundLockConfig& config) {
+  std::vector<double> residuals;
+  for (const Eigen::Vector3f& pf : points_map) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (!p.allFinite()) continue;
+    const double r = (p - base).head<2>().norm();
+    if (r < config.min_range_m || r > config.max_range_m) continue;
+    const Eigen::Vector2i c = grid.CellOf(p.head<2>());
+    const CellLabel l = grid.Label(c.x(), c.y());
+    if (l != CellLabel::kTraversable && l != CellLabel::kUnreachable) continue;
+    const double dz = grid.ground_z[grid.Index(c.x(), c.y())] - p.z();
+    if (std::isfinite(dz) && std::abs(dz) <= config.band_m) residuals.push_back(dz);
+  }
+  if (residuals.size() < std::max<std::size_t>(config.min_points, 1)) return std::nullopt;
+  const auto median = [](std::vector<double>& v) {
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  };
+  const double offset = median(residuals);
+  for (double& r : residuals) r = std::abs(r - offset);
+  if (median(residuals) > config.max_spread_m || std::abs(offset) > config.max_offset_m) return std::nullopt;
+  return offset;
+}
+
 }  // namespace cairn::topo

@@ -86,6 +86,7 @@ struct MapperConfig {
   // Map, traversability, topological graph, frontiers.
   topo::VoxelMapConfig map;
   topo::TraversabilityConfig traversability;
+  topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;
   topo::FusionConfig fusion;
   frontier::FrontierConfig frontier;
@@ -112,6 +113,8 @@ struct MapperStats {
   std::map<std::string, std::size_t> rejected;  ///< bad input by reason
   std::size_t optimizations = 0, reintegrated = 0;
   std::size_t blocked_marks = 0;                ///< places the vehicle refused (MarkBlocked)
+  std::size_t ground_locks = 0;                 ///< keyframes moved in z onto the map's ground
+  double ground_lock_sum_m = 0;                 ///< the sum of those moves' sizes [m]
   std::size_t loops_rejected = 0;               ///< loop edges the last solve found inconsistent (PCM)
   double last_solve_ms = 0;
   bool last_solve_converged = true;
@@ -187,6 +190,8 @@ class Mapper {
   const topo::SubgraphBuilder& subgraph() const { return builder_; }
   const std::optional<topo::TraversabilityGrid>& grid() const { return grid_; }
   const pose_graph::PoseGraph& pose_graph() const { return optimizer_.graph(); }
+  /// Whether the last solve found loop edge `edge` (an index into pose_graph().edges) inconsistent.
+  bool LoopRejected(std::size_t edge) const { return optimizer_.rejected(edge); }
   const MapperStats& stats() const { return stats_; }
   std::uint32_t keyframe_count() const { return static_cast<std::uint32_t>(own_.size()); }
   /// The odometry noise of an increment (the keyframe edges' covariance, body frame).
@@ -214,6 +219,9 @@ class Mapper {
   std::optional<Eigen::Isometry3d> Estimate(int robot, std::uint32_t keyframe) const;
   void AddKeyframe(OwnKeyframe kf, bool replaying);
   void Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor, int weight);
+  /// The odometry increment to a new keyframe with its ground laid on the map's (z in the world
+  /// frame; unchanged without a lock, see topo::GroundOffset). `cloud_sensor`: the keyframe's cloud.
+  Eigen::Isometry3d GroundLocked(const Eigen::Isometry3d& increment, const std::vector<Eigen::Vector3f>& cloud_sensor);
   void UpdateLocalMap(std::uint32_t keyframe, bool replaying);
   void TryIntraLoop(std::uint32_t keyframe);
   void Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,

@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "cairn/topo/voxel_map.hpp"
@@ -66,5 +67,29 @@ struct TraversabilityGrid {
 /// reachable from a seed (no seeds: every cell that passes the local tests).
 TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
                                          const TraversabilityConfig& config = {}, const std::vector<Eigen::Vector2d>& seeds = {});
+
+/// Ground lock: how far a new scan's ground lies below the map's ground around the robot. An
+/// odometry drifting in z (1 cm per metre puts ground seen 20 m apart in two layers a step apart)
+/// would otherwise lay each keyframe's ground at its own height, and the traversability would
+/// read the upper layer as an obstacle or a step. A LiDAR-inertial front end registers each scan
+/// to its local map and does not show this; ours gets odometry from outside, so the mapper moves
+/// each new keyframe by this offset (z only) before it enters the pose graph and the map.
+struct GroundLockConfig {
+  bool enabled = true;
+  double min_range_m = 1.0;         ///< scan points used lie this far ... [m]
+  double max_range_m = 15.0;        ///< ... to this far from the base, horizontally [m]
+  double band_m = 0.3;              ///< a point this near its cell's ground is a ground point [m]
+  std::size_t min_points = 200;     ///< fewer ground points: no offset
+  double max_offset_m = 0.1;        ///< a larger median is not drift (new ground, a bad map): no offset [m]
+  double max_spread_m = 0.05;       ///< median absolute deviation above this: no offset [m]
+};
+
+/// The median over the scan's ground points (map frame, predicted pose) of the map's ground height
+/// in their cell minus the point's height: add it to the scan's z to lay its ground on the map's.
+/// Ground cells are those whose ground passed the step and slope tests (traversable or
+/// unreachable). Nullopt when there are too few ground points, they disagree, or the offset is
+/// larger than drift between keyframes.
+std::optional<double> GroundOffset(const TraversabilityGrid& grid, const std::vector<Eigen::Vector3f>& points_map, const Eigen::Vector3d& base,
+                                   const GroundLockConfig& config = {});
 
 }  // namespace cairn::topo
