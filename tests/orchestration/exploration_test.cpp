@@ -17,9 +17,10 @@ TrialSpec Short(const std::string& planner, double seconds = 25) {
 
 TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // Long enough for the loops of the start (all robots together) to leave the cooldown gate; the
-  // selector as published (no floor on the gain), so that loop waypoints come in 45 s.
+  // selector as published (no floor on the gain, any detour), so that loop waypoints come in 45 s.
   TrialSpec spec = Short("mdvrp+loop", 45);
   spec.min_loop_utility = 0;
+  spec.max_loop_detour_m = 0;
   auto a = RunTrial(spec);
   ASSERT_TRUE(a.ok()) << a.error();
   auto b = RunTrial(spec);
