@@ -86,6 +86,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"loops_intra", r.loops_intra},
           {"ground_locks", r.ground_locks},
           {"loops_wrong", r.loops_wrong},
+          {"cloud_requests", r.cloud_requests},
+          {"loops_refused", r.loops_refused},
           {"traffic_bytes", r.traffic_bytes},
           {"traffic_total_bytes", r.traffic_total_bytes},
           {"keyframe_ms_mean", r.keyframe_ms_mean},
@@ -178,6 +180,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.loops_inter += s.loops_inter_verified;
     r.loops_intra += s.loops_intra;
     r.ground_locks += s.ground_locks;
+    r.cloud_requests += s.requests_sent;
+    for (const auto& [gate, n] : s.refused) r.loops_refused[gate] += n;
     r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;
     r.solve_ms_last = std::max(r.solve_ms_last, s.last_solve_ms);
   }

@@ -57,6 +57,8 @@ struct TrialResult {
   std::size_t loops_inter = 0, loops_intra = 0;  ///< verified by the robots (each counted once, by its verifier)
   std::size_t ground_locks = 0;                  ///< keyframes the robots moved onto their map's ground
   std::size_t loops_wrong = 0;                   ///< loops some robot's graph keeps that are over 0.5 m off the truth
+  std::size_t cloud_requests = 0;                ///< keyframe clouds the robots asked for (loop candidates)
+  std::map<std::string, std::size_t> loops_refused;  ///< candidates by the verification gate that refused them
   std::map<std::string, double> traffic_bytes;   ///< per team.idl channel, delivered payload
   double traffic_total_bytes = 0;
   double keyframe_ms_mean = 0, solve_ms_last = 0;

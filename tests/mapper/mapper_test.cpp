@@ -172,6 +172,74 @@ TEST(Mapper, KnownStartsTieTheFramesWithoutLoops) {
   }
 }
 
+// With the frames tied, a peer's keyframe is matched only with ours the estimate puts within
+// inter_max_distance_m of it: a's own descriptor, sent back as b's, asks for b's cloud when b's
+// keyframe stands 4 m from a's start, and asks for nothing when it stands 40 m beyond. Gate 6's
+// prediction noise grows with the odometry chain from the anchors.
+TEST(Mapper, ATiedPeersKeyframeIsMatchedNearItsEstimateAndTheGateGrowsWithTheChain) {
+  MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  config.loop_closure = true;
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1)}, config);
+  team.legs[0] = {{{-5, -15}}};
+  ASSERT_TRUE(team.Run(8).ok());
+  std::vector<Record> records = team.mapper(0).TakeRecords();
+  MapperConfig two = config;
+  two.team = {"a", "b"};
+  two.T_base_sensor = team.mapper(0).config().T_base_sensor;
+  two.starts = {{"a", geometry::PlanarPose(-15, -15, 0)}, {"b", geometry::PlanarPose(-11, -15, 0)}};
+  Mapper a("a", two);
+  const KeyframeDescriptor* first = nullptr;
+  for (const Record& r : records) {
+    ASSERT_TRUE(a.Replay(r).ok());
+    if (const auto* d = std::get_if<KeyframeDescriptor>(&r); d && d->keyframe == 0) first = d;
+  }
+  ASSERT_NE(first, nullptr);
+  ASSERT_GT(a.keyframe_count(), 5u);
+  KeyframeOdometry b0{"b", 0, 1, Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity() * 1e-4};
+  KeyframeOdometry b1 = b0;
+  b1.keyframe = 1;
+  b1.stamp_ns = 2;
+  b1.T_odom_keyframe.translation() = Eigen::Vector3d(40, 0, 0);
+  b1.T_previous_keyframe = b1.T_odom_keyframe;
+  ASSERT_TRUE(a.Handle(b0).ok());
+  ASSERT_TRUE(a.Handle(b1).ok());
+  ASSERT_TRUE(a.Tied("b"));
+  (void)a.TakeOutbox();
+  const auto requests = [&] {
+    std::size_t n = 0;
+    for (const auto& m : a.TakeOutbox()) n += std::holds_alternative<CloudRequest>(m);
+    return n;
+  };
+  ASSERT_TRUE(a.Handle(KeyframeDescriptor{"b", 1, first->descriptor}).ok());
+  EXPECT_EQ(requests(), 0u);
+  EXPECT_EQ(a.stats().candidates, 0u);
+  ASSERT_TRUE(a.Handle(KeyframeDescriptor{"b", 0, first->descriptor}).ok());
+  EXPECT_EQ(requests(), 1u);
+  EXPECT_EQ(a.stats().candidates, 1u);
+  // Gate 6's prediction: the floor between the two anchored first keyframes, growing by 1 cm per
+  // metre of chain from a's first keyframe (no loop yet), at most tied_sigma_m.
+  const auto sigma = [&](const std::string& ra, std::uint32_t ka, const std::string& rb, std::uint32_t kb) {
+    const auto c = a.PredictionCovariance(ra, ka, rb, kb);
+    EXPECT_TRUE(c.ok());
+    return c.ok() ? std::sqrt((*c)(0, 0)) : -1.0;
+  };
+  EXPECT_NEAR(sigma("a", 0, "b", 0), two.prediction_sigma_floor_m, 1e-9);
+  const auto track = a.KeyframePoses("a");
+  const auto along = [&](std::size_t from, std::size_t to) {  // chain length between two of a's keyframes
+    double d = 0;
+    for (std::size_t i = from + 1; i <= to; ++i) d += (track[i].T_world_base.translation() - track[i - 1].T_world_base.translation()).norm();
+    return d;
+  };
+  const std::size_t last = track.size() - 1;
+  ASSERT_GT(along(0, last), 5.0);
+  EXPECT_NEAR(sigma("a", track[last].keyframe, "b", 0), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * along(0, last), 1e-6);
+  EXPECT_NEAR(sigma("b", 1, "a", 0), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * 40, 1e-6);
+  // Two of our own keyframes: the chain between them when that is shorter than to the anchors.
+  EXPECT_NEAR(sigma("a", track[last].keyframe, "a", track[last - 3].keyframe), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * along(last - 3, last), 1e-6);
+  EXPECT_FALSE(a.PredictionCovariance("c", 0, "a", 0).ok());
+}
+
 // A link outage loses a's subgraph deltas to b; the next delta that gets through shows b the gap,
 // b asks for it, a sends it again, and b's fused graph ends with all of a's deltas.
 TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <set>
 
 #include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/cloud.hpp"
@@ -385,7 +387,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   c.descriptor_distance = matches[0].distance;
   // The clouds are in the sensor frames; the loop is between the base frames.
   c.T_guess = config_.T_base_sensor.inverse() * Estimate(self_, target)->inverse() * T_world_kf * config_.T_base_sensor;
-  c.prediction = registration::LoopPrediction{c.T_guess, Diagonal(config_.tied_sigma_m, config_.tied_sigma_rad)};
+  c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, target, self_, keyframe)};
   const auto tp = Prepared(target), sp = Prepared(keyframe);  // held: the second may evict the first from the cache
   const registration::LoopVerdict v = registration::VerifyLoop(*tp, *sp, c, config_.gicp, config_.verify);
   if (!v.accepted) {
@@ -474,7 +476,19 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
     }
   }
   if (replaying_ || !config_.loop_closure) return Ok();
-  const auto accept = [&](const place_recognition::PlaceEntry& e) { return static_cast<int>(e.robot) == self_; };
+  // A tied peer's keyframe is matched only with ours that the estimate puts near it, as our own
+  // loops are: scans farther apart do not register (urban-S, 90 s: of 332 clouds fetched, the 256
+  // for keyframes over 15 m apart gave no loop; the accepted ones lay up to 14.6 m apart).
+  std::optional<Eigen::Vector3d> peer_at;
+  if (Tied(m.robot)) {
+    if (const auto T = Estimate(*peer, m.keyframe)) peer_at = T->translation();
+  }
+  const auto accept = [&](const place_recognition::PlaceEntry& e) {
+    if (static_cast<int>(e.robot) != self_) return false;
+    if (!peer_at) return true;
+    const auto T = Estimate(self_, static_cast<std::uint32_t>(e.keyframe));
+    return T && (T->translation() - *peer_at).norm() <= config_.inter_max_distance_m;
+  };
   const auto matches = db_->Query(m.descriptor, 1, accept, config_.verify.max_descriptor_distance);
   if (matches.empty()) return Ok();
   const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
@@ -551,7 +565,7 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   const auto T_peer = Estimate(peer, peer_keyframe);
   if (T_own && T_peer && Tied(config_.team[static_cast<std::size_t>(peer)])) {
     c.T_guess = T_own->inverse() * *T_peer;
-    c.prediction = registration::LoopPrediction{c.T_guess, Diagonal(config_.tied_sigma_m, config_.tied_sigma_rad)};
+    c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, own_keyframe, peer, peer_keyframe)};
   } else if (const auto* sga = dynamic_cast<const place_recognition::SgaDescriptor*>(method_.get()); sga && peer_descriptor) {
     const double yaw = sga->RelativeYaw(own_[own_keyframe].descriptor, *peer_descriptor);
     if (std::isfinite(yaw)) c.T_guess.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -574,6 +588,59 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
     Optimize();
     RetryPending();
   }
+}
+
+double Mapper::ChainLength(int robot, std::uint32_t keyframe, std::optional<std::uint32_t> stop) const {
+  // The robot's keyframes in order.
+  std::vector<std::uint32_t> ids;
+  if (robot == self_) {
+    for (std::uint32_t k = 0; k < own_.size(); ++k) ids.push_back(k);
+  } else if (const auto p = peers_.find(robot); p != peers_.end()) {
+    for (const auto& [k, odometry] : p->second.odometry) ids.push_back(k);
+  }
+  const auto at = std::lower_bound(ids.begin(), ids.end(), keyframe);
+  if (at == ids.end() || *at != keyframe) return std::numeric_limits<double>::infinity();
+  std::set<std::uint32_t> anchors;
+  for (const auto& [a, b] : loops_) {
+    for (const NodeId n : {a, b}) {
+      if (static_cast<int>(n >> 32) == robot) anchors.insert(static_cast<std::uint32_t>(n & 0xffffffff));
+    }
+  }
+  if (robot == self_ || start_tied_[static_cast<std::size_t>(robot)]) anchors.insert(0);
+  if (stop) anchors.insert(*stop);
+  double best = std::numeric_limits<double>::infinity();
+  for (const int dir : {-1, +1}) {
+    double length = 0;
+    auto i = at - ids.begin();
+    while (true) {
+      if (anchors.count(ids[static_cast<std::size_t>(i)])) {
+        best = std::min(best, length);
+        break;
+      }
+      const auto next = i + dir;
+      if (next < 0 || next >= static_cast<std::ptrdiff_t>(ids.size())) break;
+      const auto a = Estimate(robot, ids[static_cast<std::size_t>(i)]), b = Estimate(robot, ids[static_cast<std::size_t>(next)]);
+      if (!a || !b) break;
+      length += (a->translation() - b->translation()).norm();
+      i = next;
+    }
+  }
+  return best;
+}
+
+geometry::Matrix6d Mapper::PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const {
+  double chain = ChainLength(robot_a, keyframe_a) + ChainLength(robot_b, keyframe_b);
+  if (robot_a == robot_b) chain = std::min(chain, ChainLength(robot_a, keyframe_a, keyframe_b));
+  const double sigma = std::min(config_.tied_sigma_m, config_.prediction_sigma_floor_m + config_.prediction_sigma_per_m * chain);
+  return Diagonal(sigma, config_.tied_sigma_rad);
+}
+
+Result<geometry::Matrix6d> Mapper::PredictionCovariance(const std::string& robot_a, std::uint32_t keyframe_a, const std::string& robot_b,
+                                                        std::uint32_t keyframe_b) const {
+  const auto a = Index(robot_a), b = Index(robot_b);
+  if (!a) return Error{"prediction covariance: " + a.error()};
+  if (!b) return Error{"prediction covariance: " + b.error()};
+  return PredictionCovariance(*a, keyframe_a, *b, keyframe_b);
 }
 
 bool Mapper::NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const {

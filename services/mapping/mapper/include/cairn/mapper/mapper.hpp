@@ -68,12 +68,20 @@ struct MapperConfig {
   bool loop_closure = true;               ///< false: odometry only (no descriptors sent, no loops sought; standalone LIO)
   int intra_exclusion = 30;               ///< own keyframes this recent are no loop candidates
   double intra_max_distance_m = 20.0;     ///< own candidates farther than this from the estimate are skipped [m]
+  double inter_max_distance_m = 20.0;     ///< the same for a tied peer's keyframe: ours farther from its estimate are no candidates [m]
   std::size_t max_pending_requests = 8;   ///< cloud requests in flight at once
   int loop_spacing = 5;                   ///< no new loop candidate within this many keyframes (both sides) of an accepted loop
   double loop_sigma_m = 0.1;              ///< loop edge noise [m] ...
   double loop_sigma_rad = 0.01;           ///< ... [rad]
-  double tied_sigma_m = 2.0;              ///< prediction noise between tied frames [m] (gate 6) ...
-  double tied_sigma_rad = 0.1;            ///< ... [rad]
+  // Gate 6's prediction noise for a candidate between keyframes whose relative pose the graph
+  // predicts (ours, or a tied peer's): in position this floor plus this much per metre of odometry
+  // chain between the two keyframes (through the anchors that tie them: a loop's end, a start
+  // edge, our first keyframe), at most tied_sigma_m. A fixed 2 m had let GICP slide along the
+  // aisles of the industrial world by one rack (4.94 m, 13 loops kept, ATE over 1 m).
+  double prediction_sigma_floor_m = 0.3;  ///< [m]
+  double prediction_sigma_per_m = 0.01;   ///< [m/m]
+  double tied_sigma_m = 2.0;              ///< the most it grows to [m] ...
+  double tied_sigma_rad = 0.1;            ///< ... and its rotation [rad]
   /// Known relative start poses (the default deployment: robots set out from one surveyed area):
   /// each robot's odometry frame in a common deployment frame. Two robots named here are tied from
   /// their first keyframes by a start edge; without it (unknown starts) only loop closures tie them.
@@ -160,6 +168,9 @@ class Mapper {
   /// The loop closures in the pose graph (intra and inter, verified here or received), as
   /// (robot, keyframe) pairs.
   std::vector<std::pair<std::pair<std::string, std::uint32_t>, std::pair<std::string, std::uint32_t>>> LoopClosures() const;
+  /// Gate 6's covariance for a loop between two keyframes the graph already places relative to
+  /// each other (MapperConfig::prediction_sigma_*); an error for an unknown robot.
+  Result<geometry::Matrix6d> PredictionCovariance(const std::string& robot_a, std::uint32_t keyframe_a, const std::string& robot_b, std::uint32_t keyframe_b) const;
   /// The base now: the last keyframe's estimate and the odometry since.
   Eigen::Isometry3d CurrentPose() const;
   /// The base now in the odometry frame (the last odometry pose given).
@@ -234,6 +245,11 @@ class Mapper {
   std::optional<Eigen::Isometry3d> StartPrediction(int peer, const KeyframeOdometry& keyframe) const;
   /// An accepted loop already ties keyframes this near to both (the candidate adds little).
   bool NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
+  /// Metres of odometry chain from a robot's keyframe to its nearest anchor (an end of a loop in
+  /// the graph; keyframe 0 when it holds the robot's place: ours, or a peer's with a start edge),
+  /// or to `stop` when that comes first; infinity when there is none.
+  double ChainLength(int robot, std::uint32_t keyframe, std::optional<std::uint32_t> stop = std::nullopt) const;
+  geometry::Matrix6d PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
   void Reintegrate();
   void RetryPending();
