@@ -237,6 +237,8 @@ TEST(Mapper, ATiedPeersKeyframeIsMatchedNearItsEstimateAndTheGateGrowsWithTheCha
   EXPECT_NEAR(sigma("b", 1, "a", 0), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * 40, 1e-6);
   // Two of our own keyframes: the chain between them when that is shorter than to the anchors.
   EXPECT_NEAR(sigma("a", track[last].keyframe, "a", track[last - 3].keyframe), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * along(last - 3, last), 1e-6);
+  EXPECT_NEAR(sigma("a", track[1].keyframe, "a", track[last].keyframe), two.prediction_sigma_floor_m + two.prediction_sigma_per_m * along(1, last), 1e-6)
+      << "the chain between them, not from the first to its anchor";
   EXPECT_FALSE(a.PredictionCovariance("c", 0, "a", 0).ok());
 }
 

@@ -601,13 +601,16 @@ double Mapper::ChainLength(int robot, std::uint32_t keyframe, std::optional<std:
   const auto at = std::lower_bound(ids.begin(), ids.end(), keyframe);
   if (at == ids.end() || *at != keyframe) return std::numeric_limits<double>::infinity();
   std::set<std::uint32_t> anchors;
-  for (const auto& [a, b] : loops_) {
-    for (const NodeId n : {a, b}) {
-      if (static_cast<int>(n >> 32) == robot) anchors.insert(static_cast<std::uint32_t>(n & 0xffffffff));
+  if (stop) {
+    anchors.insert(*stop);
+  } else {
+    for (const auto& [a, b] : loops_) {
+      for (const NodeId n : {a, b}) {
+        if (static_cast<int>(n >> 32) == robot) anchors.insert(static_cast<std::uint32_t>(n & 0xffffffff));
+      }
     }
+    if (robot == self_ || start_tied_[static_cast<std::size_t>(robot)]) anchors.insert(0);
   }
-  if (robot == self_ || start_tied_[static_cast<std::size_t>(robot)]) anchors.insert(0);
-  if (stop) anchors.insert(*stop);
   double best = std::numeric_limits<double>::infinity();
   for (const int dir : {-1, +1}) {
     double length = 0;

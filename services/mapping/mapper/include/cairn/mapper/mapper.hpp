@@ -247,7 +247,7 @@ class Mapper {
   bool NearAcceptedLoop(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   /// Metres of odometry chain from a robot's keyframe to its nearest anchor (an end of a loop in
   /// the graph; keyframe 0 when it holds the robot's place: ours, or a peer's with a start edge),
-  /// or to `stop` when that comes first; infinity when there is none.
+  /// or to its keyframe `stop` when given; infinity when there is none.
   double ChainLength(int robot, std::uint32_t keyframe, std::optional<std::uint32_t> stop = std::nullopt) const;
   geometry::Matrix6d PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
