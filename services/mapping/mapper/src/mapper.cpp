@@ -431,18 +431,18 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
   const auto here = st.odometry.find(m.keyframe);
   const KeyframeOdometry* before = here == st.odometry.begin() ? nullptr : &std::prev(here)->second;
   const KeyframeOdometry* after = std::next(here) == st.odometry.end() ? nullptr : &std::next(here)->second;
-  auto chain_cov = [&](const KeyframeOdometry& from, const Eigen::Isometry3d& T) {
-    return kept.keyframe == from.keyframe + 1 ? kept.covariance : OdometryCovariance(T) * 4.0;
-  };
-  // Between consecutive keyframes the sender's increment (its ground lock included), else the
-  // odometry poses' difference.
+  // Between consecutive keyframes the sender's increment (its ground lock included) and its
+  // covariance, else the odometry poses' difference with a widened one.
   const auto increment = [](const KeyframeOdometry& a, const KeyframeOdometry& b) {
     return b.keyframe == a.keyframe + 1 ? b.T_previous_keyframe : Eigen::Isometry3d(a.T_odom_keyframe.inverse() * b.T_odom_keyframe);
+  };
+  const auto increment_cov = [&](const KeyframeOdometry& a, const KeyframeOdometry& b, const Eigen::Isometry3d& T) {
+    return b.keyframe == a.keyframe + 1 ? b.covariance : geometry::Matrix6d(OdometryCovariance(T) * 4.0);
   };
   if (before != nullptr) {
     const Eigen::Isometry3d T_prev_kf = increment(*before, kept);
     Check(optimizer_.AddNode(node, *Estimate(*peer, before->keyframe) * T_prev_kf));
-    Check(optimizer_.AddEdge({Node(*peer, before->keyframe), node, T_prev_kf, chain_cov(*before, T_prev_kf).inverse(), EdgeKind::kOdometry}));
+    Check(optimizer_.AddEdge({Node(*peer, before->keyframe), node, T_prev_kf, increment_cov(*before, kept, T_prev_kf).inverse(), EdgeKind::kOdometry}));
   } else if (after != nullptr) {
     Check(optimizer_.AddNode(node, *Estimate(*peer, after->keyframe) * increment(kept, *after).inverse()));
   } else {
@@ -452,7 +452,7 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
   }
   if (after != nullptr) {
     const Eigen::Isometry3d T_kf_next = increment(kept, *after);
-    const geometry::Matrix6d cov = after->keyframe == m.keyframe + 1 ? after->covariance : OdometryCovariance(T_kf_next) * 4.0;
+    const geometry::Matrix6d cov = increment_cov(kept, *after, T_kf_next);
     Check(optimizer_.AddEdge({node, Node(*peer, after->keyframe), T_kf_next, cov.inverse(), EdgeKind::kOdometry}));
   }
   TieStart(*peer);
