@@ -1,1 +1,2 @@
 cairn_test(mapper_test SOURCES mapper_test.cpp DEPS cairn::mapper cairn::team_run LABELS core TIMEOUT 600)
+cairn_test(mapping_convert_test SOURCES convert_test.cpp DEPS cairn_mapping_convert LABELS core)

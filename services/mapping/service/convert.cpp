@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "cairn/cloud_io/codec.hpp"
 #include "cairn/wire/cdr.hpp"
 #include "cairn/wire/sample.hpp"
 
@@ -216,13 +217,10 @@ Result<void> ToWire(const mapper::KeyframeCloud& m, cairn_team_CloudReply& out) 
     for (int k = 0; k < 3; ++k) q.push_back(static_cast<std::int16_t>(std::lround(p[k] / kCloudQuantumM)));
   }
   out.point_count = static_cast<std::uint32_t>(q.size() / 3);
-  const std::size_t raw = q.size() * sizeof(std::int16_t);
-  std::vector<std::uint8_t> z(ZSTD_compressBound(raw));
-  const std::size_t n = ZSTD_compress(z.data(), z.size(), q.data(), raw, 3);
-  if (ZSTD_isError(n)) return Error{std::string("cloud: zstd: ") + ZSTD_getErrorName(n)};
-  z.resize(n);
-  out.compression = cairn_team_ZSTD;
-  wire::Assign(out.data, std::span<const std::uint8_t>(z));
+  auto z = cloud_io::EncodeQuantized(q);
+  if (!z) return Error{z.error()};
+  out.compression = cairn_team_DELTA_ZSTD;
+  wire::Assign(out.data, std::span<const std::uint8_t>(*z));
   return Ok();
 }
 
@@ -240,16 +238,22 @@ Result<mapper::KeyframeCloud> FromWire(const cairn_team_CloudReply& m) {
   const std::size_t raw = static_cast<std::size_t>(m.point_count) * 3 * sizeof(std::int16_t);
   std::vector<std::int16_t> q(static_cast<std::size_t>(m.point_count) * 3);
   const auto data = wire::Elements(m.data);
-  if (m.compression == cairn_team_ZSTD) {
+  if (m.compression == cairn_team_DELTA_ZSTD) {
+    auto d = cloud_io::DecodeQuantized(data, m.point_count);
+    if (!d) return Error{"cloud: " + d.error()};
+    q = std::move(*d);
+  } else if (m.compression == cairn_team_ZSTD) {
     const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
     if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN || size != raw) {
       return Error{"cloud: compressed data does not hold " + N(m.point_count) + " points"};
     }
     const std::size_t n = ZSTD_decompress(q.data(), raw, data.data(), data.size());
     if (ZSTD_isError(n) || n != raw) return Error{"cloud: zstd data is corrupt"};
-  } else {
+  } else if (m.compression == cairn_team_NONE) {
     if (data.size() != raw) return Error{"cloud: " + N(data.size()) + " bytes for " + N(m.point_count) + " points"};
     std::memcpy(q.data(), data.data(), raw);
+  } else {
+    return Error{"cloud: unknown compression " + N(static_cast<std::uint32_t>(m.compression))};
   }
   o.points.reserve(m.point_count);
   for (std::size_t i = 0; i < m.point_count; ++i) o.points.emplace_back(q[3 * i] * m.quantum_m, q[3 * i + 1] * m.quantum_m, q[3 * i + 2] * m.quantum_m);

@@ -1,5 +1,5 @@
 // The mapping service's conversions: core messages <-> team.idl (quantized descriptors, int16
-// clouds compressed with zstd), ROS sensor messages -> core inputs, and records <-> store bytes
+// clouds delta-coded and compressed by cloud_io/codec.hpp), ROS sensor messages -> core inputs, and records <-> store bytes
 // (a record is stored as its team message, CDR-encoded, under its channel's name).
 //
 // Everything that comes from the network is checked here first: sizes, finite values, bounds;

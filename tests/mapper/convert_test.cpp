@@ -1,0 +1,80 @@
+// The mapping service's wire conversions for keyframe clouds: what a robot sends for a loop
+// candidate comes back as the same points, 1 cm steps, in the same order (GICP on the receiver
+// then sees what the owner has), and a reply that does not hold its points is refused by name.
+#include "convert.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "cairn/wire/sample.hpp"
+
+namespace cairn::mapping_service {
+namespace {
+
+mapper::KeyframeCloud Cloud() {
+  mapper::KeyframeCloud c{"r1", "r2", 7, 3, 0.3, {}};
+  for (int i = 0; i < 2000; ++i) {
+    const double a = 2 * std::numbers::pi * i / 2000;
+    c.points.emplace_back(static_cast<float>(12 * std::cos(a)), static_cast<float>(9 * std::sin(a)), static_cast<float>(-0.8 + 0.3 * (i % 5)));
+  }
+  c.points.emplace_back(std::nanf(""), 0.f, 0.f);  // not sent
+  c.points.emplace_back(400.f, 0.f, 0.f);          // beyond int16 steps: not sent
+  return c;
+}
+
+TEST(CloudReply, PointsComeBackInOrderToTheCentimetre) {
+  const mapper::KeyframeCloud c = Cloud();
+  wire::Owned<cairn_team_CloudReply> out;
+  ASSERT_TRUE(ToWire(c, *out).ok());
+  ASSERT_TRUE(wire::SetString(out->header.source, "r1"));
+  EXPECT_EQ(out->compression, cairn_team_DELTA_ZSTD);
+  EXPECT_EQ(out->point_count, 2000u);
+  EXPECT_LT(out->data._length, 2000u * 6 / 2) << "packed to under half of raw int16";
+  const auto back = FromWire(*out);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(back->owner, "r1");
+  EXPECT_EQ(back->requester, "r2");
+  EXPECT_EQ(back->keyframe, 7u);
+  EXPECT_EQ(back->query_keyframe, 3u);
+  ASSERT_EQ(back->points.size(), 2000u);
+  for (std::size_t i = 0; i < 2000; ++i) {
+    EXPECT_LE((back->points[i] - c.points[i]).cwiseAbs().maxCoeff(), 0.005f + 1e-5f) << "point " << i;
+  }
+}
+
+TEST(CloudReply, UncompressedRepliesStillDecode) {
+  wire::Owned<cairn_team_CloudReply> m;
+  ASSERT_TRUE(wire::SetString(m->header.source, "r1"));
+  m->point_count = 2;
+  m->quantum_m = 0.01f;
+  m->compression = cairn_team_NONE;
+  const std::vector<std::int16_t> q = {100, -200, 3, 0, 1, -1};
+  wire::Assign(m->data, std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(q.data()), q.size() * 2));
+  const auto back = FromWire(*m);
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->points.size(), 2u);
+  EXPECT_NEAR(back->points[0].y(), -2.0f, 1e-6f);
+}
+
+TEST(CloudReply, RepliesThatDoNotHoldTheirPointsAreRefused) {
+  wire::Owned<cairn_team_CloudReply> m;
+  ASSERT_TRUE(ToWire(Cloud(), *m).ok());
+  ASSERT_TRUE(wire::SetString(m->header.source, "r1"));
+  m->point_count = 1999;
+  EXPECT_EQ(FromWire(*m).error(), "cloud: cloud codec: compressed data does not hold 1999 points");
+  m->point_count = 2000;
+  m->data._length -= 3;
+  EXPECT_EQ(FromWire(*m).error(), "cloud: cloud codec: zstd data is corrupt");
+  m->data._length += 3;
+  ASSERT_TRUE(FromWire(*m).ok());
+  m->compression = static_cast<cairn_team_CloudCompression>(9);
+  EXPECT_EQ(FromWire(*m).error(), "cloud: unknown compression 9");
+  m->compression = cairn_team_DELTA_ZSTD;
+  m->quantum_m = 0;
+  EXPECT_EQ(FromWire(*m).error(), "cloud: quantum_m must be in (0, 1]");
+}
+
+}  // namespace
+}  // namespace cairn::mapping_service
