@@ -69,6 +69,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"seed", r.spec.seed},
           {"delay_s", r.spec.delay_s},
           {"bandwidth_mbps", r.spec.bandwidth_mbps},
+          {"radio", r.spec.radio || r.spec.delay_s > 0 || r.spec.bandwidth_mbps > 0},
           {"known_starts", r.spec.known_starts},
           {"min_loop_utility", r.spec.min_loop_utility},
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
@@ -90,6 +91,9 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"loops_refused", r.loops_refused},
           {"traffic_bytes", r.traffic_bytes},
           {"traffic_total_bytes", r.traffic_total_bytes},
+          {"radio_delay_mean_s", r.radio_delay_mean_s},
+          {"radio_delay_max_s", r.radio_delay_max_s},
+          {"radio_dropped", r.radio_dropped},
           {"keyframe_ms_mean", r.keyframe_ms_mean},
           {"allocate_ms", r.allocate_ms},
           {"select_ms", r.select_ms},
@@ -142,7 +146,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.selector.min_utility = spec.min_loop_utility;
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   run.EnableExploration(eo);
-  if (spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
+  if (spec.radio || spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
     radio::LinkConfig link;
     link.delay_s = spec.delay_s;
     link.bandwidth_bps = spec.bandwidth_mbps * 1e6;
@@ -192,6 +196,17 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   for (const auto& [channel, c] : run.traffic()) {
     r.traffic_bytes[channel] = static_cast<double>(c.delivered_bytes);
     r.traffic_total_bytes += static_cast<double>(c.delivered_bytes);
+  }
+  if (const radio::RadioModel* radio = run.radio()) {
+    double sum_s = 0;
+    std::uint64_t delivered = 0;
+    for (const auto& [link, st] : radio->stats()) {
+      sum_s += st.delay_sum_s;
+      delivered += st.delivered_messages;
+      r.radio_delay_max_s = std::max(r.radio_delay_max_s, st.max_delay_s);
+      r.radio_dropped += st.lost + st.out_of_range + st.queue_dropped;
+    }
+    r.radio_delay_mean_s = delivered ? sum_s / static_cast<double>(delivered) : 0.0;
   }
   const auto& x = run.exploration();
   const double ticks = std::max<double>(1.0, static_cast<double>(x.plans + x.idle_ticks));

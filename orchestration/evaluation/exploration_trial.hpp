@@ -35,6 +35,7 @@ struct TrialSpec {
   bool refine = true;              ///< the local TSP refiner (false: the graph path)
   double delay_s = 0;              ///< radio one-way delay [s] (0 and no bandwidth cap: ideal radio)
   double bandwidth_mbps = 0;       ///< radio goodput cap per directed link [Mbit/s], 0: none
+  bool radio = false;              ///< through the radio model even when ideal (set by a delay or a cap), so that an ideal row delivers in the relay's order
   bool known_starts = true;        ///< relative start poses known (false: frames tied by loop closures only)
   double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
@@ -61,6 +62,8 @@ struct TrialResult {
   std::map<std::string, std::size_t> loops_refused;  ///< candidates by the verification gate that refused them
   std::map<std::string, double> traffic_bytes;   ///< per team.idl channel, delivered payload
   double traffic_total_bytes = 0;
+  double radio_delay_mean_s = 0, radio_delay_max_s = 0;  ///< sending to arrival, queueing for bandwidth included (0: ideal radio)
+  std::size_t radio_dropped = 0;                         ///< copies lost, out of range or over a link's queue
   double keyframe_ms_mean = 0, solve_ms_last = 0;
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< per planning tick, mean
   std::size_t plans = 0, loop_waypoints = 0;

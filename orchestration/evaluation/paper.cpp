@@ -173,28 +173,31 @@ Result<Built> Impairment(const PaperOptions& o, bool delay) {
   Built b;
   b.title = delay ? "Table III: ATE, loops and traffic under radio delay (one-way)" : "Table IV: ATE, loops and traffic under bandwidth caps (per link)";
   const std::vector<double> values = delay ? (o.quick ? std::vector<double>{0, 2} : std::vector<double>{0, 0.5, 1, 2, 5})
-                                           : (o.quick ? std::vector<double>{0, 0.6} : std::vector<double>{0, 2.5, 1.2, 0.6});
+                                           : (o.quick ? std::vector<double>{0, 0.6} : std::vector<double>{0, 2.5, 1.2, 0.6, 0.2, 0.1});
   std::vector<TrialSpec> specs;
   for (double v : values) {
     TrialSpec s = Drive(o, 40, 180);
+    s.radio = true;  // the ideal row too: every row delivers in the relay's order, only the impairment differs
     (delay ? s.delay_s : s.bandwidth_mbps) = v;
     specs.push_back(s);
   }
   auto r = RunAll(specs, o);
   if (!r) return Error{r.error()};
-  b.table.header = {delay ? "delay [s]" : "bandwidth [Mbps]", "ATE mean [m]", "ATE max [m]", "inter-robot loops", "traffic [MB]", "coverage [%]"};
+  b.table.header = {delay ? "delay [s]" : "bandwidth [Mbps]", "ATE mean [m]", "ATE max [m]", "inter-robot loops", "traffic [MB]", "message delay mean [s]",
+                    "message delay max [s]", "coverage [%]"};
   b.bars = {{"ATE mean [m]", {}}};
   for (std::size_t i = 0; i < values.size(); ++i) {
     const auto& t = (*r)[i];
     double worst = 0;
     for (double a : t.ate_m) worst = std::max(worst, std::isfinite(a) ? a : 0.0);
     b.table.rows.push_back({values[i] == 0 ? (delay ? "0" : "unlimited") : F(values[i], 1), F(MeanAte(t), 3), F(worst, 3), std::to_string(t.loops_inter),
-                            F(t.traffic_total_bytes / 1e6, 2), F(100 * t.coverage, 1)});
+                            F(t.traffic_total_bytes / 1e6, 2), F(t.radio_delay_mean_s, 3), F(t.radio_delay_max_s, 3), F(100 * t.coverage, 1)});
     b.categories.push_back(values[i] == 0 ? (delay ? "0 s" : "unlimited") : F(values[i], 1));
     b.bars[0].values.push_back(MeanAte(t));
   }
   b.y_label = "ATE [m]";
-  b.notes = delay ? "Paper: ATE stays within a few cm up to 5 s delay." : "Paper: 2.5 / 1.2 / 0.6 Mbps keep the ATE (the sparse messages fit).";
+  b.notes = delay ? "Paper: ATE stays within a few cm up to 5 s delay." : "Paper: 2.5 / 1.2 / 0.6 Mbps keep the ATE (the sparse messages fit). 0.2 and 0.1 Mbps lie below the paper's range: where the "
+                           "caps begin to bind, the message delay (queueing for bandwidth included) says how much.";
   return b;
 }
 

@@ -134,8 +134,16 @@ void TeamRun::ExplorationTick() {
     c.bytes += n ? *n : 0;
     c.delivered_bytes += (n ? *n : 0) * (mappers_.size() - 1);
     auto report = mapping_service::FromWire(*w, mappers_[i]->robot());
+    if (!report) continue;
+    if (radio_) {  // through the radio like every other message: delayed, queued behind the clouds
+      const std::uint64_t id = ++next_message_;
+      const auto now_ns = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));
+      const int copies = radio_->Offer({id, mappers_[i]->robot(), "", "task_viewpoints", n ? *n : 0}, now_ns);
+      if (copies > 0) reports_in_flight_.emplace(id, ReportInFlight{std::move(*report), copies});
+      continue;
+    }
     for (std::size_t j = 0; j < mappers_.size(); ++j) {
-      if (j != i && report) peers_[j][mappers_[i]->robot()] = *report;
+      if (j != i) peers_[j][mappers_[i]->robot()] = *report;
     }
   }
   bool busy = false;
@@ -235,10 +243,15 @@ Result<void> TeamRun::Exchange() {
       radio_->SetPosition(mappers_[i]->robot(), {p.x(), p.y(), p.z()});
     }
     for (const radio::Delivery& d : radio_->Advance(now_ns)) {
-      auto it = in_flight_.find(d.id);
-      if (it == in_flight_.end()) continue;
       const std::size_t to = static_cast<std::size_t>(
           std::find_if(mappers_.begin(), mappers_.end(), [&](const auto& m) { return m->robot() == d.to; }) - mappers_.begin());
+      if (auto r = reports_in_flight_.find(d.id); r != reports_in_flight_.end()) {
+        if (!d.lost && to < peers_.size()) peers_[to][d.from] = r->second.report;
+        if (--r->second.copies <= 0) reports_in_flight_.erase(r);
+        continue;
+      }
+      auto it = in_flight_.find(d.id);
+      if (it == in_flight_.end()) continue;
       if (!d.lost && to < mappers_.size()) {
         any = true;  // the receiver may answer at once
         if (auto ok = Deliver(it->second.from, to, it->second.channel, it->second.message); !ok) return ok;

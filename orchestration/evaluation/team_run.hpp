@@ -85,6 +85,8 @@ class TeamRun {
   const geometry::Trajectory& odometry(std::size_t i) const { return odometry_[i]; }
   /// Per channel (team.idl names), what all robots sent.
   const std::map<std::string, ChannelBytes>& traffic() const { return traffic_; }
+  /// The radio (SetRadio), or null for the ideal one.
+  const radio::RadioModel* radio() const { return radio_.get(); }
   std::size_t keyframes() const;
   /// Ground-truth positions every step, per robot; coverage every second (t, fraction).
   const std::vector<Track>& tracks() const { return tracks_; }
@@ -112,8 +114,13 @@ class TeamRun {
     mapper::Outgoing message;
     int copies;
   };
+  struct ReportInFlight {
+    explore::PeerReport report;  ///< V_task as the receivers decode it
+    int copies;
+  };
   std::unique_ptr<radio::RadioModel> radio_;
   std::map<std::uint64_t, InFlight> in_flight_;
+  std::map<std::uint64_t, ReportInFlight> reports_in_flight_;
   std::uint64_t next_message_ = 0;
   std::vector<explore::Explorer> explorers_;
   explore::LocalPlanners planners_;

@@ -48,6 +48,19 @@ TEST(Exploration, WithoutLoopSelectionNoLoopWaypoints) {
   EXPECT_GT(r->plans, 30u);
 }
 
+TEST(Exploration, TheRadiosDelayAndQueueingAreReported) {
+  TrialSpec s = Short("mdvrp", 15);
+  s.delay_s = 1.0;
+  s.bandwidth_mbps = 0.05;  // 6.25 KB/s per link: the start's descriptors and clouds queue
+  auto slow = RunTrial(s);
+  ASSERT_TRUE(slow.ok()) << slow.error();
+  EXPECT_GE(slow->radio_delay_mean_s, 1.0);
+  EXPECT_GT(slow->radio_delay_max_s, 2.0) << "nothing waited a second for bandwidth";
+  auto ideal = RunTrial(Short("mdvrp", 15));
+  ASSERT_TRUE(ideal.ok()) << ideal.error();
+  EXPECT_EQ(ideal->radio_delay_max_s, 0.0);
+}
+
 TEST(Exploration, BadSpecsAreRefusedByName) {
   TrialSpec s = Short("greedy");
   auto r = RunTrial(s);
