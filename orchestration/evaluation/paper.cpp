@@ -215,18 +215,20 @@ Result<Built> Table5(const PaperOptions& o) {
   if (!r) return Error{r.error()};
   b.table.header = {"robots", "odometry [KB]", "descriptors [KB]", "clouds [KB]", "topological map [KB]", "other [KB]", "total [MB]", "keyframe (descriptor, map) [ms]",
                     "last PGO [ms]", "allocate [ms]", "refine [ms]"};
-  b.bars = {{"total traffic [MB]", {}}};
+  b.bars = {{"traffic per robot [MB]", {}}};
   for (std::size_t i = 0; i < sizes.size(); ++i) {
     const auto& t = (*r)[i];
-    auto kb = [&](const std::string& c) { return t.traffic_bytes.count(c) ? t.traffic_bytes.at(c) / 1e3 : 0.0; };
+    const double per_robot = 1.0 / sizes[i];  // what one robot receives, on average
+    auto kb = [&](const std::string& c) { return t.traffic_bytes.count(c) ? per_robot * t.traffic_bytes.at(c) / 1e3 : 0.0; };
     const double other = kb("loop_closure") + kb("cloud_request") + kb("subgraph_request") + kb("task_viewpoints");
     b.table.rows.push_back({std::to_string(sizes[i]), F(kb("keyframe_odom"), 0), F(kb("descriptor"), 0), F(kb("cloud_reply"), 0), F(kb("subgraph_delta"), 0), F(other, 0),
-                            F(t.traffic_total_bytes / 1e6, 2), F(t.keyframe_ms_mean, 1), F(t.solve_ms_last, 1), F(t.allocate_ms, 2), F(t.refine_ms, 2)});
+                            F(per_robot * t.traffic_total_bytes / 1e6, 2), F(t.keyframe_ms_mean, 1), F(t.solve_ms_last, 1), F(t.allocate_ms, 2), F(t.refine_ms, 2)});
     b.categories.push_back(std::to_string(sizes[i]) + " robots");
-    b.bars[0].values.push_back(t.traffic_total_bytes / 1e6);
+    b.bars[0].values.push_back(per_robot * t.traffic_total_bytes / 1e6);
   }
-  b.y_label = "MB";
-  b.notes = "Traffic is delivered payload (a broadcast counts once per receiver). Times are wall time on this machine, one trial per core.";
+  b.y_label = "MB per robot";
+  b.notes = "Traffic is delivered payload (a broadcast counts once per receiver) divided by the team size: what one robot receives. Times are wall time on this "
+            "machine, one trial per core.";
   return b;
 }
 
