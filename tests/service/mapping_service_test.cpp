@@ -92,7 +92,9 @@ class MappingHarness {
     for (auto& [r, w] : plans_) {
       if (!w->WaitForReaders(1, 10s)) return false;
     }
-    return true;
+    // The bad scan goes best-effort: sent before r1's mapping has matched this writer, it would
+    // be lost (and never refused) on a loaded machine.
+    return bad_points_->WaitForReaders(1, 10s);
   }
 
   void Plan(const std::string& robot, std::vector<std::pair<double, double>> pts) {
