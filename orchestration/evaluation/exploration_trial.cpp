@@ -69,7 +69,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"seed", r.spec.seed},
           {"delay_s", r.spec.delay_s},
           {"bandwidth_mbps", r.spec.bandwidth_mbps},
-          {"radio", r.spec.radio || r.spec.delay_s > 0 || r.spec.bandwidth_mbps > 0},
+          {"radio", r.spec.UsesRadio()},
           {"known_starts", r.spec.known_starts},
           {"min_loop_utility", r.spec.min_loop_utility},
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
@@ -146,7 +146,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.selector.min_utility = spec.min_loop_utility;
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   run.EnableExploration(eo);
-  if (spec.radio || spec.delay_s > 0 || spec.bandwidth_mbps > 0) {
+  if (spec.UsesRadio()) {
     radio::LinkConfig link;
     link.delay_s = spec.delay_s;
     link.bandwidth_bps = spec.bandwidth_mbps * 1e6;

@@ -41,6 +41,8 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
+
+  bool UsesRadio() const { return radio || delay_s > 0 || bandwidth_mbps > 0; }
 };
 
 struct TrialResult {

@@ -1,9 +1,7 @@
 # cairn-mapping: the stateful per-robot mapping service over cairn_mapper, with the record store.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_library(cairn_mapping_convert convert.cpp)
 target_include_directories(cairn_mapping_convert PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cairn_mapping_convert PUBLIC cairn::mapper cairn::explore cairn::store cairn::proto PRIVATE cairn::cloud_io PkgConfig::ZSTD)
+target_link_libraries(cairn_mapping_convert PUBLIC cairn::mapper cairn::explore cairn::store cairn::proto PRIVATE cairn::cloud_io)
 cairn_warnings(cairn_mapping_convert)
 add_library(cairn_planner_client planner_client.cpp)
 target_include_directories(cairn_planner_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

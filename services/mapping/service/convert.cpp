@@ -1,7 +1,5 @@
 #include "convert.hpp"
 
-#include <zstd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -235,22 +233,16 @@ Result<mapper::KeyframeCloud> FromWire(const cairn_team_CloudReply& m) {
   o.voxel_m = m.voxel_m;
   if (m.point_count > kMaxCloudPoints) return Error{"cloud: " + N(m.point_count) + " points exceed " + N(kMaxCloudPoints)};
   if (!(m.quantum_m > 0 && m.quantum_m <= 1)) return Error{"cloud: quantum_m must be in (0, 1]"};
-  const std::size_t raw = static_cast<std::size_t>(m.point_count) * 3 * sizeof(std::int16_t);
-  std::vector<std::int16_t> q(static_cast<std::size_t>(m.point_count) * 3);
   const auto data = wire::Elements(m.data);
-  if (m.compression == cairn_team_DELTA_ZSTD) {
-    auto d = cloud_io::DecodeQuantized(data, m.point_count);
+  std::vector<std::int16_t> q;
+  if (m.compression == cairn_team_DELTA_ZSTD || m.compression == cairn_team_ZSTD) {
+    auto d = cloud_io::DecodeQuantized(data, m.point_count, m.compression == cairn_team_ZSTD ? cloud_io::Packing::kZstd : cloud_io::Packing::kDeltaPlanes);
     if (!d) return Error{"cloud: " + d.error()};
     q = std::move(*d);
-  } else if (m.compression == cairn_team_ZSTD) {
-    const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
-    if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN || size != raw) {
-      return Error{"cloud: compressed data does not hold " + N(m.point_count) + " points"};
-    }
-    const std::size_t n = ZSTD_decompress(q.data(), raw, data.data(), data.size());
-    if (ZSTD_isError(n) || n != raw) return Error{"cloud: zstd data is corrupt"};
   } else if (m.compression == cairn_team_NONE) {
+    const std::size_t raw = static_cast<std::size_t>(m.point_count) * 3 * sizeof(std::int16_t);
     if (data.size() != raw) return Error{"cloud: " + N(data.size()) + " bytes for " + N(m.point_count) + " points"};
+    q.resize(static_cast<std::size_t>(m.point_count) * 3);
     std::memcpy(q.data(), data.data(), raw);
   } else {
     return Error{"cloud: unknown compression " + N(static_cast<std::uint32_t>(m.compression))};

@@ -39,16 +39,21 @@ Result<std::vector<std::uint8_t>> EncodeQuantized(std::span<const std::int16_t> 
   return out;
 }
 
-Result<std::vector<std::int16_t>> DecodeQuantized(std::span<const std::uint8_t> data, std::size_t points) {
+Result<std::vector<std::int16_t>> DecodeQuantized(std::span<const std::uint8_t> data, std::size_t points, Packing packing) {
   const std::size_t raw = 6 * points;
   const unsigned long long size = ZSTD_getFrameContentSize(data.data(), data.size());
   if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN || size != raw) {
     return Error{"cloud codec: compressed data does not hold " + std::to_string(points) + " points"};
   }
+  std::vector<std::int16_t> xyz(3 * points);
+  if (packing == Packing::kZstd) {
+    const std::size_t n = ZSTD_decompress(xyz.data(), raw, data.data(), data.size());
+    if (ZSTD_isError(n) || n != raw) return Error{"cloud codec: zstd data is corrupt"};
+    return xyz;
+  }
   std::vector<std::uint8_t> planes(raw);
   const std::size_t n = ZSTD_decompress(planes.data(), planes.size(), data.data(), data.size());
   if (ZSTD_isError(n) || n != raw) return Error{"cloud codec: zstd data is corrupt"};
-  std::vector<std::int16_t> xyz(3 * points);
   for (std::size_t a = 0; a < 3; ++a) {
     const std::uint8_t* low = planes.data() + 2 * a * points;
     const std::uint8_t* high = low + points;

@@ -18,9 +18,14 @@
 
 namespace cairn::cloud_io {
 
+enum class Packing {
+  kZstd,         ///< the raw interleaved int16 through zstd (what clouds were sent as before)
+  kDeltaPlanes,  ///< EncodeQuantized's: deltas in byte planes through zstd
+};
+
 /// Deltas, byte planes, then zstd at `level`. `xyz.size()` must be a multiple of 3.
 Result<std::vector<std::uint8_t>> EncodeQuantized(std::span<const std::int16_t> xyz, int level = 3);
-/// The `points` points EncodeQuantized packed; errors name data that does not hold them.
-Result<std::vector<std::int16_t>> DecodeQuantized(std::span<const std::uint8_t> data, std::size_t points);
+/// The `points` points packed one way or the other; errors name data that does not hold them.
+Result<std::vector<std::int16_t>> DecodeQuantized(std::span<const std::uint8_t> data, std::size_t points, Packing packing = Packing::kDeltaPlanes);
 
 }  // namespace cairn::cloud_io
