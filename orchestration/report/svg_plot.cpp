@@ -29,7 +29,8 @@ std::string Format(double v) {
   if (v != 0 && (std::fabs(v) >= 1e5 || std::fabs(v) < 1e-3)) {
     std::snprintf(buf, sizeof(buf), "%.2g", v);
   } else {
-    std::snprintf(buf, sizeof(buf), "%g", std::round(v * 1000) / 1000);
+    const double r = std::round(v * 1000) / 1000;
+    std::snprintf(buf, sizeof(buf), "%g", r == 0 ? 0.0 : r);  // a tick at zero (ceil(-1e-9) * step) is -0: print 0
   }
   return buf;
 }

@@ -36,6 +36,8 @@ TEST(SvgPlot, BarChartHasOneBarPerFiniteValueAndCategoryLabels) {
   EXPECT_NE(svg.find("lateral &lt;8 m&gt;"), std::string::npos);
   EXPECT_NE(svg.find("<title>sga kitti00/vlp16: 96.2</title>"), std::string::npos);
   EXPECT_EQ(svg.find("nan"), std::string::npos);
+  EXPECT_NE(svg.find(">0</text>"), std::string::npos) << "the axis starts at 0";
+  EXPECT_EQ(svg.find(">-0</text>"), std::string::npos) << "a tick at zero reads 0, not -0";
 }
 
 TEST(SvgPlot, HeatMapDrawsNonZeroCellsTracksAndAScale) {
