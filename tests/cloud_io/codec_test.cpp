@@ -8,6 +8,8 @@
 #include <numbers>
 #include <random>
 
+#include <zstd.h>
+
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "support/shared_data.hpp"
 
@@ -57,6 +59,19 @@ TEST(CloudCodec, RoundTripsEveryValueInOrder) {
   const auto none = DecodeQuantized(*empty, 0);
   ASSERT_TRUE(none.ok()) << none.error();
   EXPECT_TRUE(none->empty());
+}
+
+TEST(CloudCodec, CloudsPackedTheOldWayStillDecode) {
+  const auto q = Quantize(RoomScan(), 0.01);
+  std::vector<std::uint8_t> z(ZSTD_compressBound(q.size() * 2));
+  const std::size_t n = ZSTD_compress(z.data(), z.size(), q.data(), q.size() * 2, 3);
+  ASSERT_FALSE(ZSTD_isError(n));
+  z.resize(n);
+  const auto back = DecodeQuantized(z, q.size() / 3, Packing::kZstd);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_EQ(*back, q);
+  z.resize(n - 2);
+  EXPECT_EQ(DecodeQuantized(z, q.size() / 3, Packing::kZstd).error(), "cloud codec: zstd data is corrupt");
 }
 
 TEST(CloudCodec, AScanInFiringOrderPacksFarTighterThanShuffled) {

@@ -46,14 +46,10 @@ Result<std::vector<std::int16_t>> DecodeQuantized(std::span<const std::uint8_t> 
     return Error{"cloud codec: compressed data does not hold " + std::to_string(points) + " points"};
   }
   std::vector<std::int16_t> xyz(3 * points);
-  if (packing == Packing::kZstd) {
-    const std::size_t n = ZSTD_decompress(xyz.data(), raw, data.data(), data.size());
-    if (ZSTD_isError(n) || n != raw) return Error{"cloud codec: zstd data is corrupt"};
-    return xyz;
-  }
-  std::vector<std::uint8_t> planes(raw);
-  const std::size_t n = ZSTD_decompress(planes.data(), planes.size(), data.data(), data.size());
+  std::vector<std::uint8_t> planes(packing == Packing::kZstd ? 0 : raw);  // kZstd decompresses straight into xyz
+  const std::size_t n = ZSTD_decompress(packing == Packing::kZstd ? static_cast<void*>(xyz.data()) : planes.data(), raw, data.data(), data.size());
   if (ZSTD_isError(n) || n != raw) return Error{"cloud codec: zstd data is corrupt"};
+  if (packing == Packing::kZstd) return xyz;
   for (std::size_t a = 0; a < 3; ++a) {
     const std::uint8_t* low = planes.data() + 2 * a * points;
     const std::uint8_t* high = low + points;
