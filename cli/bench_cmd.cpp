@@ -104,6 +104,8 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
+  ex->add_option("--trace", t.trace_dir, "write the run's trace here: ticks.jsonl, a picture every --trace-every ticks, states.svg, graph.svg");
+  ex->add_option("--trace-every", t.trace_every, "ticks between the trace's pictures (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   static bool no_ground_lock = false;
   ex->add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <set>
 
 #include "cairn/geometry/se3.hpp"
@@ -56,10 +57,29 @@ std::size_t WrongLoops(TeamRun& run, double max_error_m) {
 
 }  // namespace
 
+double UnproductiveShare(const std::map<std::string, std::size_t>& states) {
+  std::size_t all = 0, lost = 0;
+  for (const auto& [state, n] : states) {
+    all += n;
+    if (!Productive(state)) lost += n;
+  }
+  return all ? static_cast<double>(lost) / static_cast<double>(all) : 0.0;
+}
+
 nlohmann::json ToJson(const TrialResult& r) {
   nlohmann::json robots = nlohmann::json::object();
+  double unproductive_max = 0;
   for (std::size_t i = 0; i < r.robots.size(); ++i) {
     robots[r.robots[i]] = {{"distance_m", r.distance_m[i]}, {"ate_m", r.ate_m[i]}, {"ate_odom_m", r.ate_odom_m[i]}};
+    if (i < r.states.size()) {
+      const double share = UnproductiveShare(r.states[i]);
+      unproductive_max = std::max(unproductive_max, share);
+      robots[r.robots[i]]["ticks"] = r.states[i];
+      robots[r.robots[i]]["unproductive_share"] = share;
+      nlohmann::json runs = nlohmann::json::array();
+      for (const auto& s : r.stretches[i]) runs.push_back({s.from_s, s.to_s, s.state});
+      robots[r.robots[i]]["unproductive_runs"] = runs;
+    }
   }
   return {{"world", r.spec.world},
           {"size", std::string(1, r.spec.size)},
@@ -104,6 +124,22 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"planning_errors", r.planning_errors},
           {"refusals", r.refusals},
           {"last_planning_error", r.last_planning_error},
+          {"unproductive_share_max", unproductive_max},
+          {"graph_coverage",
+           {{"graph_share", r.graph.graph_share},
+            {"seen_share", r.graph.seen_share},
+            {"graph_of_seen", r.graph.graph_of_seen},
+            {"nodes", r.graph.nodes},
+            {"components", r.graph.components},
+            {"largest_share", r.graph.largest_share},
+            {"own_vertices", r.own_vertices},
+            {"nodes_by_robot", r.graph.by_robot},
+            {"vertices_added", r.fusion.vertices_added},
+            {"vertices_merged", r.fusion.vertices_merged},
+            {"vertices_removed", r.fusion.vertices_removed},
+            {"edges_added", r.fusion.edges_added},
+            {"edges_blocked", r.fusion.edges_blocked},
+            {"edges_removed", r.fusion.edges_removed}}},
           {"wall_s", r.wall_s}};
 }
 
@@ -154,6 +190,16 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     run.SetRadio(link, spec.seed);
   }
   run.coverage_goal = spec.coverage_goal;
+  std::unique_ptr<TraceWriter> trace;
+  Result<void> traced = Ok();
+  if (!spec.trace_dir.empty()) {
+    auto opened = TraceWriter::Open(spec.trace_dir, spec.trace_every);
+    if (!opened) return Error{opened.error()};
+    trace = std::move(*opened);
+    run.on_tick = [&](const TickSnapshot& tick) {
+      if (traced) traced = trace->Tick(run, tick);
+    };
+  }
   // In slices, for progress lines.
   while (run.finished().empty() && run.sim().time_s() < spec.limit_s - 0.05) {
     const double slice = std::min(30.0, spec.limit_s - run.sim().time_s());
@@ -165,6 +211,10 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
                     spec.robots, static_cast<unsigned long long>(spec.seed), t, 100 * run.sim().Coverage());
       progress(line);
     }
+  }
+  if (trace) {
+    if (!traced) return Error{traced.error()};
+    if (auto ok = trace->Close(run); !ok) return Error{ok.error()};
   }
   TrialResult r;
   r.spec = spec;
@@ -220,6 +270,13 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.refusals = x.refusals;
   r.shared_goals = x.shared_goals;
   r.last_planning_error = x.last_error;
+  r.states = x.states;
+  r.stretches = x.stretches;
+  if (run.size() > 0) {
+    r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0));
+    r.fusion = run.mapper(0).graph().stats();
+    r.own_vertices = run.mapper(0).subgraph().vertex_count();
+  }
   if (x.errors > 0 && progress) progress("  planning errors: " + std::to_string(x.errors) + " (last: " + x.last_error + ")");
   if (!spec.plot.empty()) {
     sim::RenderOptions ro;
@@ -231,7 +288,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     // The first robot's fused graph, placed by where it believes it is now.
     if (run.size() > 0) {
       const auto& m = run.mapper(0);
-      const Eigen::Isometry3d T_world_map = run.sim().vehicle(0).T_world_base() * m.CurrentPose().inverse();
+      const Eigen::Isometry3d T_world_map = WorldFromMap(run, 0);
       const topo::FusedGraph& g = m.graph();
       for (int n = 0; n < g.node_capacity(); ++n) {
         if (!g.Alive(n)) continue;

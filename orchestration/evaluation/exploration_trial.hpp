@@ -18,6 +18,7 @@
 
 #include "cairn/explore/explorer.hpp"
 #include "cairn/result.hpp"
+#include "trace.hpp"
 
 namespace cairn::evaluation {
 
@@ -41,6 +42,8 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
+  std::string trace_dir;           ///< if set: the run's trace (TraceWriter) goes here ...
+  int trace_every = 10;            ///< ... with a picture every this many ticks
 
   bool UsesRadio() const { return radio || delay_s > 0 || bandwidth_mbps > 0; }
 };
@@ -73,8 +76,16 @@ struct TrialResult {
   std::size_t planning_errors = 0, refusals = 0;
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::string last_planning_error;
+  std::vector<std::map<std::string, std::size_t>> states;  ///< per robot, ticks by state (ExplorationStats::states)
+  std::vector<std::vector<ExplorationStats::Stretch>> stretches;  ///< per robot, runs of ticks without progress
+  GraphCoverage graph;             ///< the first robot's fused graph at the end ...
+  topo::FusionStats fusion;        ///< ... what went into it ...
+  std::size_t own_vertices = 0;    ///< ... and the vertices of its own subgraph
   double wall_s = 0;
 };
+
+/// Of a robot's ticks, the share in which it did not drive on a path (idle, blocked, an error).
+double UnproductiveShare(const std::map<std::string, std::size_t>& states);
 
 const std::vector<std::string>& PlannerVariants();
 const std::vector<std::string>& LocalizationVariants();

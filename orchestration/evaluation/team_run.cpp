@@ -45,7 +45,17 @@ std::string Destination(const mapper::Outgoing& m) {
   return {};
 }
 
+// What a robot did at a tick (ExplorationStats::states).
+std::string TickState(const Result<explore::TickPlan>& plan, const sim::VehicleState& vehicle) {
+  if (!plan) return "planning error";
+  if (plan->path.size() < 2) return plan->idle_reason.empty() ? "idle" : plan->idle_reason;
+  if (vehicle.mode == sim::DriveMode::kBlocked) return vehicle.reason.rfind("robot", 0) == 0 ? "vehicle blocked: robot" : "vehicle blocked: obstacle";
+  return plan->backtrack ? "backtracking" : "driving";
+}
+
 }  // namespace
+
+bool Productive(const std::string& state) { return state == "driving" || state == "backtracking"; }
 
 sim::World RingWorld() {
   sim::World w;
@@ -103,6 +113,8 @@ void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) 
   plans_.assign(mappers_.size(), {});
   plan_ids_.assign(mappers_.size(), 0);
   next_mark_s_.assign(mappers_.size(), 0.0);
+  stats_.states.assign(mappers_.size(), {});
+  stats_.stretches.assign(mappers_.size(), {});
   tick_s_ = tick_s;
 }
 
@@ -147,12 +159,25 @@ void TeamRun::ExplorationTick() {
     }
   }
   bool busy = false;
+  TickSnapshot snapshot;
+  snapshot.t_s = sim_.time_s();
   for (std::size_t i = 0; i < mappers_.size(); ++i) {
     explore::TickInput in;
     in.now_s = sim_.time_s();
     in.own_tasks = own[i];
     in.peers = peers_[i];
     auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
+    const std::string state = TickState(plan, sim_.vehicle(i).state());
+    ++stats_.states[i][state];
+    auto& runs = stats_.stretches[i];
+    if (!Productive(state)) {
+      if (!runs.empty() && runs.back().state == state && runs.back().to_s >= sim_.time_s() - tick_s_ - 1e-6) runs.back().to_s = sim_.time_s();
+      else runs.push_back({sim_.time_s(), sim_.time_s(), state});
+    }
+    if (on_tick) {
+      snapshot.plans.push_back(plan ? *plan : explore::TickPlan{});
+      snapshot.states.push_back(state);
+    }
     if (!plan) {
       ++stats_.errors;
       stats_.last_error = mappers_[i]->robot() + ": " + plan.error();
@@ -173,6 +198,7 @@ void TeamRun::ExplorationTick() {
     plans_[i] = explore::InOdometryFrame(*mappers_[i], plan->path);
     plan_ids_[i] = ++path_id_;
   }
+  if (on_tick) on_tick(snapshot);
   // Two robots heading for one place (in the first one's frame).
   for (std::size_t i = 0; i < mappers_.size(); ++i) {
     for (std::size_t j = i + 1; j < mappers_.size(); ++j) {

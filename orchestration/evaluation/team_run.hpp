@@ -45,7 +45,28 @@ struct ExplorationStats {
   std::string last_error;
   std::map<std::string, std::size_t> idle;  ///< ticks without a path, by reason
   std::size_t shared_goals = 0;  ///< (tick, robot pair) with both robots' goals within 2 m (the same place)
+  /// Per robot (team order), its ticks by what it did: "driving", "backtracking", the idle reason
+  /// (explore::TickPlan::idle_reason), "planning error", or "vehicle blocked: obstacle" / "vehicle
+  /// blocked: robot" when it had a path but its vehicle stood blocked at the tick.
+  std::vector<std::map<std::string, std::size_t>> states;
+  /// Per robot, its runs of consecutive ticks in one state other than driving.
+  struct Stretch {
+    double from_s = 0, to_s = 0;  ///< the first and the last tick of the run [s]
+    std::string state;
+  };
+  std::vector<std::vector<Stretch>> stretches;
 };
+
+/// One exploration tick as TeamRun::on_tick sees it: per robot (team order) its plan (its world
+/// frame; default-constructed after a planning error) and its state (ExplorationStats::states).
+struct TickSnapshot {
+  double t_s = 0;
+  std::vector<explore::TickPlan> plans;
+  std::vector<std::string> states;
+};
+
+/// Whether a tick state counts as productive (the robot had a path and its vehicle moved on it).
+bool Productive(const std::string& state);
 
 class TeamRun {
  public:
@@ -60,6 +81,8 @@ class TeamRun {
   double coverage_goal = 0;
   /// ... or once no robot has had a task for this long [s] (exploration only).
   double idle_end_s = 10;
+  /// Called after every exploration tick (for traces).
+  std::function<void(const TickSnapshot&)> on_tick;
 
   /// Waypoint legs per robot, driven one after another (a path that passes its own start
   /// confuses pure pursuit).

@@ -61,9 +61,11 @@ Image RenderTopDown(const World& world, const NavGrid& nav, const RenderOptions&
     for (int px = 0; px < img.width; ++px) {
       const double x = world.min.x() + (px + 0.5) * mpp, y = world.min.y() + (img.height - 1 - py + 0.5) * mpp;
       std::array<std::uint8_t, 3> c = {120, 120, 120};
+      int ci = 0, cj = 0;
+      const bool tinted = o.tint && nav.CellOf(x, y, ci, cj) && (*o.tint)[nav.Index(ci, cj)];
       switch (nav.State(x, y)) {
         case CellState::kFree:
-          c = nav.Explorable(x, y) ? std::array<std::uint8_t, 3>{246, 244, 236}
+          c = nav.Explorable(x, y) ? (tinted ? std::array<std::uint8_t, 3>{214, 232, 246} : std::array<std::uint8_t, 3>{246, 244, 236})
                                    : (nav.Drivable(x, y) ? std::array<std::uint8_t, 3>{205, 205, 205}
                                                          : std::array<std::uint8_t, 3>{225, 222, 210});
           break;
@@ -125,6 +127,20 @@ Image RenderTopDown(const World& world, const NavGrid& nav, const RenderOptions&
       img.Set(px, py, {90, 90, 90});
     }
   }
+  // Plans, thin, in their robot's colour.
+  for (std::size_t t = 0; t < o.paths.size(); ++t) {
+    const auto col = kTrack[t % kTrack.size()];
+    const auto& pts = o.paths[t].points;
+    for (std::size_t k = 1; k < pts.size(); ++k) {
+      const int steps = std::max(1, static_cast<int>((pts[k] - pts[k - 1]).norm() / (0.3 * mpp)));
+      for (int s = 0; s <= steps; ++s) {
+        int px, py;
+        const Eigen::Vector2d p = pts[k - 1] + (pts[k] - pts[k - 1]) * (static_cast<double>(s) / steps);
+        pixel(p.x(), p.y(), px, py);
+        img.Set(px, py, col);
+      }
+    }
+  }
   // Trajectories.
   for (std::size_t t = 0; t < o.trajectories.size(); ++t) {
     const auto col = kTrack[t % kTrack.size()];
@@ -151,6 +167,18 @@ Image RenderTopDown(const World& world, const NavGrid& nav, const RenderOptions&
       }
     }
   }
+  const auto squares = [&](const std::vector<Eigen::Vector2d>& at, double half_m, std::array<std::uint8_t, 3> col) {
+    for (const Eigen::Vector2d& p : at) {
+      int cx, cy;
+      pixel(p.x(), p.y(), cx, cy);
+      const int h = std::max(1, static_cast<int>(half_m / mpp));
+      for (int dy = -h; dy <= h; ++dy) {
+        for (int dx = -h; dx <= h; ++dx) img.Set(cx + dx, cy + dy, col);
+      }
+    }
+  };
+  squares(o.points, 0.4, {20, 20, 20});
+  squares(o.goals, 0.7, {230, 0, 0});
   // Start poses: a dot and a short heading tick.
   for (const Pose2& s : world.spawns) {
     for (double d = 0; d <= 1.2; d += mpp * 0.5) {

@@ -324,6 +324,40 @@ TEST(FusedGraph, AStarMatchesDijkstra) {
   EXPECT_GT(checked, 100);
 }
 
+// Components against reachability: two nodes share a component exactly when Dijkstra from one
+// reaches the other.
+TEST(FusedGraph, ComponentsAreTheSetsDijkstraReaches) {
+  Mapped m({{0, 0}, {-8, 0}, {-8, -10}});
+  SubgraphBuilder builder;
+  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
+  const auto d = builder.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose);
+  FusedGraph fused;
+  fused.Offer("a", d, [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); }, nullptr);
+  const std::vector<int> component = fused.Components();
+  ASSERT_EQ(component.size(), static_cast<std::size_t>(fused.node_capacity()));
+  for (int from = 0; from < fused.node_capacity(); from += 13) {
+    if (!fused.Alive(from)) {
+      EXPECT_EQ(component[static_cast<std::size_t>(from)], -1);
+      continue;
+    }
+    const auto dist = fused.Distances(from);
+    for (int to = 0; to < fused.node_capacity(); ++to) {
+      if (!fused.Alive(to)) continue;
+      EXPECT_EQ(std::isfinite(dist[static_cast<std::size_t>(to)]), component[static_cast<std::size_t>(from)] == component[static_cast<std::size_t>(to)]) << from << " -> " << to;
+    }
+  }
+  // Two chains and a lone vertex, by hand: three components, numbered in node order.
+  SubgraphDelta hand;
+  hand.seq = 1;
+  for (std::uint32_t v = 0; v < 6; ++v) hand.vertices.push_back({v, 0, Eigen::Vector3d(10.0 * v, 0, 0)});
+  hand.edges = {{0, 1, 10}, {1, 2, 10}, {3, 4, 10}};
+  FusedGraph small;
+  small.Offer("h", hand, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  std::vector<int> of(6);
+  for (std::uint32_t v = 0; v < 6; ++v) of[v] = small.Components()[static_cast<std::size_t>(small.NodeOf("h", v))];
+  EXPECT_EQ(of, (std::vector<int>{0, 0, 0, 1, 1, 2}));
+}
+
 // Two robots map overlapping ground; fusing both leaves one node per place, and deltas apply in
 // order whatever order they come in.
 TEST(FusedGraph, OverlappingSubgraphsFuseWithoutDuplicates) {

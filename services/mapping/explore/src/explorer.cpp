@@ -70,23 +70,8 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
 std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double snap_m, double max_m) {
   const topo::FusedGraph& graph = mapper.graph();
   // Connected components of the graph; those a task snaps to.
-  std::vector<int> component(static_cast<std::size_t>(graph.node_capacity()), -1);
-  int components = 0;
-  for (int n = 0; n < graph.node_capacity(); ++n) {
-    if (!graph.Alive(n) || component[static_cast<std::size_t>(n)] >= 0) continue;
-    std::vector<int> stack = {n};
-    component[static_cast<std::size_t>(n)] = components;
-    while (!stack.empty()) {
-      const int k = stack.back();
-      stack.pop_back();
-      for (const auto& [m, cost] : graph.Adjacent(k)) {
-        if (m < 0 || m >= graph.node_capacity() || component[static_cast<std::size_t>(m)] >= 0) continue;
-        component[static_cast<std::size_t>(m)] = components;
-        stack.push_back(m);
-      }
-    }
-    ++components;
-  }
+  const std::vector<int> component = graph.Components();
+  const int components = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
   std::vector<bool> with_task(static_cast<std::size_t>(components), false);
   for (const TeamTask& t : tasks) {
     if (const int n = graph.NearestConnected(t.position, snap_m); n >= 0) with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] = true;
@@ -259,6 +244,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     taken.push_back(*goal_);
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(taken, t.position, options_.merge_radius_m); });
+  for (const TeamTask& t : tasks) plan.tasks.push_back(t.position);
   if (tasks.empty() && !goal_) {
     plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
     return plan;
@@ -272,6 +258,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     ao.closed = !options_.mdvrp;
     auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
     if (!alloc) return Error{alloc.error()};
+    plan.unreachable_tasks = alloc->unreachable.size();
     if (!alloc->problem.tasks.empty()) {
       mdvrp::Options mo;
       mo.budget_ms = 0;  // no clock: an iteration budget gives the same plan on any machine

@@ -253,4 +253,26 @@ std::vector<double> FusedGraph::Distances(int from) const {
   return d;
 }
 
+std::vector<int> FusedGraph::Components() const {
+  std::vector<int> component(nodes_.size(), -1);
+  int next = 0;
+  std::vector<int> stack;
+  for (int n = 0; n < node_capacity(); ++n) {
+    if (!Alive(n) || component[static_cast<std::size_t>(n)] >= 0) continue;
+    component[static_cast<std::size_t>(n)] = next;
+    stack.assign(1, n);
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      for (const auto& [m, cost] : Adjacent(k)) {
+        if (!Alive(m) || component[static_cast<std::size_t>(m)] >= 0) continue;
+        component[static_cast<std::size_t>(m)] = next;
+        stack.push_back(m);
+      }
+    }
+    ++next;
+  }
+  return component;
+}
+
 }  // namespace cairn::topo

@@ -32,6 +32,12 @@ struct RenderOptions {
   std::vector<Eigen::Vector2d> marks;  ///< drawn as rings (e.g. loop closures)
   /// Thin dark lines under the trajectories (e.g. a robot's topological graph, world frame).
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> segments;
+  /// Thin lines in the trajectories' colours, by the same index (e.g. each robot's plan).
+  std::vector<Trajectory> paths;
+  /// Small filled squares (e.g. task viewpoints), and a second kind in another colour (goals).
+  std::vector<Eigen::Vector2d> points, goals;
+  /// Per nav cell (NavGrid::Index): explorable ground so marked is tinted (e.g. seen by a LiDAR).
+  const std::vector<std::uint8_t>* tint = nullptr;
 };
 
 /// Top-down map: blocked cells coloured by the tallest thing there, explorable ground light,

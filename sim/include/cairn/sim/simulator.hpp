@@ -62,6 +62,8 @@ class Simulator {
   double CoveredArea() const;
   double Coverage() const;
   double CoveredAreaOf(std::size_t robot) const;
+  /// Per nav cell (NavGrid::Index): whether some robot's LiDAR has seen its explorable ground.
+  const std::vector<std::uint8_t>& team_seen() const { return team_seen_; }
 
  private:
   struct Robot {

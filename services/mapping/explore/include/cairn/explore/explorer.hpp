@@ -113,6 +113,8 @@ struct TickPlan {
   std::string idle_reason;                ///< why the path is empty
   std::vector<std::string> depots;        ///< the robots planned for
   std::size_t team_tasks = 0;             ///< after merging
+  std::vector<Eigen::Vector3d> tasks;     ///< the tasks allocated (after merging, less the visited and the others' goals)
+  std::size_t unreachable_tasks = 0;      ///< of those, the ones no robot reaches on the graph
   std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
   std::vector<Eigen::Vector3d> loop_waypoints;
   std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered

@@ -70,6 +70,9 @@ class FusedGraph {
   std::optional<GraphPath> ShortestPath(int from, int to) const;  ///< A*
   /// Path costs from one node to every node (inf where unreachable), Dijkstra.
   std::vector<double> Distances(int from) const;
+  /// Per node (node_capacity() of them), its connected component, numbered from 0 in node order;
+  /// -1 for a dead node.
+  std::vector<int> Components() const;
 
   std::size_t node_count() const { return alive_; }
   std::size_t edge_count() const;

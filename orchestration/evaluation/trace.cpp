@@ -1,0 +1,226 @@
+#include "trace.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cairn/sim/render.hpp"
+#include "report/svg_plot.hpp"
+
+namespace cairn::evaluation {
+namespace {
+
+nlohmann::json Xy(const Eigen::Vector3d& p) { return {std::round(p.x() * 100) / 100, std::round(p.y() * 100) / 100}; }
+
+nlohmann::json Polyline(const Eigen::Isometry3d& T, const std::vector<Eigen::Vector3d>& points) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& p : points) out.push_back(Xy(T * p));
+  return out;
+}
+
+Result<void> WriteText(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) return Error{path + ": cannot write"};
+  return Ok();
+}
+
+// A robot's traversability grid as it is now, `scale` pixels a cell: unknown black, traversable
+// green, obstacle red, step or slope orange, unreachable grey; its fused graph's nodes on it white.
+sim::Image GridPicture(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, int scale) {
+  sim::Image img;
+  img.width = grid.nx * scale;
+  img.height = grid.ny * scale;
+  img.rgb.assign(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 3, 0);
+  for (int y = 0; y < grid.ny; ++y) {
+    for (int x = 0; x < grid.nx; ++x) {
+      std::array<std::uint8_t, 3> c = {0, 0, 0};
+      switch (grid.labels[grid.Index(x, y)]) {
+        case topo::CellLabel::kUnknown: break;
+        case topo::CellLabel::kTraversable: c = {60, 170, 70}; break;
+        case topo::CellLabel::kObstacle: c = {210, 40, 40}; break;
+        case topo::CellLabel::kUntraversable: c = {240, 150, 30}; break;
+        case topo::CellLabel::kUnreachable: c = {120, 120, 120}; break;
+      }
+      for (int dy = 0; dy < scale; ++dy) {
+        for (int dx = 0; dx < scale; ++dx) img.Set(x * scale + dx, (grid.ny - 1 - y) * scale + dy, c);
+      }
+    }
+  }
+  for (int n = 0; n < graph.node_capacity(); ++n) {
+    if (!graph.Alive(n)) continue;
+    const Eigen::Vector2i c = grid.CellOf(graph.Position(n).head<2>());
+    if (!grid.Inside(c.x(), c.y())) continue;
+    for (int d = -1; d <= 1; ++d) {
+      img.Set(c.x() * scale + scale / 2 + d, (grid.ny - 1 - c.y()) * scale + scale / 2, {255, 255, 255});
+      img.Set(c.x() * scale + scale / 2, (grid.ny - 1 - c.y()) * scale + scale / 2 + d, {255, 255, 255});
+    }
+  }
+  return img;
+}
+
+}  // namespace
+
+GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m) {
+  const sim::NavGrid& nav = sim.nav();
+  const std::vector<std::uint8_t>& explorable = nav.explorable_mask();
+  const std::vector<std::uint8_t>& seen = sim.team_seen();
+  std::vector<std::uint8_t> near(explorable.size(), 0);
+  const double cell = nav.cell();
+  const int r = static_cast<int>(std::ceil(radius_m / cell));
+  const double r2 = (radius_m / cell) * (radius_m / cell);
+  GraphCoverage out;
+  const std::vector<int> component = graph.Components();
+  std::vector<std::size_t> sizes;
+  std::size_t with_edge = 0;
+  for (int n = 0; n < graph.node_capacity(); ++n) {
+    if (!graph.Alive(n)) continue;
+    ++out.nodes;
+    if (!graph.Adjacent(n).empty()) {
+      const auto c = static_cast<std::size_t>(component[static_cast<std::size_t>(n)]);
+      if (sizes.size() <= c) sizes.resize(c + 1, 0);
+      ++sizes[c];
+      ++with_edge;
+    }
+    const Eigen::Vector3d p = T_world_map * graph.Position(n);
+    auto& mine = out.by_robot[graph.FirstMember(n)->first];
+    ++mine.first;
+    int ci = 0, cj = 0;
+    if (!nav.CellOf(p.x(), p.y(), ci, cj)) continue;
+    mine.second += nav.State(p.x(), p.y()) != sim::CellState::kFree;
+    for (int dj = -r; dj <= r; ++dj) {
+      for (int di = -r; di <= r; ++di) {
+        const int i = ci + di, j = cj + dj;
+        if (i < 0 || j < 0 || i >= nav.nx() || j >= nav.ny() || di * di + dj * dj > r2) continue;
+        near[nav.Index(i, j)] = 1;
+      }
+    }
+  }
+  out.components = static_cast<std::size_t>(std::count_if(sizes.begin(), sizes.end(), [](std::size_t s) { return s > 0; }));
+  out.largest_share = with_edge ? static_cast<double>(*std::max_element(sizes.begin(), sizes.end())) / static_cast<double>(with_edge) : 0.0;
+  std::size_t n_explorable = 0, n_seen = 0, n_near = 0, n_near_seen = 0;
+  for (std::size_t k = 0; k < explorable.size(); ++k) {
+    if (!explorable[k]) continue;
+    ++n_explorable;
+    const bool s = k < seen.size() && seen[k];
+    n_seen += s;
+    n_near += near[k];
+    n_near_seen += s && near[k];
+  }
+  if (n_explorable > 0) {
+    out.graph_share = static_cast<double>(n_near) / static_cast<double>(n_explorable);
+    out.seen_share = static_cast<double>(n_seen) / static_cast<double>(n_explorable);
+  }
+  if (n_seen > 0) out.graph_of_seen = static_cast<double>(n_near_seen) / static_cast<double>(n_seen);
+  return out;
+}
+
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) { return run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse(); }
+
+Result<std::unique_ptr<TraceWriter>> TraceWriter::Open(const std::string& dir, int png_every) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return Error{"trace: cannot create " + dir + ": " + ec.message()};
+  const std::string path = dir + "/ticks.jsonl";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return Error{"trace: cannot create " + path};
+  return std::unique_ptr<TraceWriter>(new TraceWriter(dir, png_every, f));
+}
+
+TraceWriter::~TraceWriter() {
+  if (lines_) std::fclose(lines_);
+}
+
+Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
+  const std::size_t n = tick.plans.size();
+  states_.resize(n);
+  counts_.resize(n);
+  std::vector<Eigen::Isometry3d> T_world_map(n);
+  for (std::size_t i = 0; i < n; ++i) T_world_map[i] = WorldFromMap(run, i);
+  nlohmann::json robots = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    const explore::TickPlan& p = tick.plans[i];
+    const std::string& state = tick.states[i];
+    const double count = ++counts_[i][state];
+    states_[i][state].emplace_back(tick.t_s, count);
+    robots.push_back({{"id", run.mapper(i).robot()},
+                      {"state", state},
+                      {"truth", Xy(run.sim().vehicle(i).T_world_base().translation())},
+                      {"depots", p.depots},
+                      {"tasks", p.tasks.size()},
+                      {"unreachable_tasks", p.unreachable_tasks},
+                      {"route", Polyline(T_world_map[i], p.route)},
+                      {"path", Polyline(T_world_map[i], p.path)},
+                      {"loop_waypoints", Polyline(T_world_map[i], p.loop_waypoints)},
+                      {"graph_nodes", run.mapper(i).graph().node_count()},
+                      {"keyframes", run.mapper(i).keyframe_count()}});
+  }
+  const std::string line = nlohmann::json{{"t", tick.t_s}, {"coverage", run.sim().Coverage()}, {"robots", robots}}.dump() + "\n";
+  if (std::fputs(line.c_str(), lines_) < 0) return Error{"trace: cannot write " + dir_ + "/ticks.jsonl"};
+  const bool picture = png_every_ > 0 && ticks_ % static_cast<std::size_t>(png_every_) == 0;
+  ++ticks_;
+  if (!picture || n == 0) return Ok();
+  const GraphCoverage g = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), T_world_map[0]);
+  coverage_.emplace_back(tick.t_s, 100 * g.seen_share);
+  graph_share_.emplace_back(tick.t_s, 100 * g.graph_share);
+  graph_of_seen_.emplace_back(tick.t_s, 100 * g.graph_of_seen);
+  sim::RenderOptions ro;
+  ro.metres_per_pixel = std::max(0.1, (run.sim().world().max - run.sim().world().min).maxCoeff() / 1500.0);
+  ro.tint = &run.sim().team_seen();
+  for (std::size_t i = 0; i < n; ++i) {
+    sim::Trajectory track{run.mapper(i).robot(), {}};
+    const auto& samples = run.tracks()[i];
+    for (std::size_t k = 0; k < samples.size(); k += 5) track.points.push_back(samples[k].p.head<2>());
+    ro.trajectories.push_back(std::move(track));
+    sim::Trajectory plan{run.mapper(i).robot() + " plan", {}};
+    for (const auto& q : tick.plans[i].path) plan.points.push_back((T_world_map[i] * q).head<2>());
+    ro.paths.push_back(std::move(plan));
+    for (const auto& t : tick.plans[i].tasks) ro.points.push_back((T_world_map[i] * t).head<2>());
+    if (!tick.plans[i].route.empty()) ro.goals.push_back((T_world_map[i] * tick.plans[i].route.front()).head<2>());
+  }
+  const topo::FusedGraph& graph = run.mapper(0).graph();
+  for (int a = 0; a < graph.node_capacity(); ++a) {
+    if (!graph.Alive(a)) continue;
+    for (const auto& [b, cost] : graph.Adjacent(a)) {
+      if (b > a && graph.Alive(b)) ro.segments.push_back({(T_world_map[0] * graph.Position(a)).head<2>(), (T_world_map[0] * graph.Position(b)).head<2>()});
+    }
+  }
+  char name[64];
+  std::snprintf(name, sizeof name, "/tick_%05d.png", static_cast<int>(std::lround(tick.t_s)));
+  if (auto ok = sim::WritePng(dir_ + name, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return ok;
+  if (!run.mapper(0).grid()) return Ok();
+  std::snprintf(name, sizeof name, "/grid_%05d.png", static_cast<int>(std::lround(tick.t_s)));
+  return sim::WritePng(dir_ + name, GridPicture(*run.mapper(0).grid(), graph, 3));
+}
+
+Result<void> TraceWriter::Close(TeamRun& run) {
+  if (std::fflush(lines_) != 0) return Error{"trace: cannot write " + dir_ + "/ticks.jsonl"};
+  std::vector<report::Series> series;
+  for (std::size_t i = 0; i < states_.size(); ++i) {
+    for (const auto& [state, points] : states_[i]) {
+      if (Productive(state)) continue;
+      series.push_back({run.mapper(i).robot() + ": " + state, points});
+      series.back().points.emplace_back(run.sim().time_s(), points.back().second);
+    }
+  }
+  report::ChartOptions so;
+  so.title = "Ticks without progress, per robot and reason (cumulative)";
+  so.x_label = "sim time [s]";
+  so.y_label = "ticks";
+  so.width = 1000;
+  so.height = 550;
+  if (auto ok = WriteText(dir_ + "/states.svg", report::LineChart(series, so)); !ok) return ok;
+  report::ChartOptions go;
+  go.title = "Explorable area seen, and within 1 m of the first robot's graph";
+  go.x_label = "sim time [s]";
+  go.y_label = "% of the explorable area";
+  return WriteText(dir_ + "/graph.svg", report::LineChart({{"seen by a LiDAR", coverage_}, {"within 1 m of a graph vertex", graph_share_},
+                                                           {"of the seen, within 1 m of a vertex", graph_of_seen_}},
+                                                          go));
+}
+
+}  // namespace cairn::evaluation

@@ -1,0 +1,67 @@
+// Looking inside an exploration run: how much of the world a robot's topological graph covers
+// against what the LiDARs saw, and a trace of every tick (`cairn bench explore --trace DIR`):
+//   ticks.jsonl   one line per tick: per robot its state, pose (truth), goal, route, plan, tasks
+//                 and graph size (its world frame moved into the truth frame by its current pose)
+//   tick_NNNNN.png every N ticks: the world, the LiDAR-seen explorable ground tinted, the first
+//                 robot's fused graph, every robot's tasks, goals, plans and tracks so far
+//   grid_NNNNN.png the first robot's traversability grid then, its graph's nodes on it
+//   states.svg    per robot, its ticks in each non-driving state over time (cumulative)
+//   graph.svg     coverage and the first robot's graph coverage over time
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cairn/result.hpp"
+#include "cairn/sim/simulator.hpp"
+#include "cairn/topo/fused_graph.hpp"
+#include "team_run.hpp"
+
+namespace cairn::evaluation {
+
+struct GraphCoverage {
+  double graph_share = 0;    ///< of the explorable area, the share within radius_m of a graph vertex
+  double seen_share = 0;     ///< of the explorable area, the share some LiDAR has seen (the coverage)
+  double graph_of_seen = 0;  ///< of the seen explorable area, the share within radius_m of a vertex
+  std::size_t nodes = 0;     ///< alive nodes
+  std::size_t components = 0;     ///< connected components with an edge
+  double largest_share = 0;  ///< of the nodes with an edge, the share in the largest component
+  /// Per robot whose vertex placed a node: its nodes, and those on ground the vehicle cannot be on
+  /// (an obstacle, a step or a slope in the simulator's navigation grid): misplaced vertices.
+  std::map<std::string, std::pair<std::size_t, std::size_t>> by_robot;
+};
+
+/// A graph in its robot's map frame, placed in the world by T_world_map, against the simulator's
+/// explorable ground and what the robots saw of it.
+GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m = 1.0);
+
+/// Where robot i's map frame lies in the world: its true pose now times its estimate's inverse
+/// (exact near the robot; farther away its drift shows).
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i);
+
+class TraceWriter {
+ public:
+  /// Creates `dir` (an error names it when it cannot); a picture every `png_every` ticks (0: none).
+  static Result<std::unique_ptr<TraceWriter>> Open(const std::string& dir, int png_every);
+  ~TraceWriter();
+  /// Records a tick (TeamRun::on_tick); an error names a file that could not be written.
+  Result<void> Tick(TeamRun& run, const TickSnapshot& tick);
+  /// Writes the charts.
+  Result<void> Close(TeamRun& run);
+
+ private:
+  TraceWriter(std::string dir, int png_every, std::FILE* lines) : dir_(std::move(dir)), png_every_(png_every), lines_(lines) {}
+  std::string dir_;
+  int png_every_ = 0;
+  std::FILE* lines_ = nullptr;
+  std::size_t ticks_ = 0;
+  std::vector<std::map<std::string, std::vector<std::pair<double, double>>>> states_;  ///< per robot, state -> (t, ticks so far)
+  std::vector<std::map<std::string, double>> counts_;
+  std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_;
+};
+
+}  // namespace cairn::evaluation
