@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "cairn/sim/lidar.hpp"
@@ -37,6 +38,51 @@ TEST(Frontier, VisibleUnknownVolumeIsTheUnoccludedDisc) {
   EXPECT_NEAR(VisibleUnknownVolume(g, {0, 0}, c), 0.5 * disc + 0.5 * 2 * 5 * 2 * 0.5, 0.05 * disc);
   // Known ground adds nothing.
   EXPECT_EQ(VisibleUnknownVolume(Blank(CellLabel::kTraversable), {0, 0}, c), 0.0);
+}
+
+// Unknown the grid encloses and that is small is a shadow: no frontier faces it and it adds no
+// gain. The same hole made larger than max_shadow_m2, or the unknown beyond the grid's edge, is
+// open space with frontiers.
+TEST(Frontier, ShadowsAreNoFrontiersOpenUnknownIs) {
+  FrontierConfig c;
+  topo::FusedGraph graph;
+  topo::SubgraphDelta d;
+  d.seq = 1;
+  std::uint32_t id = 0;
+  for (double y = -9; y <= 9; y += 1) {
+    for (double x = -9; x <= 9; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
+  }
+  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const auto hole = [](topo::TraversabilityGrid& g, double half_m) {
+    for (int y = 0; y < g.ny; ++y) {
+      for (int x = 0; x < g.nx; ++x) {
+        if ((g.Centre(x, y) - Eigen::Vector2d(3, 3)).cwiseAbs().maxCoeff() < half_m) g.labels[g.Index(x, y)] = CellLabel::kUnknown;
+      }
+    }
+  };
+  topo::TraversabilityGrid g = Blank(CellLabel::kTraversable);
+  hole(g, 1.0);  // 4 m^2 behind something: a shadow
+  const auto open = OpenUnknown(g, c);
+  EXPECT_EQ(std::count(open.begin(), open.end(), 1), 0);
+  FrontierResult f = FindFrontiers(g, graph, c);
+  EXPECT_EQ(f.frontier_cells, 0u);
+  EXPECT_TRUE(f.viewpoints.empty());
+  EXPECT_GT(VisibleUnknownVolume(g, {0, 0}, c, nullptr), 0.0);  // counted without the open mask ...
+  EXPECT_EQ(VisibleUnknownVolume(g, {0, 0}, c, &open), 0.0);     // ... and not with it
+  // The same hole at 16 m^2: open, frontiers around it, a task facing it.
+  topo::TraversabilityGrid big = Blank(CellLabel::kTraversable);
+  hole(big, 2.0);
+  f = FindFrontiers(big, graph, c);
+  EXPECT_GT(f.frontier_cells, 60u);
+  ASSERT_FALSE(f.viewpoints.empty());
+  EXPECT_LT((f.viewpoints.front().position.head<2>() - Eigen::Vector2d(3, 3)).norm(), 5.0);
+  // A small unknown patch at the grid's edge is open too: beyond the edge lies the unknown.
+  topo::TraversabilityGrid edge = Blank(CellLabel::kTraversable);
+  for (int y = 40; y < 45; ++y) {
+    for (int x = 0; x < 5; ++x) edge.labels[edge.Index(x, y)] = CellLabel::kUnknown;
+  }
+  const auto edge_open = OpenUnknown(edge, c);
+  EXPECT_EQ(std::count(edge_open.begin(), edge_open.end(), 1), 25);
 }
 
 // A robot drives into a yard: the frontier viewpoints sit on graph nodes, look at unknown

@@ -7,7 +7,43 @@ namespace cairn::frontier {
 
 using topo::CellLabel;
 
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config) {
+std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const FrontierConfig& config) {
+  const int nx = grid.nx, ny = grid.ny;
+  std::vector<char> open(grid.labels.size(), 0);
+  std::vector<int> region(grid.labels.size(), -1);
+  const auto max_cells = static_cast<std::size_t>(std::ceil(config.max_shadow_m2 / (grid.resolution_m * grid.resolution_m)));
+  std::vector<std::size_t> cells, stack;
+  int next = 0;
+  for (std::size_t start = 0; start < grid.labels.size(); ++start) {
+    if (grid.labels[start] != CellLabel::kUnknown || region[start] >= 0) continue;
+    // One 4-connected unknown region: open when it reaches the border or is large.
+    cells.clear();
+    stack.assign(1, start);
+    region[start] = next;
+    bool border = false;
+    while (!stack.empty()) {
+      const std::size_t i = stack.back();
+      stack.pop_back();
+      cells.push_back(i);
+      const int x = static_cast<int>(i % static_cast<std::size_t>(nx)), y = static_cast<int>(i / static_cast<std::size_t>(nx));
+      border = border || x == 0 || y == 0 || x == nx - 1 || y == ny - 1;
+      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{-1, 0}, std::pair{0, 1}, std::pair{0, -1}}) {
+        if (!grid.Inside(x + dx, y + dy)) continue;
+        const std::size_t j = grid.Index(x + dx, y + dy);
+        if (grid.labels[j] != CellLabel::kUnknown || region[j] >= 0) continue;
+        region[j] = next;
+        stack.push_back(j);
+      }
+    }
+    ++next;
+    if (border || cells.size() >= max_cells) {
+      for (std::size_t i : cells) open[i] = 1;
+    }
+  }
+  return open;
+}
+
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
   std::vector<char> counted(grid.labels.size(), 0);
   std::size_t unknown = 0;
   const double step = 0.5 * grid.resolution_m;
@@ -21,7 +57,7 @@ double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::V
       const std::size_t idx = grid.Index(c.x(), c.y());
       const CellLabel l = grid.labels[idx];
       if (l == CellLabel::kObstacle) break;
-      if (l == CellLabel::kUnknown && !counted[idx]) {
+      if (l == CellLabel::kUnknown && !counted[idx] && (!open || (*open)[idx])) {
         counted[idx] = 1;
         ++unknown;
       }
@@ -34,12 +70,13 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
   FrontierResult out;
   const int nx = grid.nx, ny = grid.ny;
   // Frontier cells; the grid's border is not a frontier (beyond it is another horizon's business).
+  const std::vector<char> open = OpenUnknown(grid, config);
+  const auto open_at = [&](int x, int y) { return open[grid.Index(x, y)] != 0; };
   std::vector<char> frontier(grid.labels.size(), 0);
   for (int y = 1; y + 1 < ny; ++y) {
     for (int x = 1; x + 1 < nx; ++x) {
       if (grid.Label(x, y) != CellLabel::kTraversable) continue;
-      if (grid.Label(x + 1, y) == CellLabel::kUnknown || grid.Label(x - 1, y) == CellLabel::kUnknown || grid.Label(x, y + 1) == CellLabel::kUnknown ||
-          grid.Label(x, y - 1) == CellLabel::kUnknown) {
+      if (open_at(x + 1, y) || open_at(x - 1, y) || open_at(x, y + 1) || open_at(x, y - 1)) {
         frontier[grid.Index(x, y)] = 1;
         ++out.frontier_cells;
       }
@@ -90,7 +127,7 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
       const int node = graph.Nearest({p.x(), p.y(), grid.ground_z[grid.Index(c.x(), c.y())]}, config.max_projection_m);
       if (node < 0) continue;
       const Eigen::Vector3d& q = graph.Position(node);
-      const double gain = VisibleUnknownVolume(grid, q.head<2>(), config);
+      const double gain = VisibleUnknownVolume(grid, q.head<2>(), config, &open);
       if (gain > best.gain_m3 || (gain == best.gain_m3 && best.node >= 0 && node < best.node)) {
         const Eigen::Vector2d to = f.centroid.head<2>() - q.head<2>();
         best = {q, std::atan2(to.y(), to.x()), gain, node, static_cast<int>(k)};

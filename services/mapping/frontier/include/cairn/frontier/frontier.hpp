@@ -1,10 +1,15 @@
 // Frontier viewpoints (paper Sec. IV-A): frontier cells are traversable cells with an unknown
-// 4-neighbour; they are clustered by 8-connectivity, a cluster reaching at most
+// 4-neighbour that is open space: unknown cells connected (4-neighbours) to the grid's border or
+// to an unknown region of at least max_shadow_m2. A smaller unknown region the grid encloses is a
+// shadow (behind a parked car, a pole, at a wall's foot): driving to it reveals next to nothing,
+// and counted as frontiers such shadows filled the explored area with tasks on an M-size world
+// (urban-M, 40 s: about 200 tasks, most inside the seen area). They are clustered by 8-connectivity, a cluster reaching at most
 // cluster_radius_m from its first cell; around each cluster's centroid, candidate viewpoints on a
 // circular shell are projected onto the nearest node of the topological graph (so they are
 // reachable) and scored by the unknown volume visible from there: rays over the grid from the
 // node, stopped by obstacles, count the unknown cells they cross, each standing for
-// gain_height_m of unknown space. The best candidate per cluster is the cluster's task.
+// gain_height_m of unknown space (open unknown only). The best candidate per cluster is the
+// cluster's task.
 #pragma once
 
 #include <Eigen/Core>
@@ -25,6 +30,7 @@ struct FrontierConfig {
   int gain_rays = 120;             ///< rays per candidate over 360 deg
   double gain_height_m = 2.0;      ///< unknown volume an unknown cell stands for, per m^2 [m]
   double min_gain_m3 = 2.0;        ///< below this a cluster gives no task [m^3]
+  double max_shadow_m2 = 8.0;      ///< an enclosed unknown region smaller than this is a shadow, no frontier [m^2]
 };
 
 struct Frontier {
@@ -48,7 +54,13 @@ struct FrontierResult {
 
 FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config = {});
 
-/// Unknown volume visible from a point over the grid [m^3].
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config = {});
+/// Unknown volume visible from a point over the grid [m^3]; with `open`, only the unknown cells
+/// it marks count (OpenUnknown).
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config = {},
+                            const std::vector<char>* open = nullptr);
+
+/// Per cell: unknown and open (connected to the grid's border or to an unknown region of at
+/// least config.max_shadow_m2), the unknown a frontier faces.
+std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const FrontierConfig& config = {});
 
 }  // namespace cairn::frontier
