@@ -45,6 +45,7 @@ TEST(Frontier, VisibleUnknownVolumeIsTheUnoccludedDisc) {
 // open space with frontiers.
 TEST(Frontier, ShadowsAreNoFrontiersOpenUnknownIs) {
   FrontierConfig c;
+  c.max_shadow_m2 = 8.0;
   topo::FusedGraph graph;
   topo::SubgraphDelta d;
   d.seq = 1;

@@ -35,6 +35,18 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // Goal claims: robots seldom head for one place (this run: 1 robot-pair tick; without the
   // claims, 3).
   EXPECT_LE(a->shared_goals, 1u);
+  // Every tick of every robot is accounted for: a path (driving, backing out, or its vehicle
+  // blocked), an idle reason, or an error.
+  ASSERT_EQ(a->states.size(), 3u);
+  std::size_t ticks = 0, idle = 0;
+  for (const auto& per_robot : a->states) {
+    for (const auto& [state, n] : per_robot) ticks += n;
+  }
+  for (const auto& [reason, n] : a->idle) idle += n;
+  EXPECT_EQ(ticks, a->plans + idle + a->planning_errors);
+  // The graph covers most of what the LiDARs saw, and the seen share is the coverage.
+  EXPECT_DOUBLE_EQ(a->graph.seen_share, a->coverage);
+  EXPECT_GT(a->graph.graph_of_seen, 0.6);
   // Lockstep in one process: the same plans, the same paths.
   EXPECT_EQ(a->distance_m, b->distance_m);
   EXPECT_EQ(a->coverage, b->coverage);

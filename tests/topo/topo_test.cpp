@@ -296,14 +296,20 @@ TEST(Subgraph, GroundCutOffOrUnknownForNowKeepsItsEdgesGroundSeenBlockedLosesThe
   }
 }
 
-// A* against Dijkstra on every pair of a sample, and the path's edges add up to its cost.
-TEST(FusedGraph, AStarMatchesDijkstra) {
+// The fused graph of one robot's first keyframe in the yard of Mapped({0, 0}, {-8, 0}, {-8, -10}).
+FusedGraph YardGraph() {
   Mapped m({{0, 0}, {-8, 0}, {-8, -10}});
   SubgraphBuilder builder;
   const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
   const auto d = builder.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose);
   FusedGraph fused;
   fused.Offer("a", d, [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); }, nullptr);
+  return fused;
+}
+
+// A* against Dijkstra on every pair of a sample, and the path's edges add up to its cost.
+TEST(FusedGraph, AStarMatchesDijkstra) {
+  const FusedGraph fused = YardGraph();
   int checked = 0;
   for (int from = 0; from < fused.node_capacity(); from += 97) {
     const auto dist = fused.Distances(from);
@@ -327,12 +333,7 @@ TEST(FusedGraph, AStarMatchesDijkstra) {
 // Components against reachability: two nodes share a component exactly when Dijkstra from one
 // reaches the other.
 TEST(FusedGraph, ComponentsAreTheSetsDijkstraReaches) {
-  Mapped m({{0, 0}, {-8, 0}, {-8, -10}});
-  SubgraphBuilder builder;
-  const auto pose = [&](std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); };
-  const auto d = builder.Update(0, m.poses[0], m.map, ComputeTraversability(m.map, {-22, -22}, {22, 22}, 0.0), pose);
-  FusedGraph fused;
-  fused.Offer("a", d, [&](const std::string&, std::uint32_t k) -> std::optional<Eigen::Isometry3d> { return m.poses.at(k); }, nullptr);
+  const FusedGraph fused = YardGraph();
   const std::vector<int> component = fused.Components();
   ASSERT_EQ(component.size(), static_cast<std::size_t>(fused.node_capacity()));
   for (int from = 0; from < fused.node_capacity(); from += 13) {

@@ -165,7 +165,29 @@ std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewp
   return tasks;
 }
 
+namespace {
+constexpr const char* kBlocked = "the way to the goal is blocked";
+}  // namespace
+
 Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
+  double allocate_ms = 0, select_ms = 0, refine_ms = 0;
+  for (int replans = 0;; ++replans) {
+    auto plan = TickOnce(mapper, input, planners);
+    if (!plan) return plan;
+    allocate_ms += plan->allocate_ms;
+    select_ms += plan->select_ms;
+    refine_ms += plan->refine_ms;
+    if (plan->idle_reason != kBlocked || replans >= options_.max_replans) {
+      plan->replans = static_cast<std::size_t>(replans);
+      plan->allocate_ms = allocate_ms;
+      plan->select_ms = select_ms;
+      plan->refine_ms = refine_ms;
+      return plan;
+    }
+  }
+}
+
+Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
   TickPlan plan;
   if (mapper.keyframe_count() == 0) {
     plan.idle_reason = "no keyframe yet";
@@ -460,7 +482,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
       visited_.push_back(*goal_);
       goal_.reset();
       plan.path.clear();
-      plan.idle_reason = "the way to the goal is blocked";
+      plan.idle_reason = kBlocked;
     }
     return plan;
   }

@@ -99,6 +99,7 @@ struct ExploreOptions {
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
   double backtrack_m = 60;                ///< how far back along its own track a robot on a graph island goes [m]
+  int max_replans = 3;                    ///< blocked goals re-allocated within one tick, at most
 };
 
 struct TickInput {
@@ -121,6 +122,7 @@ struct TickPlan {
   std::size_t refine_blocked = 0;
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
+  std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
 };
 
@@ -133,6 +135,10 @@ class Explorer {
   /// each peer last said. A goal a robot committed to is its own: the others plan that robot's
   /// route from its goal (its depot is the goal) and leave the goal's task to it, so two robots do
   /// not head for one place and routes do not flip while a robot drives.
+  ///
+  /// A goal whose way the local plan finds blocked where the robot stands is given up (as
+  /// visited) and the team's tasks are allocated again at once, up to max_replans times a tick:
+  /// the robot does not stand for a tick per blocked goal.
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
   /// What this robot tells the team at a tick: its tasks less the goals it reached ...
   std::vector<frontier::Viewpoint> Unvisited(std::vector<frontier::Viewpoint> tasks) const;
@@ -141,6 +147,8 @@ class Explorer {
   const ExploreOptions& options() const { return options_; }
 
  private:
+  Result<TickPlan> TickOnce(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
+
   ExploreOptions options_;
   std::optional<Eigen::Vector3d> goal_;
   std::vector<Eigen::Vector3d> visited_;  ///< goals reached

@@ -30,7 +30,10 @@ struct FrontierConfig {
   int gain_rays = 120;             ///< rays per candidate over 360 deg
   double gain_height_m = 2.0;      ///< unknown volume an unknown cell stands for, per m^2 [m]
   double min_gain_m3 = 2.0;        ///< below this a cluster gives no task [m^3]
-  double max_shadow_m2 = 8.0;      ///< an enclosed unknown region smaller than this is a shadow, no frontier [m^2]
+  /// An enclosed unknown region smaller than this is a shadow, no frontier [m^2]; 0: none is (the
+  /// default: 8 m^2 covered urban-S seed 1 to 48 % in 60 s against 58 % without, two robots
+  /// heading for one place on 7 ticks against 1; on urban-M seed 17 it gained 0.2 points in 120 s).
+  double max_shadow_m2 = 0.0;
 };
 
 struct Frontier {
