@@ -267,7 +267,7 @@ void BenchRetrieval(nlohmann::json& out) {
 int main(int argc, char** argv) {
   CLI::App app{"cairn-bench-localization: descriptor, retrieval, GICP and pose-graph speed"};
   std::vector<std::string> sections = {"descriptor", "retrieval", "gicp", "pgo"};
-  std::string data = "../shared/data";
+  std::string data = "data";
   std::string json_path;
   int repeats = 3;
   bool plain = true;

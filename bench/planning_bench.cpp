@@ -223,7 +223,7 @@ void BenchRefine(nlohmann::json& out) {
 int main(int argc, char** argv) {
   CLI::App app{"cairn-bench-planning: TSP, mTSP and MDVRP against published optima"};
   std::vector<std::string> sections = {"tsp", "mtsp", "mdvrp", "exploration", "refine"};
-  std::string data = "../shared/data", json_path;
+  std::string data = "data", json_path;
   double budget_ms = 5;
   int seeds = 10;
   app.add_option("sections", sections, "tsp, mtsp, mdvrp, exploration, refine (default all)")

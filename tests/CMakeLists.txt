@@ -18,7 +18,7 @@ function(cairn_test name)
   endif()
   gtest_discover_tests(${name}
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
-               ENVIRONMENT "CAIRN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;CAIRN_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared"
+               ENVIRONMENT "CAIRN_BIN_DIR=${CMAKE_BINARY_DIR}/bin;CAIRN_DATA_DIR=${CMAKE_SOURCE_DIR}/data"
     DISCOVERY_TIMEOUT 30)
 endfunction()
 

@@ -19,7 +19,7 @@ struct RecallOptions {
   std::vector<std::string> scenarios;                  ///< empty: all (see ScenarioNames)
   std::vector<std::string> methods = {"sga", "sc++", "iris"};
   std::vector<std::string> lidars = {"vlp16", "hdl64"};
-  std::string kitti_dir = "../shared/data/kitti_poses";  ///< 00.txt, 00_times.txt, 05.txt
+  std::string kitti_dir = "data/kitti_poses";  ///< 00.txt, 00_times.txt, 05.txt
   double revisit_radius_m = 10.0;
   double keyframe_spacing_m = 3.0;
   double exclusion_s = 30.0;       ///< single-session queries skip keyframes younger than this

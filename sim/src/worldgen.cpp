@@ -638,7 +638,7 @@ Result<std::vector<Pose2>> LoadKittiRoute(const std::string& path) {
 
 Result<World> MakeWorld(const WorldSpec& spec) {
   if (spec.name == "kitti") {
-    if (spec.file.empty()) return Error{"world kitti: needs the poses file (--file, e.g. ../shared/data/kitti_poses/00.txt)"};
+    if (spec.file.empty()) return Error{"world kitti: needs the poses file (--file, e.g. data/kitti_poses/00.txt)"};
     auto route = LoadKittiRoute(spec.file);
     if (!route) return Error{route.error()};
     return Kitti(spec);

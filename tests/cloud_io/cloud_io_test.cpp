@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::cloud_io {
 namespace {
@@ -124,7 +124,7 @@ TEST(Ply, WriteThenReadAndAsciiWithFaces) {
 }
 
 TEST(Ply, RealScanPairHasItsPointsAndIntensity) {
-  CAIRN_REQUIRE_SHARED(path, "scan_pairs/source.ply");
+  CAIRN_REQUIRE_DATA(path, "scan_pairs/source.ply");
   const auto c = ReadCloud(path);
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->points.size(), 69792u);

@@ -11,7 +11,7 @@
 #include <zstd.h>
 
 #include "cairn/cloud_io/cloud_io.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::cloud_io {
 namespace {
@@ -94,7 +94,7 @@ TEST(CloudCodec, AScanInFiringOrderPacksFarTighterThanShuffled) {
 }
 
 TEST(CloudCodec, RealScanPacksUnderHalfItsRawSize) {
-  CAIRN_REQUIRE_SHARED(path, "scan_pairs/source.ply");
+  CAIRN_REQUIRE_DATA(path, "scan_pairs/source.ply");
   const auto c = ReadCloud(path);
   ASSERT_TRUE(c.ok()) << c.error();
   const auto q = Quantize(c->points, 0.01);

@@ -9,7 +9,7 @@
 
 #include "cairn/mdvrp/cordeau.hpp"
 #include "cairn/tsp/tsplib.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::mdvrp {
 namespace {
@@ -238,7 +238,7 @@ TEST(Mdvrp, BadProblemsAreNamed) {
 }
 
 TEST(Mdvrp, CordeauP01WithinThreePercentOfBestKnown) {
-  CAIRN_REQUIRE_SHARED(path, "planning/cordeau/p01.txt");
+  CAIRN_REQUIRE_DATA(path, "planning/cordeau/p01.txt");
   const auto p = ReadCordeau(path);
   ASSERT_TRUE(p.ok()) << p.error();
   EXPECT_EQ(p->tasks.size(), 50u);
@@ -251,7 +251,7 @@ TEST(Mdvrp, CordeauP01WithinThreePercentOfBestKnown) {
 }
 
 TEST(Mdvrp, MinMaxMtsp51WithinTwoPercentOfBestKnown) {
-  CAIRN_REQUIRE_SHARED(path, "planning/mtsp/mtsp51.tsp");
+  CAIRN_REQUIRE_DATA(path, "planning/mtsp/mtsp51.tsp");
   const auto t = tsp::ReadTsplib(path, true);
   ASSERT_TRUE(t.ok()) << t.error();
   const Problem p = MtspProblem(t->costs, 3, true);

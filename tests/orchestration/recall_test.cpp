@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::recall {
 namespace {
@@ -65,7 +65,7 @@ TEST(Recall, CrossingRowsAreDeterministicAndScored) {
 
 // Occluded revisits of a KITTI 00 stretch (moved cars, other robots): nearly every query found.
 TEST(Recall, OcclusionOnKitti00) {
-  CAIRN_REQUIRE_SHARED(poses, "kitti_poses/00.txt");
+  CAIRN_REQUIRE_DATA(poses, "kitti_poses/00.txt");
   RecallOptions o;
   o.scenarios = {"occlusion"};
   o.methods = {"sga"};

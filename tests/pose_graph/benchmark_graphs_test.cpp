@@ -1,4 +1,4 @@
-// The community benchmark graphs (../shared/data/pose_graph_3d) against SE-Sync's certified
+// The community benchmark graphs (data/pose_graph_3d) against SE-Sync's certified
 // global optima (Rosen et al., IJRR 2019, Table 2), judged by SE-Sync's objective.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 
 #include "cairn/pose_graph/g2o.hpp"
 #include "cairn/pose_graph/optimizer.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::pose_graph {
 namespace {
@@ -24,7 +24,7 @@ class BenchmarkGraphs : public ::testing::TestWithParam<Case> {};
 
 TEST_P(BenchmarkGraphs, WithinOnePercentOfTheGlobalOptimum) {
   const Case c = GetParam();
-  CAIRN_REQUIRE_SHARED(path, std::string("pose_graph_3d/") + c.file);
+  CAIRN_REQUIRE_DATA(path, std::string("pose_graph_3d/") + c.file);
   const auto graph = ReadG2o(path);
   ASSERT_TRUE(graph.ok()) << graph.error();
   OptimizeOptions o;

@@ -7,12 +7,12 @@
 
 #include "fixtures.hpp"
 #include "support/se3_expect.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::registration {
 namespace {
 
-using testing::SharedData;
+using testing::RepoData;
 
 // A room-like scene: floor, walls and boxes sampled as points (structure in all directions).
 Points Room(std::uint64_t seed, std::size_t per_face = 1500) {
@@ -86,10 +86,10 @@ class RealPair : public ::testing::TestWithParam<double> {};
 TEST_P(RealPair, RecoversTheTruthFromPerturbedGuesses) {
   GicpOptions options;
   options.voxel_m = GetParam();
-  CAIRN_REQUIRE_SHARED(source_path, "scan_pairs/source.ply");
+  CAIRN_REQUIRE_DATA(source_path, "scan_pairs/source.ply");
   const Points source = Load(source_path);
-  const Points target = Load(SharedData("scan_pairs/target.ply"));
-  const Eigen::Isometry3d truth = ReadMatrix(SharedData("scan_pairs/T_target_source.txt"));
+  const Points target = Load(RepoData("scan_pairs/target.ply"));
+  const Eigen::Isometry3d truth = ReadMatrix(RepoData("scan_pairs/T_target_source.txt"));
   ASSERT_GT(source.size(), 60000u);
   std::vector<Eigen::Isometry3d> guesses = {Perturbation(0, 0, 0, 0, 0, 0), Perturbation(0.5, 0, 0, 0, 0, 10),
                                             Perturbation(-0.5, 0.5, 0, 0, 0, -10), Perturbation(0, -0.5, 0.5, 3, -3, 10)};

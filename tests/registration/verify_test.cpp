@@ -7,12 +7,12 @@
 #include "cairn/sim/worldgen.hpp"
 #include "fixtures.hpp"
 #include "support/se3_expect.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::registration {
 namespace {
 
-using testing::SharedData;
+using testing::RepoData;
 
 // VLP-16 scans in the small urban world, 0.75 m above the ground.
 class Urban {
@@ -141,10 +141,10 @@ TEST_F(VerifyUrban, EmptyScansAreRefusedByName) {
 // The real pair: accepted near the truth; a guess 5.8 m / 40 deg off converges to a wrong
 // basin (33 % inliers) and is refused.
 TEST(VerifyRealPair, TrueAcceptedWrongBasinRefused) {
-  CAIRN_REQUIRE_SHARED(source_path, "scan_pairs/source.ply");
+  CAIRN_REQUIRE_DATA(source_path, "scan_pairs/source.ply");
   const GicpOptions g;
-  const PreparedScan source(Load(source_path), g), target(Load(SharedData("scan_pairs/target.ply")), g);
-  const Eigen::Isometry3d truth = ReadMatrix(SharedData("scan_pairs/T_target_source.txt"));
+  const PreparedScan source(Load(source_path), g), target(Load(RepoData("scan_pairs/target.ply")), g);
+  const Eigen::Isometry3d truth = ReadMatrix(RepoData("scan_pairs/T_target_source.txt"));
   LoopCandidate c;
   c.descriptor_distance = 0.1;
   c.T_guess = truth * Perturbation(0.4, -0.3, 0, 0, 0, 8);

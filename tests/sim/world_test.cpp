@@ -6,7 +6,7 @@
 #include "cairn/sim/navgrid.hpp"
 #include "cairn/sim/scene.hpp"
 #include "cairn/sim/worldgen.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::sim {
 namespace {
@@ -66,7 +66,7 @@ TEST(WorldGen, BadSpecsNameTheProblem) {
 }
 
 TEST(WorldGen, KittiRouteBecomesADrivableRoad) {
-  CAIRN_REQUIRE_SHARED(poses, "kitti_poses/00.txt");
+  CAIRN_REQUIRE_DATA(poses, "kitti_poses/00.txt");
   const auto route = LoadKittiRoute(poses);
   ASSERT_TRUE(route.ok()) << route.error();
   EXPECT_EQ(route->size(), 4541u);

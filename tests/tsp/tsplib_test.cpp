@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "cairn/tsp/solver.hpp"
-#include "support/shared_data.hpp"
+#include "support/repo_data.hpp"
 
 namespace cairn::tsp {
 namespace {
@@ -54,7 +54,7 @@ TEST(Tsplib, BadFilesNameTheProblem) {
 // TSPLIB's optimal tours have the documented lengths under our distance rule; the solver reaches
 // them or comes close with a fixed number of kicks (deterministic; the time goal is a benchmark).
 TEST(Tsplib, OptimaOfTheBenchmarkInstances) {
-  CAIRN_REQUIRE_SHARED(dir, "planning/tsplib");
+  CAIRN_REQUIRE_DATA(dir, "planning/tsplib");
   const std::vector<std::pair<std::string, double>> optima = {{"eil51", 426}, {"berlin52", 7542}, {"kroA100", 21282}, {"ch150", 6528}};
   for (const auto& [name, optimum] : optima) {
     const auto p = ReadTsplib(dir + "/" + name + ".tsp");
