@@ -103,6 +103,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   static bool unknown_starts = false;
   ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  ex->add_option("--max-replans", t.max_replans, "blocked goals re-allocated within a tick (0: none, the robot waits for the next tick)")->capture_default_str()->check(CLI::Range(0, 100));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_option("--trace", t.trace_dir, "write the run's trace here: ticks.jsonl, a picture every --trace-every ticks, states.svg, graph.svg");
   ex->add_option("--trace-every", t.trace_every, "ticks between the trace's pictures (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));

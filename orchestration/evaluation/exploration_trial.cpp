@@ -94,6 +94,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"min_loop_utility", r.spec.min_loop_utility},
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
           {"ground_lock", r.spec.ground_lock},
+          {"max_replans", r.spec.max_replans},
+          {"replans", r.replans},
           {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
@@ -181,6 +183,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.refine = spec.refine;
   eo.selector.min_utility = spec.min_loop_utility;
   eo.max_loop_detour_m = spec.max_loop_detour_m;
+  eo.max_replans = spec.max_replans;
   run.EnableExploration(eo);
   if (spec.UsesRadio()) {
     radio::LinkConfig link;
@@ -269,6 +272,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.planning_errors = x.errors;
   r.refusals = x.refusals;
   r.shared_goals = x.shared_goals;
+  r.replans = x.replans;
   r.last_planning_error = x.last_error;
   r.states = x.states;
   r.stretches = x.stretches;
@@ -286,17 +290,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
       ro.trajectories.push_back(std::move(t));
     }
     // The first robot's fused graph, placed by where it believes it is now.
-    if (run.size() > 0) {
-      const auto& m = run.mapper(0);
-      const Eigen::Isometry3d T_world_map = WorldFromMap(run, 0);
-      const topo::FusedGraph& g = m.graph();
-      for (int n = 0; n < g.node_capacity(); ++n) {
-        if (!g.Alive(n)) continue;
-        for (const auto& [k, cost] : g.Adjacent(n)) {
-          if (k > n && g.Alive(k)) ro.segments.push_back({(T_world_map * g.Position(n)).head<2>(), (T_world_map * g.Position(k)).head<2>()});
-        }
-      }
-    }
+    if (run.size() > 0) ro.segments = GraphSegments(run.mapper(0).graph(), WorldFromMap(run, 0));
     if (auto ok = sim::WritePng(spec.plot, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return Error{"plot: " + ok.error()};
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

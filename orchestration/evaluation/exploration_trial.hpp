@@ -41,6 +41,7 @@ struct TrialSpec {
   double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
+  int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
   std::string trace_dir;           ///< if set: the run's trace (TraceWriter) goes here ...
   int trace_every = 10;            ///< ... with a picture every this many ticks
@@ -75,6 +76,7 @@ struct TrialResult {
   std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason
   std::size_t planning_errors = 0, refusals = 0;
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
+  std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
   std::string last_planning_error;
   std::vector<std::map<std::string, std::size_t>> states;  ///< per robot, ticks by state (ExplorationStats::states)
   std::vector<std::vector<ExplorationStats::Stretch>> stretches;  ///< per robot, runs of ticks without progress

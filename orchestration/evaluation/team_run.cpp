@@ -183,6 +183,7 @@ void TeamRun::ExplorationTick() {
       stats_.last_error = mappers_[i]->robot() + ": " + plan.error();
       continue;
     }
+    stats_.replans += plan->replans;
     stats_.allocate_ms += plan->allocate_ms;
     stats_.select_ms += plan->select_ms;
     stats_.refine_ms += plan->refine_ms;

@@ -119,6 +119,17 @@ GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedG
   return out;
 }
 
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map) {
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> out;
+  for (int a = 0; a < graph.node_capacity(); ++a) {
+    if (!graph.Alive(a)) continue;
+    for (const auto& [b, cost] : graph.Adjacent(a)) {
+      if (b > a && graph.Alive(b)) out.push_back({(T_world_map * graph.Position(a)).head<2>(), (T_world_map * graph.Position(b)).head<2>()});
+    }
+  }
+  return out;
+}
+
 Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) { return run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse(); }
 
 Result<std::unique_ptr<TraceWriter>> TraceWriter::Open(const std::string& dir, int png_every) {
@@ -138,15 +149,14 @@ TraceWriter::~TraceWriter() {
 Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   const std::size_t n = tick.plans.size();
   states_.resize(n);
-  counts_.resize(n);
   std::vector<Eigen::Isometry3d> T_world_map(n);
   for (std::size_t i = 0; i < n; ++i) T_world_map[i] = WorldFromMap(run, i);
   nlohmann::json robots = nlohmann::json::array();
   for (std::size_t i = 0; i < n; ++i) {
     const explore::TickPlan& p = tick.plans[i];
     const std::string& state = tick.states[i];
-    const double count = ++counts_[i][state];
-    states_[i][state].emplace_back(tick.t_s, count);
+    auto& counted = states_[i][state];
+    counted.emplace_back(tick.t_s, counted.empty() ? 1.0 : counted.back().second + 1);
     robots.push_back({{"id", run.mapper(i).robot()},
                       {"state", state},
                       {"truth", Xy(run.sim().vehicle(i).T_world_base().translation())},
@@ -183,12 +193,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
     if (!tick.plans[i].route.empty()) ro.goals.push_back((T_world_map[i] * tick.plans[i].route.front()).head<2>());
   }
   const topo::FusedGraph& graph = run.mapper(0).graph();
-  for (int a = 0; a < graph.node_capacity(); ++a) {
-    if (!graph.Alive(a)) continue;
-    for (const auto& [b, cost] : graph.Adjacent(a)) {
-      if (b > a && graph.Alive(b)) ro.segments.push_back({(T_world_map[0] * graph.Position(a)).head<2>(), (T_world_map[0] * graph.Position(b)).head<2>()});
-    }
-  }
+  ro.segments = GraphSegments(graph, T_world_map[0]);
   char name[64];
   std::snprintf(name, sizeof name, "/tick_%05d.png", static_cast<int>(std::lround(tick.t_s)));
   if (auto ok = sim::WritePng(dir_ + name, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return ok;

@@ -39,6 +39,9 @@ struct GraphCoverage {
 /// explorable ground and what the robots saw of it.
 GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m = 1.0);
 
+/// The graph's edges as world-frame segments (for sim::RenderOptions::segments).
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map);
+
 /// Where robot i's map frame lies in the world: its true pose now times its estimate's inverse
 /// (exact near the robot; farther away its drift shows).
 Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i);
@@ -60,7 +63,6 @@ class TraceWriter {
   std::FILE* lines_ = nullptr;
   std::size_t ticks_ = 0;
   std::vector<std::map<std::string, std::vector<std::pair<double, double>>>> states_;  ///< per robot, state -> (t, ticks so far)
-  std::vector<std::map<std::string, double>> counts_;
   std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_;
 };
 

@@ -127,37 +127,22 @@ Image RenderTopDown(const World& world, const NavGrid& nav, const RenderOptions&
       img.Set(px, py, {90, 90, 90});
     }
   }
-  // Plans, thin, in their robot's colour.
-  for (std::size_t t = 0; t < o.paths.size(); ++t) {
-    const auto col = kTrack[t % kTrack.size()];
-    const auto& pts = o.paths[t].points;
+  // Polylines in colour `col`, `half` pixels either side of the line (plans thin, tracks 3 px).
+  const auto polyline = [&](const std::vector<Eigen::Vector2d>& pts, std::array<std::uint8_t, 3> col, int half) {
     for (std::size_t k = 1; k < pts.size(); ++k) {
       const int steps = std::max(1, static_cast<int>((pts[k] - pts[k - 1]).norm() / (0.3 * mpp)));
       for (int s = 0; s <= steps; ++s) {
-        int px, py;
-        const Eigen::Vector2d p = pts[k - 1] + (pts[k] - pts[k - 1]) * (static_cast<double>(s) / steps);
-        pixel(p.x(), p.y(), px, py);
-        img.Set(px, py, col);
-      }
-    }
-  }
-  // Trajectories.
-  for (std::size_t t = 0; t < o.trajectories.size(); ++t) {
-    const auto col = kTrack[t % kTrack.size()];
-    const auto& pts = o.trajectories[t].points;
-    for (std::size_t k = 1; k < pts.size(); ++k) {
-      const double len = (pts[k] - pts[k - 1]).norm();
-      const int steps = std::max(1, static_cast<int>(len / (0.3 * mpp)));
-      for (int s = 0; s <= steps; ++s) {
         const Eigen::Vector2d p = pts[k - 1] + (pts[k] - pts[k - 1]) * (static_cast<double>(s) / steps);
         int px, py;
         pixel(p.x(), p.y(), px, py);
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) img.Set(px + dx, py + dy, col);
+        for (int dy = -half; dy <= half; ++dy) {
+          for (int dx = -half; dx <= half; ++dx) img.Set(px + dx, py + dy, col);
         }
       }
     }
-  }
+  };
+  for (std::size_t t = 0; t < o.paths.size(); ++t) polyline(o.paths[t].points, kTrack[t % kTrack.size()], 0);
+  for (std::size_t t = 0; t < o.trajectories.size(); ++t) polyline(o.trajectories[t].points, kTrack[t % kTrack.size()], 1);
   for (const Eigen::Vector2d& m : o.marks) {
     for (double a = 0; a < 6.2832; a += 0.05) {
       for (double r : {0.9, 1.0, 1.1}) {

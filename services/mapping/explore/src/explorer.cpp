@@ -12,6 +12,8 @@ namespace {
 
 using Steady = std::chrono::steady_clock;
 
+constexpr const char* kBlocked = "the way to the goal is blocked";
+
 double Ms(Steady::time_point since) { return std::chrono::duration<double, std::milli>(Steady::now() - since).count(); }
 
 // A planar pose at p facing `yaw` (the vehicle's attitude on flat ground is enough for the
@@ -164,10 +166,6 @@ std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewp
   std::erase_if(tasks, [&](const frontier::Viewpoint& v) { return Near(visited_, v.position, options_.visited_radius_m); });
   return tasks;
 }
-
-namespace {
-constexpr const char* kBlocked = "the way to the goal is blocked";
-}  // namespace
 
 Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;

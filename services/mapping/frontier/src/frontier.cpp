@@ -10,6 +10,10 @@ using topo::CellLabel;
 std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const FrontierConfig& config) {
   const int nx = grid.nx, ny = grid.ny;
   std::vector<char> open(grid.labels.size(), 0);
+  if (config.max_shadow_m2 <= 0) {  // no shadows: every unknown cell is open
+    for (std::size_t i = 0; i < open.size(); ++i) open[i] = grid.labels[i] == CellLabel::kUnknown;
+    return open;
+  }
   std::vector<int> region(grid.labels.size(), -1);
   const auto max_cells = static_cast<std::size_t>(std::ceil(config.max_shadow_m2 / (grid.resolution_m * grid.resolution_m)));
   std::vector<std::size_t> cells, stack;

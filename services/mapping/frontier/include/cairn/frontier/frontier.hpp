@@ -1,10 +1,9 @@
 // Frontier viewpoints (paper Sec. IV-A): frontier cells are traversable cells with an unknown
-// 4-neighbour that is open space: unknown cells connected (4-neighbours) to the grid's border or
-// to an unknown region of at least max_shadow_m2. A smaller unknown region the grid encloses is a
-// shadow (behind a parked car, a pole, at a wall's foot): driving to it reveals next to nothing,
-// and counted as frontiers such shadows filled the explored area with tasks on an M-size world
-// (urban-M, 40 s: about 200 tasks, most inside the seen area). They are clustered by 8-connectivity, a cluster reaching at most
-// cluster_radius_m from its first cell; around each cluster's centroid, candidate viewpoints on a
+// 4-neighbour that is open space. With max_shadow_m2 set (off by default, see there), open
+// unknown is connected (4-neighbours) to the grid's border or to an unknown region of at least
+// that area, and a smaller region the grid encloses is a shadow (behind a parked car, a pole, at a
+// wall's foot) that faces no frontier. Frontier cells are clustered by 8-connectivity, a cluster
+// reaching at most cluster_radius_m from its first cell; around each cluster's centroid, candidate viewpoints on a
 // circular shell are projected onto the nearest node of the topological graph (so they are
 // reachable) and scored by the unknown volume visible from there: rays over the grid from the
 // node, stopped by obstacles, count the unknown cells they cross, each standing for
