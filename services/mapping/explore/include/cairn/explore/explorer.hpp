@@ -99,7 +99,10 @@ struct ExploreOptions {
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
   double backtrack_m = 60;                ///< how far back along its own track a robot on a graph island goes [m]
-  int max_replans = 3;                    ///< blocked goals re-allocated within one tick, at most
+  /// Blocked goals re-allocated within one tick, at most (0: the robot plans again next tick).
+  /// Off: at 3 it helped on two small worlds and cost on both M worlds tried (docs/exploration.md),
+  /// since each replan also marks one more goal visited for good.
+  int max_replans = 0;
 };
 
 struct TickInput {
