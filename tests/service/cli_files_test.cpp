@@ -17,9 +17,12 @@ namespace {
 using nlohmann::json;
 using testing::BinaryPath;
 
-testing::CommandResult Cairn(std::vector<std::string> args) {
+// The timeout only guards against a hang: the quick paper bench takes ~35 s alone and twice that
+// beside the rest of the suite on two cores, so the guard sits far above either.
+testing::CommandResult Cairn(std::vector<std::string> args,
+                             std::chrono::milliseconds timeout = std::chrono::seconds(60)) {
   args.insert(args.begin(), BinaryPath("cairn"));
-  return testing::RunCommand(std::move(args));
+  return testing::RunCommand(std::move(args), timeout);
 }
 
 std::string Temp(const std::string& name) {
@@ -160,7 +163,7 @@ TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {
 
 TEST(CliFiles, BenchPaperQuickWritesTheTrafficTableAndDenseSendsMore) {
   const std::string dir = Temp("paper");
-  const auto r = Cairn({"bench", "paper", "--quick", "--table", "9", "--out", dir, "-q"});
+  const auto r = Cairn({"bench", "paper", "--quick", "--table", "9", "--out", dir, "-q"}, std::chrono::seconds(400));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("Table IX"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Produced in"), std::string::npos) << r.out;
