@@ -1,4 +1,4 @@
-// cairn bench recall: the descriptor recall benchmark (the paper's Table I on our simulator).
+// cairn bench recall | paper | explore | scale: the paper's evaluations and ours on the simulator.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -8,6 +8,7 @@
 #include "evaluation/recall.hpp"
 #include "exploration_trial.hpp"
 #include "paper.hpp"
+#include "scale.hpp"
 
 namespace cairn::cli {
 
@@ -83,6 +84,30 @@ void AddBenchCommands(CLI::App& app, Context&) {
       std::fflush(stdout);
     }
     std::printf("all in %.0f s; files in %s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - total0).count(), po.out_dir.c_str());
+  });
+
+  static evaluation::ScaleOptions so;
+  static std::string scale_size = "M";
+  auto* sc = bench->add_subcommand("scale", "every world type at one size over seeds, unknown starts: goal reached, time, overlap, ticks without progress");
+  sc->add_option("--world", so.worlds, "urban, campus, industrial, suburban, open (repeatable; default all)")
+      ->check(CLI::IsMember({"urban", "campus", "industrial", "suburban", "open"}));
+  sc->add_option("--size", scale_size, "S, M, L")->capture_default_str()->check(CLI::IsMember({"S", "M", "L"}));
+  sc->add_option("--robots", so.robots, "team size")->capture_default_str()->check(CLI::Range(1, 16));
+  sc->add_option("--planner", so.planners, "mtsp, mtsp+loop, mdvrp, mdvrp+loop (repeatable)")->capture_default_str()->check(CLI::IsMember(evaluation::PlannerVariants()));
+  sc->add_option("--seeds", so.seeds, "seeds per world and planner")->capture_default_str()->check(CLI::Range(1, 1000));
+  sc->add_option("--first-seed", so.first_seed, "the first seed (world and drift)")->capture_default_str();
+  sc->add_option("--limit", so.limit_s, "sim time at most [s]")->capture_default_str()->check(CLI::Range(1.0, 86400.0));
+  sc->add_option("--coverage-goal", so.coverage_goal, "explored share that ends a run")->capture_default_str()->check(CLI::Range(0.05, 1.0));
+  sc->add_flag("--known-starts", so.known_starts, "the robots know their relative start poses");
+  sc->add_option("--jobs", so.jobs, "trials at once")->capture_default_str()->check(CLI::Range(1, 64));
+  sc->add_option("--out", so.out_dir, "results directory")->capture_default_str();
+  sc->add_flag("-q,--quiet", quiet, "no progress lines");
+  sc->callback([] {
+    so.size = scale_size[0];
+    if (!quiet) so.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    auto r = evaluation::RunScale(so);
+    if (!r) throw Failure(r.error(), 2);
+    std::printf("%s\nfiles in %s\n", r->markdown.c_str(), so.out_dir.c_str());
   });
 
   static evaluation::TrialSpec t;

@@ -1,16 +1,20 @@
 #include "exploration_trial.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
+#include <thread>
 
 #include "cairn/geometry/se3.hpp"
 #include "cairn/sim/render.hpp"
 #include "cairn/sim/worldgen.hpp"
+#include "table.hpp"
 #include "team_run.hpp"
 
 namespace cairn::evaluation {
@@ -96,6 +100,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"ground_lock", r.spec.ground_lock},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
+          {"goal_drops", r.goal_drops},
+          {"spent_task_share", std::isnan(r.spent_task_share) ? nlohmann::json(nullptr) : nlohmann::json(r.spent_task_share)},
           {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
@@ -142,6 +148,8 @@ nlohmann::json ToJson(const TrialResult& r) {
             {"edges_added", r.fusion.edges_added},
             {"edges_blocked", r.fusion.edges_blocked},
             {"edges_removed", r.fusion.edges_removed}}},
+          {"team_frame_rmse_m", std::isnan(r.team_frame.rmse_m) ? nlohmann::json(nullptr) : nlohmann::json(r.team_frame.rmse_m)},
+          {"team_frame_by_robot", r.team_frame.by_robot},
           {"wall_s", r.wall_s}};
 }
 
@@ -225,6 +233,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.sim_s = run.sim().time_s();
   r.exploration_s = ExplorationTime(run.coverage(), spec.coverage_goal);
   r.coverage = run.sim().Coverage();
+  r.coverage_curve = run.coverage();
   for (std::size_t i = 0; i < run.size(); ++i) {
     r.robots.push_back(run.mapper(i).robot());
     r.distance_m.push_back(PathLength(run.tracks()[i]));
@@ -273,11 +282,14 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.refusals = x.refusals;
   r.shared_goals = x.shared_goals;
   r.replans = x.replans;
+  r.goal_drops = x.goal_drops;
+  if (trace) r.spent_task_share = trace->spent_task_share();
   r.last_planning_error = x.last_error;
   r.states = x.states;
   r.stretches = x.stretches;
   if (run.size() > 0) {
     r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0));
+    r.team_frame = MeasureTeamFrame(run, 0);
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }
@@ -295,6 +307,37 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
+}
+
+Result<std::vector<TrialResult>> RunTrials(const std::vector<TrialSpec>& specs, int jobs, const std::function<void(const std::string&)>& progress) {
+  std::vector<std::optional<Result<TrialResult>>> out(specs.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex print;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < specs.size();) {
+      auto r = RunTrial(specs[i]);
+      if (progress) {
+        const TrialSpec& s = specs[i];
+        std::lock_guard<std::mutex> lock(print);
+        char line[240];
+        std::snprintf(line, sizeof line, "  [%zu/%zu] %s/%s %s-%c x%d seed %llu delay %.1f s bw %.1f Mbps: %s", i + 1, specs.size(), s.planner.c_str(), s.localization.c_str(),
+                      s.world.c_str(), s.size, s.robots, static_cast<unsigned long long>(s.seed), s.delay_s, s.bandwidth_mbps,
+                      r ? ("coverage " + F(100 * r->coverage, 1) + " % in " + F(r->sim_s, 0) + " s (" + r->finished + "), " + F(r->wall_s, 0) + " s wall").c_str()
+                        : r.error().c_str());
+        progress(line);
+      }
+      out[i] = std::move(r);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::max(1, jobs); ++k) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  std::vector<TrialResult> results;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (!*out[i]) return Error{"trial " + std::to_string(i + 1) + " (" + specs[i].planner + "/" + specs[i].localization + " " + specs[i].world + "): " + out[i]->error()};
+    results.push_back(std::move(**out[i]));
+  }
+  return results;
 }
 
 }  // namespace cairn::evaluation

@@ -8,6 +8,7 @@
 // LiDAR-Iris is not sent between robots (team.idl has no binary descriptor): Table I only.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <map>
 #include <optional>
@@ -55,6 +56,7 @@ struct TrialResult {
   double sim_s = 0;                ///< when it stopped
   std::optional<double> exploration_s;  ///< sim time to the coverage goal
   double coverage = 0;
+  std::vector<std::pair<double, double>> coverage_curve;  ///< (sim time [s], coverage) every second
   std::vector<std::string> robots;
   std::vector<double> distance_m;  ///< ground-truth path length per robot
   double total_distance_m = 0;
@@ -77,12 +79,17 @@ struct TrialResult {
   std::size_t planning_errors = 0, refusals = 0;
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
+  std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why
+  /// With a trace: of the tasks allocated over the run (per robot and tick), the share with less
+  /// than kSpentAreaM2 of explorable ground left unseen within kSpentRadiusM (NaN: not traced).
+  double spent_task_share = std::nan("");
   std::string last_planning_error;
   std::vector<std::map<std::string, std::size_t>> states;  ///< per robot, ticks by state (ExplorationStats::states)
   std::vector<std::vector<ExplorationStats::Stretch>> stretches;  ///< per robot, runs of ticks without progress
   GraphCoverage graph;             ///< the first robot's fused graph at the end ...
   topo::FusionStats fusion;        ///< ... what went into it ...
   std::size_t own_vertices = 0;    ///< ... and the vertices of its own subgraph
+  TeamFrameError team_frame;       ///< the first robot's estimate of the team's keyframes
   double wall_s = 0;
 };
 
@@ -96,5 +103,9 @@ nlohmann::json ToJson(const TrialResult& r);
 
 /// Errors name a bad spec (unknown variant or world) or a robot whose mapper failed.
 Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(const std::string&)>& progress = {});
+
+/// Trials on `jobs` threads, results in input order; a progress line per finished trial. An
+/// error names the first trial that failed.
+Result<std::vector<TrialResult>> RunTrials(const std::vector<TrialSpec>& specs, int jobs, const std::function<void(const std::string&)>& progress = {});
 
 }  // namespace cairn::evaluation

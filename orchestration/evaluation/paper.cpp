@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "exploration_trial.hpp"
+#include "table.hpp"
 #include "report/svg_plot.hpp"
 
 namespace cairn::evaluation {
@@ -20,93 +21,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string F(double v, int digits = 2) {
-  if (!std::isfinite(v)) return "n/a";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
-
-double Mean(const std::vector<double>& v) {
-  std::vector<double> f;
-  for (double x : v) {
-    if (std::isfinite(x)) f.push_back(x);
-  }
-  return f.empty() ? std::nan("") : std::accumulate(f.begin(), f.end(), 0.0) / static_cast<double>(f.size());
-}
-
-double Std(const std::vector<double>& v) {
-  const double m = Mean(v);
-  double s = 0;
-  std::size_t n = 0;
-  for (double x : v) {
-    if (std::isfinite(x)) {
-      s += (x - m) * (x - m);
-      ++n;
-    }
-  }
-  return n > 1 ? std::sqrt(s / static_cast<double>(n - 1)) : 0.0;
-}
-
 double MeanAte(const TrialResult& r) { return Mean(r.ate_m); }
 double MeanOdomAte(const TrialResult& r) { return Mean(r.ate_odom_m); }
 
-// Trials on `jobs` threads, results in input order.
-Result<std::vector<TrialResult>> RunAll(const std::vector<TrialSpec>& specs, const PaperOptions& o) {
-  std::vector<std::optional<Result<TrialResult>>> out(specs.size());
-  std::atomic<std::size_t> next{0};
-  std::mutex print;
-  auto worker = [&] {
-    for (std::size_t i; (i = next++) < specs.size();) {
-      auto r = RunTrial(specs[i]);
-      if (o.progress) {
-        std::lock_guard<std::mutex> lock(print);
-        char line[200];
-        std::snprintf(line, sizeof line, "  [%zu/%zu] %s/%s %s x%d seed %llu delay %.1f s bw %.1f Mbps: %s", i + 1, specs.size(), specs[i].planner.c_str(),
-                      specs[i].localization.c_str(), specs[i].world.c_str(), specs[i].robots, static_cast<unsigned long long>(specs[i].seed), specs[i].delay_s,
-                      specs[i].bandwidth_mbps, r ? ("coverage " + F(100 * r->coverage, 1) + " % in " + F(r->sim_s, 0) + " s, " + F(r->wall_s, 0) + " s wall").c_str() : r.error().c_str());
-        o.progress(line);
-      }
-      out[i] = std::move(r);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < std::max(1, o.jobs); ++k) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
-  std::vector<TrialResult> results;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    if (!*out[i]) return Error{"trial " + std::to_string(i + 1) + " (" + specs[i].planner + "/" + specs[i].localization + "): " + out[i]->error()};
-    results.push_back(std::move(**out[i]));
-  }
-  return results;
-}
-
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::string Markdown() const {
-    std::ostringstream s;
-    for (const auto& h : header) s << "| " << h << " ";
-    s << "|\n";
-    for (std::size_t i = 0; i < header.size(); ++i) s << "|---";
-    s << "|\n";
-    for (const auto& r : rows) {
-      for (const auto& c : r) s << "| " << c << " ";
-      s << "|\n";
-    }
-    return s.str();
-  }
-  std::string Csv() const {
-    std::ostringstream s;
-    for (std::size_t i = 0; i < header.size(); ++i) s << (i ? "," : "") << header[i];
-    s << "\n";
-    for (const auto& r : rows) {
-      for (std::size_t i = 0; i < r.size(); ++i) s << (i ? "," : "") << r[i];
-      s << "\n";
-    }
-    return s.str();
-  }
-};
+Result<std::vector<TrialResult>> RunAll(const std::vector<TrialSpec>& specs, const PaperOptions& o) { return RunTrials(specs, o.jobs, o.progress); }
 
 TrialSpec Base(const PaperOptions& o) {
   TrialSpec s;

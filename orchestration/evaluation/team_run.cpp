@@ -184,6 +184,7 @@ void TeamRun::ExplorationTick() {
       continue;
     }
     stats_.replans += plan->replans;
+    if (!plan->goal_dropped.empty()) ++stats_.goal_drops[plan->goal_dropped];
     stats_.allocate_ms += plan->allocate_ms;
     stats_.select_ms += plan->select_ms;
     stats_.refine_ms += plan->refine_ms;

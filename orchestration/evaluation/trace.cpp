@@ -29,6 +29,28 @@ Result<void> WriteText(const std::string& path, const std::string& text) {
   return Ok();
 }
 
+}  // namespace
+
+double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m) {
+  const sim::NavGrid& nav = sim.nav();
+  const double cell = nav.cell();
+  const int r = static_cast<int>(std::ceil(radius_m / cell));
+  int ci, cj;
+  if (!nav.CellOf(p.x(), p.y(), ci, cj)) return 0;
+  std::size_t unseen = 0;
+  for (int dj = -r; dj <= r; ++dj) {
+    for (int di = -r; di <= r; ++di) {
+      const int i = ci + di, j = cj + dj;
+      if (i < 0 || j < 0 || i >= nav.nx() || j >= nav.ny() || (di * di + dj * dj) * cell * cell > radius_m * radius_m) continue;
+      const std::size_t k = nav.Index(i, j);
+      if (nav.explorable_mask()[k] && !sim.team_seen()[k]) ++unseen;
+    }
+  }
+  return static_cast<double>(unseen) * cell * cell;
+}
+
+namespace {
+
 // A robot's traversability grid as it is now, `scale` pixels a cell: unknown black, traversable
 // green, obstacle red, step or slope orange, unreachable grey; its fused graph's nodes on it white.
 sim::Image GridPicture(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, int scale) {
@@ -130,7 +152,47 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const top
   return out;
 }
 
-Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) { return run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse(); }
+TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
+  // Every tied robot's keyframes as robot i estimates them, against the truth at their stamps,
+  // under one rigid alignment: what i's team map is built on.
+  TeamFrameError out;
+  std::vector<Eigen::Vector3d> est, ref;
+  std::vector<std::size_t> owner;
+  std::vector<std::size_t> tied;
+  for (std::size_t j = 0; j < run.size(); ++j) {
+    const std::string& robot = run.mapper(j).robot();
+    if (j != i && !run.mapper(i).Tied(robot)) continue;
+    tied.push_back(j);
+    const auto& samples = run.truth(j);
+    for (const auto& kf : run.mapper(i).KeyframePoses(robot)) {
+      const auto at = std::lower_bound(samples.begin(), samples.end(), kf.stamp_s - 1e-6, [](const geometry::StampedPose& s, double t) { return s.t < t; });
+      if (at == samples.end() || std::abs(at->t - kf.stamp_s) >= 1e-3) continue;
+      est.push_back(kf.T_world_base.translation());
+      ref.push_back(at->T.translation());
+      owner.push_back(j);
+    }
+  }
+  const geometry::Alignment a = geometry::Umeyama(est, ref);
+  if (!a.valid) return out;
+  out.T_world_map.linear() = a.R;
+  out.T_world_map.translation() = a.t;
+  std::map<std::size_t, std::pair<double, std::size_t>> sums;
+  double all = 0;
+  for (std::size_t k = 0; k < est.size(); ++k) {
+    const double e2 = (a.R * est[k] + a.t - ref[k]).squaredNorm();
+    all += e2;
+    sums[owner[k]].first += e2;
+    ++sums[owner[k]].second;
+  }
+  out.rmse_m = std::sqrt(all / static_cast<double>(est.size()));
+  for (const auto& [j, s] : sums) out.by_robot[run.mapper(j).robot()] = std::sqrt(s.first / static_cast<double>(s.second));
+  return out;
+}
+
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) {
+  const TeamFrameError e = MeasureTeamFrame(run, i);
+  return std::isnan(e.rmse_m) ? run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse() : e.T_world_map;
+}
 
 Result<std::unique_ptr<TraceWriter>> TraceWriter::Open(const std::string& dir, int png_every) {
   std::error_code ec;
@@ -155,6 +217,16 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   for (std::size_t i = 0; i < n; ++i) {
     const explore::TickPlan& p = tick.plans[i];
     const std::string& state = tick.states[i];
+    // Tasks with nothing left to see around them (the world's truth, not the robot's map).
+    std::size_t spent = 0;
+    nlohmann::json gains = nlohmann::json::array();
+    for (std::size_t k = 0; k < p.tasks.size(); ++k) {
+      const double unseen = UnseenArea(run.sim(), (T_world_map[i] * p.tasks[k]).head<2>(), kSpentRadiusM);
+      spent += unseen < kSpentAreaM2;
+      gains.push_back({std::round(k < p.task_gains_m3.size() ? p.task_gains_m3[k] : 0.0), std::round(unseen)});
+    }
+    spent_tasks_ += spent;
+    all_tasks_ += p.tasks.size();
     auto& counted = states_[i][state];
     counted.emplace_back(tick.t_s, counted.empty() ? 1.0 : counted.back().second + 1);
     robots.push_back({{"id", run.mapper(i).robot()},
@@ -163,6 +235,9 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"depots", p.depots},
                       {"tasks", p.tasks.size()},
                       {"unreachable_tasks", p.unreachable_tasks},
+                      {"spent_tasks", spent},
+                      {"goal_dropped", p.goal_dropped},
+                      {"task_gains", gains},  // per task: [its gain m^3, unseen m^2 within the coverage radius (truth)]
                       {"route", Polyline(T_world_map[i], p.route)},
                       {"path", Polyline(T_world_map[i], p.path)},
                       {"loop_waypoints", Polyline(T_world_map[i], p.loop_waypoints)},

@@ -39,11 +39,28 @@ struct GraphCoverage {
 /// explorable ground and what the robots saw of it.
 GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m = 1.0);
 
+/// Explorable area within radius_m of p that no LiDAR has seen yet [m^2] (no occlusion: an upper
+/// bound on what a viewpoint there can still add).
+double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m);
+
+/// A task is spent when less than this is left unseen within the coverage radius around it.
+constexpr double kSpentRadiusM = 10.0, kSpentAreaM2 = 2.0;
+
 /// The graph's edges as world-frame segments (for sim::RenderOptions::segments).
 std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map);
 
-/// Where robot i's map frame lies in the world: its true pose now times its estimate's inverse
-/// (exact near the robot; farther away its drift shows).
+/// Robot i's estimate of the team's trajectories (its own and every tied robot's keyframes) against
+/// the truth under one rigid alignment: how well the frame its fused graph lives in holds together.
+struct TeamFrameError {
+  double rmse_m = std::nan("");              ///< NaN: fewer than three keyframes
+  std::map<std::string, double> by_robot;    ///< RMSE of each robot's keyframes [m]
+  Eigen::Isometry3d T_world_map = Eigen::Isometry3d::Identity();  ///< the alignment: i's map frame in the world
+};
+
+TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i);
+
+/// Where robot i's map frame lies in the world: the team frame's alignment (MeasureTeamFrame),
+/// before there are three keyframes its true pose now times its estimate's inverse.
 Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i);
 
 class TraceWriter {
@@ -55,6 +72,8 @@ class TraceWriter {
   Result<void> Tick(TeamRun& run, const TickSnapshot& tick);
   /// Writes the charts.
   Result<void> Close(TeamRun& run);
+  /// Of the tasks the robots allocated so far (summed over ticks), the share that was spent.
+  double spent_task_share() const { return all_tasks_ ? static_cast<double>(spent_tasks_) / static_cast<double>(all_tasks_) : 0.0; }
 
  private:
   TraceWriter(std::string dir, int png_every, std::FILE* lines) : dir_(std::move(dir)), png_every_(png_every), lines_(lines) {}
@@ -62,6 +81,7 @@ class TraceWriter {
   int png_every_ = 0;
   std::FILE* lines_ = nullptr;
   std::size_t ticks_ = 0;
+  std::size_t spent_tasks_ = 0, all_tasks_ = 0;
   std::vector<std::map<std::string, std::vector<std::pair<double, double>>>> states_;  ///< per robot, state -> (t, ticks so far)
   std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_;
 };

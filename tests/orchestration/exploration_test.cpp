@@ -47,6 +47,22 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // The graph covers most of what the LiDARs saw, and the seen share is the coverage.
   EXPECT_DOUBLE_EQ(a->graph.seen_share, a->coverage);
   EXPECT_GT(a->graph.graph_of_seen, 0.6);
+  // The first robot's estimate of the team's keyframes holds together under one alignment
+  // (every robot tied: known starts), and in that frame few graph nodes lie where no vehicle can
+  // (51 of 999 in this run).
+  EXPECT_LT(a->team_frame.rmse_m, 0.3);
+  EXPECT_EQ(a->team_frame.by_robot.size(), 3u);
+  std::size_t nodes = 0, misplaced = 0;
+  for (const auto& [robot, counts] : a->graph.by_robot) {
+    nodes += counts.first;
+    misplaced += counts.second;
+  }
+  EXPECT_LT(static_cast<double>(misplaced), 0.08 * static_cast<double>(nodes)) << misplaced << " of " << nodes;
+  // Goals end, each with its reason, and some by being reached.
+  std::size_t drops = 0;
+  for (const auto& [why, n] : a->goal_drops) drops += n;
+  EXPECT_GT(drops, 0u);
+  EXPECT_GT(a->goal_drops["reached"], 0u);
   // Lockstep in one process: the same plans, the same paths.
   EXPECT_EQ(a->distance_m, b->distance_m);
   EXPECT_EQ(a->coverage, b->coverage);

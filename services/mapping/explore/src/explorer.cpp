@@ -234,9 +234,13 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     const int n = mapper.graph().NearestConnected(goal, AllocationOptions{}.snap_m);
     return n >= 0 && (mapper.graph().Position(n) - here).head<2>().norm() <= options_.commit_m;
   };
+  const auto drop = [&](const char* why) {
+    goal_.reset();
+    plan.goal_dropped = why;
+  };
   if (goal_ && reached(*goal_)) {
     visited_.push_back(*goal_);
-    goal_.reset();
+    drop("reached");
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(visited_, t.position, options_.visited_radius_m); });
   tasks = MergeTasks(std::move(tasks), options_.merge_radius_m);
@@ -244,10 +248,10 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   // Our goal stays while a task is still there (a peer may have seen its frontier go); then it
   // is our depot, and its task is not allocated again.
   if (goal_ && !std::any_of(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return (t.position - *goal_).head<2>().norm() < options_.merge_radius_m; })) {
-    goal_.reset();
+    drop("its task went");
   }
   // ... and while the graph still leads there (a refusal or a correction may have cut the way).
-  if (goal_ && !GraphPath(mapper.graph(), here, *goal_)) goal_.reset();
+  if (goal_ && !GraphPath(mapper.graph(), here, *goal_)) drop("no graph path to it");
   // Two robots that chose one place (each before it heard the other): the nearer keeps it
   // (equal: the first in the team list), as both decide alike.
   const auto& team = mapper.config().team;
@@ -257,14 +261,17 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     if (!goal_ || (c.goal - *goal_).head<2>().norm() >= options_.merge_radius_m) continue;
     const double ours = (*goal_ - here).head<2>().norm(), theirs = (*goal_ - c.claimer_at).head<2>().norm();
     const bool first = std::find(team.begin(), team.end(), self) < std::find(team.begin(), team.end(), c.claimer);
-    if (theirs < ours || (theirs == ours && !first)) goal_.reset();
+    if (theirs < ours || (theirs == ours && !first)) drop("a nearer robot chose it");
   }
   if (goal_) {
     positions[me] = *goal_;
     taken.push_back(*goal_);
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(taken, t.position, options_.merge_radius_m); });
-  for (const TeamTask& t : tasks) plan.tasks.push_back(t.position);
+  for (const TeamTask& t : tasks) {
+    plan.tasks.push_back(t.position);
+    plan.task_gains_m3.push_back(t.gain_m3);
+  }
   if (tasks.empty() && !goal_) {
     plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
     return plan;
@@ -479,6 +486,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     if (!refined->blocked.empty() && (plan.path.back() - here).head<2>().norm() <= options_.commit_m) {
       visited_.push_back(*goal_);
       goal_.reset();
+      plan.goal_dropped = "blocked";
       plan.path.clear();
       plan.idle_reason = kBlocked;
     }

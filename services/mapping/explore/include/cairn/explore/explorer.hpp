@@ -118,6 +118,7 @@ struct TickPlan {
   std::vector<std::string> depots;        ///< the robots planned for
   std::size_t team_tasks = 0;             ///< after merging
   std::vector<Eigen::Vector3d> tasks;     ///< the tasks allocated (after merging, less the visited and the others' goals)
+  std::vector<double> task_gains_m3;      ///< their gains, by the same index
   std::size_t unreachable_tasks = 0;      ///< of those, the ones no robot reaches on the graph
   std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
   std::vector<Eigen::Vector3d> loop_waypoints;
@@ -126,6 +127,7 @@ struct TickPlan {
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
   std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
+  std::string goal_dropped;               ///< why the goal held at the tick's start went: "reached", "its task went", ...
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
 };
 
