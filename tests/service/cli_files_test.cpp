@@ -182,6 +182,24 @@ TEST(CliFiles, BenchPaperQuickWritesTheTrafficTableAndDenseSendsMore) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliFiles, BenchScaleWritesTheTableTheRunsAndTheCurves) {
+  const std::string dir = Temp("scale");
+  const auto r = Cairn({"bench", "scale", "--world", "open", "--size", "S", "--seeds", "2", "--limit", "6", "--out", dir, "-q"}, std::chrono::seconds(300));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  // Six seconds cover no world to 90 %: no seed reaches the goal, and the goals are not met.
+  EXPECT_NE(r.out.find("| open | mdvrp+loop | 0/2 |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| no |"), std::string::npos) << r.out;
+  for (const char* f : {"scale.md", "scale.csv", "scale_trials.csv", "coverage_open.svg"}) EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  std::ifstream trials(dir + "/scale_trials.csv");
+  std::string line;
+  int rows = -1;  // the header
+  while (std::getline(trials, line)) ++rows;
+  EXPECT_EQ(rows, 2);
+  ExpectUsageError(Cairn({"bench", "scale", "--world", "moon"}), "--world");
+  ExpectUsageError(Cairn({"bench", "scale", "--seeds", "0"}), "--seeds");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliFiles, PlanTspPrintsTheTourWithTheFilesIds) {
   const std::string f = Temp("square.tsp");
   {
