@@ -80,7 +80,7 @@ Result<ScaleReport> RunScale(const ScaleOptions& o) {
 
   Table summary, trials;
   summary.header = {"world", "planner", "reached", "time to goal [s]", "coverage [%]", "min coverage [%]", "overlap share [%]", "max overlap share [%]",
-                    "worst robot without progress [%]", "ended with no task left", "goals met"};
+                    "worst robot without progress [%]", "ended before the goal", "goals met"};
   trials.header = {"world", "planner", "seed", "finished", "sim time [s]", "time to goal [s]", "coverage [%]", "distance [m]", "overlap share [%]",
                    "worst robot without progress [%]", "ATE [m]"};
   ScaleReport report;
@@ -98,7 +98,7 @@ Result<ScaleReport> RunScale(const ScaleOptions& o) {
       for (int k = 0; k < o.seeds; ++k, ++next) {
         const TrialResult& t = (*results)[next];
         reached += t.exploration_s ? 1 : 0;
-        gave_up += t.finished == "no task left" && !t.exploration_s ? 1 : 0;
+        gave_up += !t.exploration_s && t.finished != "time limit" ? 1 : 0;
         time.push_back(t.exploration_s ? *t.exploration_s : o.limit_s);
         coverage.push_back(100 * t.coverage);
         overlap.push_back(100 * OverlapShare(t));

@@ -3,8 +3,8 @@
 // until the coverage goal or the time limit. Per world and planner: how many seeds reached the
 // goal, the time to it (a run that did not reach it counts the limit), the coverage at the end,
 // the overlap share (overlap distance per metre driven), the largest share of ticks a robot spent
-// without progress (idle, blocked or without a plan), and how many runs ended with the team
-// believing there was nothing left ("no task left" below the goal). Written as markdown, CSV, a
+// without progress (idle, blocked or without a plan), and how many runs ended before the goal and
+// the limit (the team believing there was nothing left, or stalled). Written as markdown, CSV, a
 // CSV row per run, and per world an SVG of every run's coverage over time.
 //
 // The goals checked (issue 18, per world and planner): the coverage goal reached in at least

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "cairn/place_recognition/scan.hpp"
 #include "cairn/wire/cdr.hpp"
@@ -169,6 +170,8 @@ void TeamRun::ExplorationTick() {
     auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
     const std::string state = TickState(plan, sim_.vehicle(i).state());
     ++stats_.states[i][state];
+    last_states_.resize(mappers_.size());
+    last_states_[i] = state;
     auto& runs = stats_.stretches[i];
     if (!Productive(state)) {
       if (!runs.empty() && runs.back().state == state && runs.back().to_s >= sim_.time_s() - tick_s_ - 1e-6) runs.back().to_s = sim_.time_s();
@@ -340,7 +343,13 @@ Result<void> TeamRun::Run(double seconds) {
       break;
     }
     if (exploring && t - last_busy_s_ >= idle_end_s) {
-      finished_ = "no task left";
+      // The team believes the world explored only when every robot says so: a team that stands
+      // for planning errors or unreachable tasks has stalled.
+      const std::set<std::string> states(last_states_.begin(), last_states_.end());
+      finished_ = states == std::set<std::string>{"no task left"} ? "no task left" : "stalled:";
+      if (finished_ != "no task left") {
+        for (const auto& s : states) finished_ += " " + s + (s == *states.rbegin() ? "" : ",");
+      }
       break;
     }
   }

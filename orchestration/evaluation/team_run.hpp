@@ -81,7 +81,8 @@ class TeamRun {
   void EnableExploration(explore::ExploreOptions options, double tick_s = 1.0);
   /// Run stops once the team's coverage reaches this (0: never early) ...
   double coverage_goal = 0;
-  /// ... or once no robot has had a task for this long [s] (exploration only).
+  /// ... or once no robot has had a path for this long [s] (exploration only): finished() says
+  /// "no task left" when every robot said so at the last tick, else "stalled: " and the states.
   double idle_end_s = 10;
   /// Called after every exploration tick (for traces).
   std::function<void(const TickSnapshot&)> on_tick;
@@ -150,6 +151,7 @@ class TeamRun {
   std::vector<explore::Explorer> explorers_;
   explore::LocalPlanners planners_;
   double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;
+  std::vector<std::string> last_states_;  ///< per robot, its state at the last tick
   std::vector<std::map<std::string, explore::PeerReport>> peers_;  ///< per receiver: what each peer said last
   std::vector<std::vector<Eigen::Vector3d>> plans_;  ///< per robot, odometry frame
   std::vector<std::uint64_t> plan_ids_;              ///< per robot, the plan's id

@@ -81,8 +81,22 @@ TEST(Allocation, CostsAreGraphShortestPathsAndUnreachableTasksAreNamed) {
   std::size_t assigned = 0;
   for (const auto& r : s->routes) assigned += r.size();
   EXPECT_EQ(assigned, 2u);
-  // A robot off the graph is an error naming it.
-  EXPECT_NE(BuildAllocation(g, {{0, 0, 0}, {40, 40, 0}}, tasks).error().find("robot 1 at (40.0, 40.0, 0.0)"), std::string::npos);
+  // A robot off the graph (urban-M seed 17, mtsp: one robot backing out of an island failed every
+  // robot's plan for the rest of the run) is named and reaches nothing; the other takes the tasks.
+  const auto off = BuildAllocation(g, {{0, 0, 0}, {40, 40, 0}}, tasks);
+  ASSERT_TRUE(off.ok()) << off.error();
+  EXPECT_EQ(off->off_graph, (std::vector<std::size_t>{1}));
+  EXPECT_EQ(off->robot_nodes[1], -1);
+  EXPECT_EQ(off->task_index, (std::vector<std::size_t>{0, 1}));
+  const auto planned = mdvrp::Solve(off->problem);
+  ASSERT_TRUE(planned.ok()) << planned.error();
+  EXPECT_EQ(planned->routes[0].size(), 2u);
+  EXPECT_TRUE(planned->routes[1].empty());
+  // Everyone off the graph: every task unreachable, nothing to allocate.
+  const auto none = BuildAllocation(g, {{40, 40, 0}}, tasks);
+  ASSERT_TRUE(none.ok()) << none.error();
+  EXPECT_EQ(none->unreachable.size(), tasks.size());
+  EXPECT_TRUE(none->problem.tasks.empty());
   EXPECT_EQ(BuildAllocation(g, {}, tasks).error(), "allocation: no robots");
 }
 

@@ -32,12 +32,14 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   for (std::size_t k = 0; k < robots.size(); ++k) {
     if (!robots[k].allFinite()) return Error{"allocation: robot " + std::to_string(k) + " position is not finite"};
     const int n = graph.NearestConnected(robots[k], options.snap_m);
-    if (n < 0) return Error{"allocation: robot " + std::to_string(k) + " at " + Where(robots[k]) + " is farther than " + std::to_string(options.snap_m) + " m from the graph"};
+    if (n < 0) a.off_graph.push_back(k);
     a.robot_nodes.push_back(n);
   }
-  // Distances from every robot; a task reached by none is left out.
+  // Distances from every robot (none from one off the graph); a task reached by none is left out.
   std::vector<std::vector<double>> from_robot;
-  for (int n : a.robot_nodes) from_robot.push_back(graph.Distances(n));
+  for (int n : a.robot_nodes) {
+    from_robot.push_back(n >= 0 ? graph.Distances(n) : std::vector<double>(static_cast<std::size_t>(graph.node_capacity()), std::numeric_limits<double>::infinity()));
+  }
   std::vector<int> candidates;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     const int n = tasks[t].position.allFinite() ? graph.NearestConnected(tasks[t].position, options.snap_m) : -1;
@@ -60,7 +62,7 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   for (std::size_t i = 0; i < N; ++i) {
     const std::vector<double> d = i < R ? from_robot[i] : graph.Distances(nodes[i]);
     for (std::size_t j = 0; j < N; ++j) {
-      const double c = d[static_cast<std::size_t>(nodes[j])];
+      const double c = i == j ? 0.0 : nodes[j] >= 0 ? d[static_cast<std::size_t>(nodes[j])] : std::numeric_limits<double>::infinity();
       costs[i * N + j] = std::isfinite(c) ? c : kNoWay;
     }
   }

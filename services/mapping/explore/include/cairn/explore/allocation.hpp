@@ -2,7 +2,8 @@
 // graph: the robots' current nodes are the depots, the team's task viewpoints the tasks, and the
 // costs between them the shortest paths on the graph (Dijkstra from every depot and task, the
 // paper's A* costs for all pairs at once). A task no robot can reach is left out and named; a
-// robot off the graph is an error naming it.
+// robot off the graph (its ground not in this robot's map yet, or it stands on an island) stays a
+// vehicle that reaches nothing, so the others are planned for all the same.
 #pragma once
 
 #include <Eigen/Core>
@@ -37,7 +38,8 @@ struct AllocationOptions {
 
 struct Allocation {
   mdvrp::Problem problem;               ///< nodes 0..R-1 the robots, R..R+T-1 the reachable tasks
-  std::vector<int> robot_nodes;         ///< graph node of each robot
+  std::vector<int> robot_nodes;         ///< graph node of each robot (-1: off the graph)
+  std::vector<std::size_t> off_graph;   ///< robots farther than snap_m from the connected graph
   std::vector<int> task_nodes;          ///< graph node of each problem task
   std::vector<std::size_t> task_index;  ///< problem task -> input task
   std::vector<std::size_t> unreachable; ///< input tasks off the graph or reached by no robot
