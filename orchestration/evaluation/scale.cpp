@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "exploration_trial.hpp"
 #include "report/svg_plot.hpp"
@@ -44,6 +45,23 @@ double WorstUnproductive(const TrialResult& t) {
   return worst;
 }
 
+// The state that cost the worst robot most ticks without progress ("" when it had none).
+std::string WorstReason(const TrialResult& t) {
+  const std::map<std::string, std::size_t>* worst = nullptr;
+  for (const auto& states : t.states) {
+    if (!worst || UnproductiveShare(states) > UnproductiveShare(*worst)) worst = &states;
+  }
+  std::string reason;
+  std::size_t most = 0;
+  for (const auto& [state, n] : worst ? *worst : std::map<std::string, std::size_t>{}) {
+    if (!Productive(state) && n > most) {
+      most = n;
+      reason = state;
+    }
+  }
+  return reason;
+}
+
 Result<void> Write(const std::string& path, const std::string& text, std::vector<std::string>& files) {
   std::ofstream f(path);
   f << text;
@@ -82,7 +100,7 @@ Result<ScaleReport> RunScale(const ScaleOptions& o) {
   summary.header = {"world", "planner", "reached", "time to goal [s]", "coverage [%]", "min coverage [%]", "overlap share [%]", "max overlap share [%]",
                     "worst robot without progress [%]", "ended before the goal", "goals met"};
   trials.header = {"world", "planner", "seed", "finished", "sim time [s]", "time to goal [s]", "coverage [%]", "distance [m]", "overlap share [%]",
-                   "worst robot without progress [%]", "ATE [m]"};
+                   "worst robot without progress [%]", "its main reason", "ATE [m]"};
   ScaleReport report;
   report.goals_met = true;
   std::error_code ec;
@@ -105,7 +123,7 @@ Result<ScaleReport> RunScale(const ScaleOptions& o) {
         unproductive.push_back(100 * WorstUnproductive(t));
         every_run_ok = every_run_ok && OverlapShare(t) <= o.max_overlap_share && WorstUnproductive(t) <= o.max_unproductive_share;
         trials.rows.push_back({world, planner, std::to_string(t.spec.seed), t.finished, F(t.sim_s, 1), t.exploration_s ? F(*t.exploration_s, 1) : "", F(100 * t.coverage, 1),
-                               F(t.total_distance_m, 1), F(overlap.back(), 1), F(unproductive.back(), 1), F(Mean(t.ate_m), 3)});
+                               F(t.total_distance_m, 1), F(overlap.back(), 1), F(unproductive.back(), 1), WorstReason(t), F(Mean(t.ate_m), 3)});
         report::Series curve{planner + " seed " + std::to_string(t.spec.seed), {}};
         for (const auto& [s, c] : t.coverage_curve) curve.points.emplace_back(s, 100 * c);
         curves.push_back(std::move(curve));

@@ -32,21 +32,24 @@ Result<void> WriteText(const std::string& path, const std::string& text) {
 }  // namespace
 
 double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m) {
+  // Rays every degree over the navigation grid, stopped by obstacles (what a LiDAR there would see
+  // of the ground, up to radius_m), each unseen explorable cell counted once.
   const sim::NavGrid& nav = sim.nav();
-  const double cell = nav.cell();
-  const int r = static_cast<int>(std::ceil(radius_m / cell));
-  int ci, cj;
-  if (!nav.CellOf(p.x(), p.y(), ci, cj)) return 0;
-  std::size_t unseen = 0;
-  for (int dj = -r; dj <= r; ++dj) {
-    for (int di = -r; di <= r; ++di) {
-      const int i = ci + di, j = cj + dj;
-      if (i < 0 || j < 0 || i >= nav.nx() || j >= nav.ny() || (di * di + dj * dj) * cell * cell > radius_m * radius_m) continue;
+  const double step = 0.5 * nav.cell();
+  std::vector<std::size_t> counted;
+  for (int r = 0; r < 360; ++r) {
+    const Eigen::Vector2d dir(std::cos(r * M_PI / 180), std::sin(r * M_PI / 180));
+    for (double s = 0; s <= radius_m; s += step) {
+      const Eigen::Vector2d q = p + s * dir;
+      int i, j;
+      if (!nav.CellOf(q.x(), q.y(), i, j) || nav.State(q.x(), q.y()) == sim::CellState::kObstacle) break;
       const std::size_t k = nav.Index(i, j);
-      if (nav.explorable_mask()[k] && !sim.team_seen()[k]) ++unseen;
+      if (nav.explorable_mask()[k] && !sim.team_seen()[k]) counted.push_back(k);
     }
   }
-  return static_cast<double>(unseen) * cell * cell;
+  std::sort(counted.begin(), counted.end());
+  const auto unique = static_cast<double>(std::unique(counted.begin(), counted.end()) - counted.begin());
+  return unique * nav.cell() * nav.cell();
 }
 
 namespace {

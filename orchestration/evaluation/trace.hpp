@@ -39,8 +39,8 @@ struct GraphCoverage {
 /// explorable ground and what the robots saw of it.
 GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m = 1.0);
 
-/// Explorable area within radius_m of p that no LiDAR has seen yet [m^2] (no occlusion: an upper
-/// bound on what a viewpoint there can still add).
+/// Explorable area within radius_m of p, in line of sight over the navigation grid, that no LiDAR
+/// has seen yet [m^2]: about what a viewpoint there can still add (the world's truth).
 double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m);
 
 /// A task is spent when less than this is left unseen within the coverage radius around it.
