@@ -266,11 +266,21 @@ bool Vehicle::PlanDetour(const NavGrid& nav, const std::vector<Eigen::Vector2d>&
   // Dijkstra over the drivable cells of a disc around the robot (8-connected; a diagonal step
   // needs both of its sides free, so that no corner is cut). The other robots are obstacles
   // where they stand now.
+  // A place nearer another robot than the gap is closed, except next to the robot (within
+  // 2.5 cells) where it lies farther from that robot than the robot is now: the first steps
+  // away are free, as in Step (two robots that met closer than the gap found no open cell next to
+  // them and stood for good: urban-M seed 101, 143 s). Farther out the full gap holds, or
+  // detours would hug the other robot.
   const double c = nav.cell();
   const double gap = 2 * nav.params().radius_m + c;
+  const Eigen::Vector2d here(s_.x, s_.y);
   const auto clear = [&](const Eigen::Vector2d& p) {
     if (!nav.Drivable(p.x(), p.y())) return false;
-    return std::none_of(others.begin(), others.end(), [&](const Eigen::Vector2d& o) { return (o - p).norm() < gap; });
+    const bool next_to_us = (p - here).norm() <= 2.5 * c;
+    return std::none_of(others.begin(), others.end(), [&](const Eigen::Vector2d& o) {
+      const double d = (o - p).norm();
+      return d < gap && !(next_to_us && d > (o - here).norm());
+    });
   };
   const int r = static_cast<int>(std::ceil(p_.detour_radius_m / c));
   int ci = 0, cj = 0;

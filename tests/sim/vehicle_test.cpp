@@ -165,6 +165,30 @@ TEST(Vehicle, TwoRobotsMeetingHeadOnGetPastEachOther) {
   EXPECT_NEAR(sim.vehicle(1).state().x, -6, 0.35);
 }
 
+TEST(Vehicle, TwoRobotsStoppedCloserThanTheGapGetPastEachOther) {
+  // Where two robots stood 143 s in urban-M (seed 101): 0.9 m apart on a diagonal, each path
+  // leading past the other, a plan every second as the explorer sends them. The detour search
+  // found no open cell next to either, all lying nearer the other robot than the footprints' gap
+  // (it fails so without moving away counting as free).
+  const auto world = MakeWorld({"urban", 'M', 101, ""});
+  ASSERT_TRUE(world.ok()) << world.error();
+  World w = *world;
+  w.spawns = {{-55.24, -12.31, 0.0}, {-54.75, -13.06, 3.14159}};
+  Simulator sim(w, SimConfig{}, {{"r1", w.spawns[0], *LidarPreset("vlp16"), {}, DriftParams::None()}, {"r2", w.spawns[1], *LidarPreset("vlp16"), {}, DriftParams::None()}});
+  for (int k = 0; k < 300; ++k) {
+    if (k % 10 == 0) {
+      const auto &a = sim.vehicle(0).state(), &b = sim.vehicle(1).state();
+      sim.SetPath(0, {{a.x, a.y}, {-51.49, -12.88}}, 1 + static_cast<std::uint64_t>(k));
+      sim.SetPath(1, {{b.x, b.y}, {-55.5, -12.85}, {-56.67, -12.69}}, 1000 + static_cast<std::uint64_t>(k));
+    }
+    sim.Step(0.1);
+    const auto &a = sim.vehicle(0).state(), &b = sim.vehicle(1).state();
+    ASSERT_GE(std::hypot(a.x - b.x, a.y - b.y), 0.89) << "closer than where they stopped";
+  }
+  EXPECT_NEAR(sim.vehicle(0).state().x, -51.49, 0.35) << sim.vehicle(0).state().reason;
+  EXPECT_NEAR(sim.vehicle(1).state().x, -56.67, 0.35) << sim.vehicle(1).state().reason;
+}
+
 TEST(Vehicle, LongRandomDrivesNeverEnterObstaclesOrEachOther) {
   const auto w = MakeWorld({"urban", 'S', 9, ""});
   ASSERT_TRUE(w.ok());
