@@ -89,8 +89,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   static evaluation::ScaleOptions so;
   static std::string scale_size = "M";
   auto* sc = bench->add_subcommand("scale", "every world type at one size over seeds, unknown starts: goal reached, time, overlap, ticks without progress");
-  sc->add_option("--world", so.worlds, "urban, campus, industrial, suburban, open (repeatable; default all)")
-      ->check(CLI::IsMember({"urban", "campus", "industrial", "suburban", "open"}));
+  sc->add_option("--world", so.worlds, "urban, campus, industrial, suburban, open (repeatable; default all)")->check(CLI::IsMember(evaluation::ScaleWorlds()));
   sc->add_option("--size", scale_size, "S, M, L")->capture_default_str()->check(CLI::IsMember({"S", "M", "L"}));
   sc->add_option("--robots", so.robots, "team size")->capture_default_str()->check(CLI::Range(1, 16));
   sc->add_option("--planner", so.planners, "mtsp, mtsp+loop, mdvrp, mdvrp+loop (repeatable)")->capture_default_str()->check(CLI::IsMember(evaluation::PlannerVariants()));

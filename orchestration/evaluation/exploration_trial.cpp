@@ -40,10 +40,8 @@ std::size_t WrongLoops(TeamRun& run, double max_error_m) {
   // Ground truth per (robot, keyframe): the truth sample at the keyframe's stamp.
   std::map<pose_graph::NodeId, Eigen::Isometry3d> truth;
   for (std::size_t i = 0; i < run.size(); ++i) {
-    const auto& samples = run.truth(i);
     for (const auto& kf : run.mapper(i).KeyframePoses(run.mapper(i).robot())) {
-      const auto at = std::lower_bound(samples.begin(), samples.end(), kf.stamp_s - 1e-6, [](const geometry::StampedPose& s, double t) { return s.t < t; });
-      if (at != samples.end() && std::abs(at->t - kf.stamp_s) < 1e-3) truth[(static_cast<pose_graph::NodeId>(i) << 32) | kf.keyframe] = at->T;
+      if (const auto T = run.TruthAt(i, kf.stamp_s)) truth[(static_cast<pose_graph::NodeId>(i) << 32) | kf.keyframe] = *T;
     }
   }
   std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> wrong;
@@ -288,8 +286,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.states = x.states;
   r.stretches = x.stretches;
   if (run.size() > 0) {
-    r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0));
     r.team_frame = MeasureTeamFrame(run, 0);
+    r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0, r.team_frame));
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }
@@ -301,8 +299,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
       for (const TrackPoint& p : run.tracks()[i]) t.points.push_back(p.p.head<2>());
       ro.trajectories.push_back(std::move(t));
     }
-    // The first robot's fused graph, placed by where it believes it is now.
-    if (run.size() > 0) ro.segments = GraphSegments(run.mapper(0).graph(), WorldFromMap(run, 0));
+    // The first robot's fused graph, placed by its team frame's alignment.
+    if (run.size() > 0) ro.segments = GraphSegments(run.mapper(0).graph(), WorldFromMap(run, 0, r.team_frame));
     if (auto ok = sim::WritePng(spec.plot, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return Error{"plot: " + ok.error()};
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,16 +1,10 @@
 #include "paper.hpp"
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <mutex>
-#include <numeric>
-#include <sstream>
-#include <thread>
 
 #include "exploration_trial.hpp"
 #include "table.hpp"
@@ -307,16 +301,12 @@ Result<PaperTable> RunPaperTable(int number, const PaperOptions& o) {
   const std::string stem = o.out_dir + "/table" + std::to_string(number);
   for (const auto& [path, text] : {std::pair{stem + ".md", t.markdown}, std::pair{stem + ".csv", b->table.Csv()},
                                    std::pair{stem + ".svg", report::BarChart(b->categories, b->bars, {b->title, "", b->y_label})}}) {
-    std::ofstream f(path);
-    f << text;
-    if (!f) return Error{"cannot write " + path};
+    if (auto ok = WriteText(path, text); !ok) return Error{ok.error()};
     t.files.push_back(path);
   }
   if (!b->trials.header.empty()) {
     const std::string path = stem + "_trials.csv";
-    std::ofstream f(path);
-    f << b->trials.Csv();
-    if (!f) return Error{"cannot write " + path};
+    if (auto ok = WriteText(path, b->trials.Csv()); !ok) return Error{ok.error()};
     t.files.push_back(path);
   }
   return t;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <map>
 
 #include "exploration_trial.hpp"
@@ -11,17 +10,17 @@
 #include "table.hpp"
 
 namespace cairn::evaluation {
-namespace {
-
-const std::vector<std::string>& GeneratedWorlds() {
+const std::vector<std::string>& ScaleWorlds() {
   static const std::vector<std::string> w = {"urban", "campus", "industrial", "suburban", "open"};
   return w;
 }
 
+namespace {
+
 std::string Validate(const ScaleOptions& o) {
   if (o.worlds.empty()) return "no world";
   for (const auto& w : o.worlds) {
-    if (std::find(GeneratedWorlds().begin(), GeneratedWorlds().end(), w) == GeneratedWorlds().end()) {
+    if (std::find(ScaleWorlds().begin(), ScaleWorlds().end(), w) == ScaleWorlds().end()) {
       return "world '" + w + "' is not one of urban, campus, industrial, suburban, open";
     }
   }
@@ -63,9 +62,7 @@ std::string WorstReason(const TrialResult& t) {
 }
 
 Result<void> Write(const std::string& path, const std::string& text, std::vector<std::string>& files) {
-  std::ofstream f(path);
-  f << text;
-  if (!f) return Error{"cannot write " + path};
+  if (auto ok = WriteText(path, text); !ok) return ok;
   files.push_back(path);
   return Ok();
 }

@@ -21,8 +21,11 @@
 
 namespace cairn::evaluation {
 
+/// The generated world types the bench runs: urban, campus, industrial, suburban, open.
+const std::vector<std::string>& ScaleWorlds();
+
 struct ScaleOptions {
-  std::vector<std::string> worlds = {"urban", "campus", "industrial", "suburban", "open"};
+  std::vector<std::string> worlds = ScaleWorlds();
   char size = 'M';
   int robots = 3;
   std::vector<std::string> planners = {"mdvrp+loop"};

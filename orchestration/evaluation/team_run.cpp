@@ -56,6 +56,13 @@ std::string TickState(const Result<explore::TickPlan>& plan, const sim::VehicleS
 
 }  // namespace
 
+std::optional<Eigen::Isometry3d> TeamRun::TruthAt(std::size_t i, double stamp_s) const {
+  const auto& samples = truth_[i];
+  const auto at = std::lower_bound(samples.begin(), samples.end(), stamp_s - 1e-6, [](const geometry::StampedPose& s, double t) { return s.t < t; });
+  if (at == samples.end() || std::abs(at->t - stamp_s) >= 1e-3) return std::nullopt;
+  return at->T;
+}
+
 bool Productive(const std::string& state) { return state == "driving" || state == "backtracking"; }
 
 sim::World RingWorld() {
@@ -116,6 +123,7 @@ void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) 
   next_mark_s_.assign(mappers_.size(), 0.0);
   stats_.states.assign(mappers_.size(), {});
   stats_.stretches.assign(mappers_.size(), {});
+  last_states_.assign(mappers_.size(), {});
   tick_s_ = tick_s;
 }
 
@@ -170,7 +178,6 @@ void TeamRun::ExplorationTick() {
     auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
     const std::string state = TickState(plan, sim_.vehicle(i).state());
     ++stats_.states[i][state];
-    last_states_.resize(mappers_.size());
     last_states_[i] = state;
     auto& runs = stats_.stretches[i];
     if (!Productive(state)) {
@@ -346,9 +353,11 @@ Result<void> TeamRun::Run(double seconds) {
       // The team believes the world explored only when every robot says so: a team that stands
       // for planning errors or unreachable tasks has stalled.
       const std::set<std::string> states(last_states_.begin(), last_states_.end());
-      finished_ = states == std::set<std::string>{"no task left"} ? "no task left" : "stalled:";
-      if (finished_ != "no task left") {
-        for (const auto& s : states) finished_ += " " + s + (s == *states.rbegin() ? "" : ",");
+      if (states == std::set<std::string>{"no task left"}) {
+        finished_ = "no task left";
+      } else {
+        finished_ = "stalled:";
+        for (const auto& s : states) finished_ += (finished_.back() == ':' ? " " : ", ") + s;
       }
       break;
     }

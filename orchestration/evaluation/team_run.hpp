@@ -9,6 +9,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -108,6 +109,8 @@ class TeamRun {
   const sim::Simulator& sim() const { return sim_; }
   sim::Simulator& sim() { return sim_; }
   const geometry::Trajectory& truth(std::size_t i) const { return truth_[i]; }
+  /// Robot i's true pose at one of its keyframe stamps (within 1 ms); none for another stamp.
+  std::optional<Eigen::Isometry3d> TruthAt(std::size_t i, double stamp_s) const;
   const geometry::Trajectory& odometry(std::size_t i) const { return odometry_[i]; }
   /// Per channel (team.idl names), what all robots sent.
   const std::map<std::string, ChannelBytes>& traffic() const { return traffic_; }

@@ -4,12 +4,12 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
 #include "cairn/sim/render.hpp"
 #include "report/svg_plot.hpp"
+#include "table.hpp"
 
 namespace cairn::evaluation {
 namespace {
@@ -22,13 +22,6 @@ nlohmann::json Polyline(const Eigen::Isometry3d& T, const std::vector<Eigen::Vec
   return out;
 }
 
-Result<void> WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  if (!f) return Error{path + ": cannot write"};
-  return Ok();
-}
-
 }  // namespace
 
 double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m) {
@@ -36,7 +29,11 @@ double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double ra
   // of the ground, up to radius_m), each unseen explorable cell counted once.
   const sim::NavGrid& nav = sim.nav();
   const double step = 0.5 * nav.cell();
-  std::vector<std::size_t> counted;
+  int ci, cj;
+  if (!nav.CellOf(p.x(), p.y(), ci, cj)) return 0;
+  const int half = static_cast<int>(std::ceil(radius_m / nav.cell())) + 1, side = 2 * half + 1;
+  std::vector<char> counted(static_cast<std::size_t>(side) * static_cast<std::size_t>(side), 0);  // the disc's box around p's cell
+  std::size_t unseen = 0;
   for (int r = 0; r < 360; ++r) {
     const Eigen::Vector2d dir(std::cos(r * M_PI / 180), std::sin(r * M_PI / 180));
     for (double s = 0; s <= radius_m; s += step) {
@@ -44,12 +41,13 @@ double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double ra
       int i, j;
       if (!nav.CellOf(q.x(), q.y(), i, j) || nav.State(q.x(), q.y()) == sim::CellState::kObstacle) break;
       const std::size_t k = nav.Index(i, j);
-      if (nav.explorable_mask()[k] && !sim.team_seen()[k]) counted.push_back(k);
+      char& seen_here = counted[static_cast<std::size_t>(j - cj + half) * static_cast<std::size_t>(side) + static_cast<std::size_t>(i - ci + half)];
+      if (seen_here || !nav.explorable_mask()[k] || sim.team_seen()[k]) continue;
+      seen_here = 1;
+      ++unseen;
     }
   }
-  std::sort(counted.begin(), counted.end());
-  const auto unique = static_cast<double>(std::unique(counted.begin(), counted.end()) - counted.begin());
-  return unique * nav.cell() * nav.cell();
+  return static_cast<double>(unseen) * nav.cell() * nav.cell();
 }
 
 namespace {
@@ -161,17 +159,14 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
   TeamFrameError out;
   std::vector<Eigen::Vector3d> est, ref;
   std::vector<std::size_t> owner;
-  std::vector<std::size_t> tied;
   for (std::size_t j = 0; j < run.size(); ++j) {
     const std::string& robot = run.mapper(j).robot();
     if (j != i && !run.mapper(i).Tied(robot)) continue;
-    tied.push_back(j);
-    const auto& samples = run.truth(j);
     for (const auto& kf : run.mapper(i).KeyframePoses(robot)) {
-      const auto at = std::lower_bound(samples.begin(), samples.end(), kf.stamp_s - 1e-6, [](const geometry::StampedPose& s, double t) { return s.t < t; });
-      if (at == samples.end() || std::abs(at->t - kf.stamp_s) >= 1e-3) continue;
+      const auto T = run.TruthAt(j, kf.stamp_s);
+      if (!T) continue;
       est.push_back(kf.T_world_base.translation());
-      ref.push_back(at->T.translation());
+      ref.push_back(T->translation());
       owner.push_back(j);
     }
   }
@@ -192,10 +187,11 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
   return out;
 }
 
-Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) {
-  const TeamFrameError e = MeasureTeamFrame(run, i);
-  return std::isnan(e.rmse_m) ? run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse() : e.T_world_map;
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i, const TeamFrameError& frame) {
+  return std::isnan(frame.rmse_m) ? run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse() : frame.T_world_map;
 }
+
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) { return WorldFromMap(run, i, MeasureTeamFrame(run, i)); }
 
 Result<std::unique_ptr<TraceWriter>> TraceWriter::Open(const std::string& dir, int png_every) {
   std::error_code ec;

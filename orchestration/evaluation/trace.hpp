@@ -59,9 +59,11 @@ struct TeamFrameError {
 
 TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i);
 
-/// Where robot i's map frame lies in the world: the team frame's alignment (MeasureTeamFrame),
-/// before there are three keyframes its true pose now times its estimate's inverse.
+/// Where robot i's map frame lies in the world: the team frame's alignment (MeasureTeamFrame, or
+/// `frame` when measured already), before there are three keyframes its true pose now times its
+/// estimate's inverse.
 Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i);
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i, const TeamFrameError& frame);
 
 class TraceWriter {
  public:

@@ -265,12 +265,11 @@ void Vehicle::SubStep(double dt, const NavGrid& nav, const std::vector<Eigen::Ve
 bool Vehicle::PlanDetour(const NavGrid& nav, const std::vector<Eigen::Vector2d>& others) {
   // Dijkstra over the drivable cells of a disc around the robot (8-connected; a diagonal step
   // needs both of its sides free, so that no corner is cut). The other robots are obstacles
-  // where they stand now.
-  // A place nearer another robot than the gap is closed, except next to the robot (within
-  // 2.5 cells) where it lies farther from that robot than the robot is now: the first steps
-  // away are free, as in Step (two robots that met closer than the gap found no open cell next to
-  // them and stood for good: urban-M seed 101, 143 s). Farther out the full gap holds, or
-  // detours would hug the other robot.
+  // where they stand now: a place nearer one than the gap is closed, except within 2.5 cells of
+  // the robot where it lies farther from that robot than the robot is now. The first steps away
+  // are free, as in Step (two robots that met closer than the gap found no open cell next to them
+  // and stood for good: urban-M seed 101, 143 s); farther out the full gap holds, or detours would
+  // hug the other robot.
   const double c = nav.cell();
   const double gap = 2 * nav.params().radius_m + c;
   const Eigen::Vector2d here(s_.x, s_.y);

@@ -40,7 +40,6 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   for (int n : a.robot_nodes) {
     from_robot.push_back(n >= 0 ? graph.Distances(n) : std::vector<double>(static_cast<std::size_t>(graph.node_capacity()), std::numeric_limits<double>::infinity()));
   }
-  std::vector<int> candidates;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     const int n = tasks[t].position.allFinite() ? graph.NearestConnected(tasks[t].position, options.snap_m) : -1;
     const bool reached = n >= 0 && std::any_of(from_robot.begin(), from_robot.end(), [&](const std::vector<double>& d) {

@@ -169,14 +169,17 @@ std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewp
 
 Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
+  std::string dropped;  // the goal held at the tick's start: how it went (a replan starts without one)
   for (int replans = 0;; ++replans) {
     auto plan = TickOnce(mapper, input, planners);
     if (!plan) return plan;
     allocate_ms += plan->allocate_ms;
     select_ms += plan->select_ms;
     refine_ms += plan->refine_ms;
+    if (dropped.empty()) dropped = plan->goal_dropped;
     if (plan->idle_reason != kBlocked || replans >= options_.max_replans) {
       plan->replans = static_cast<std::size_t>(replans);
+      plan->goal_dropped = dropped;
       plan->allocate_ms = allocate_ms;
       plan->select_ms = select_ms;
       plan->refine_ms = refine_ms;
@@ -485,8 +488,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     // allocates without it; else the robot would stand at the cut for good.
     if (!refined->blocked.empty() && (plan.path.back() - here).head<2>().norm() <= options_.commit_m) {
       visited_.push_back(*goal_);
-      goal_.reset();
-      plan.goal_dropped = "blocked";
+      drop("blocked");
       plan.path.clear();
       plan.idle_reason = kBlocked;
     }
