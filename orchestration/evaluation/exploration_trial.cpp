@@ -57,6 +57,23 @@ std::size_t WrongLoops(TeamRun& run, double max_error_m) {
   return wrong.size();
 }
 
+nlohmann::json GridJson(const GridAccuracy& g) {
+  static const char* kLabels[] = {"unknown", "traversable", "obstacle", "untraversable", "unreachable"};
+  nlohmann::json bands = nlohmann::json::array();
+  for (std::size_t b = 0; b < g.counts.size(); ++b) {
+    nlohmann::json band{{"to_m", b < GridAccuracy::kBandsM.size() ? nlohmann::json(GridAccuracy::kBandsM[b]) : nlohmann::json(nullptr)},
+                        {"free_read", g.FreeRead(b)},
+                        {"free_as_step", g.FreeAsStep(b)}};
+    for (std::size_t t = 0; t < 2; ++t) {
+      nlohmann::json counts;
+      for (std::size_t l = 0; l < 5; ++l) counts[kLabels[l]] = g.counts[b][t][l];
+      band[t == 0 ? "free" : "blocked"] = counts;
+    }
+    bands.push_back(band);
+  }
+  return bands;
+}
+
 }  // namespace
 
 double UnproductiveShare(const std::map<std::string, std::size_t>& states) {
@@ -96,10 +113,16 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"min_loop_utility", r.spec.min_loop_utility},
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
           {"ground_lock", r.spec.ground_lock},
+          {"explored_radius_m", r.spec.explored_radius_m},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
+          {"share_spent", r.spec.share_spent},
+          {"spent_found", r.spent_found},
+          {"spent_heard", r.spent_heard},
           {"goal_drops", r.goal_drops},
           {"spent_task_share", std::isnan(r.spent_task_share) ? nlohmann::json(nullptr) : nlohmann::json(r.spent_task_share)},
+          {"judged_spent_right", std::isnan(r.judged_spent_right) ? nlohmann::json(nullptr) : nlohmann::json(r.judged_spent_right)},
+          {"judged_unseen_m2", std::isnan(r.judged_unseen_m2) ? nlohmann::json(nullptr) : nlohmann::json(r.judged_unseen_m2)},
           {"shared_goals", r.shared_goals},
           {"finished", r.finished},
           {"sim_s", r.sim_s},
@@ -146,6 +169,7 @@ nlohmann::json ToJson(const TrialResult& r) {
             {"edges_added", r.fusion.edges_added},
             {"edges_blocked", r.fusion.edges_blocked},
             {"edges_removed", r.fusion.edges_removed}}},
+          {"grid_labels", GridJson(r.grid)},
           {"team_frame_rmse_m", std::isnan(r.team_frame.rmse_m) ? nlohmann::json(nullptr) : nlohmann::json(r.team_frame.rmse_m)},
           {"team_frame_by_robot", r.team_frame.by_robot},
           {"wall_s", r.wall_s}};
@@ -179,6 +203,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.dense_baseline = spec.localization == "dense";
   mc.loop_closure = spec.localization != "odom";
   mc.ground_lock.enabled = spec.ground_lock;
+  mc.explored_radius_m = spec.explored_radius_m;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
   }
@@ -190,6 +215,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.selector.min_utility = spec.min_loop_utility;
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   eo.max_replans = spec.max_replans;
+  eo.share_spent = spec.share_spent;
   run.EnableExploration(eo);
   if (spec.UsesRadio()) {
     radio::LinkConfig link;
@@ -280,14 +306,21 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.refusals = x.refusals;
   r.shared_goals = x.shared_goals;
   r.replans = x.replans;
+  r.spent_found = x.spent_found;
+  r.spent_heard = x.spent_heard;
   r.goal_drops = x.goal_drops;
-  if (trace) r.spent_task_share = trace->spent_task_share();
+  if (trace) {
+    r.spent_task_share = trace->spent_task_share();
+    r.judged_spent_right = trace->judged_spent_right();
+    r.judged_unseen_m2 = trace->judged_unseen_m2();
+  }
   r.last_planning_error = x.last_error;
   r.states = x.states;
   r.stretches = x.stretches;
   if (run.size() > 0) {
     r.team_frame = MeasureTeamFrame(run, 0);
     r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0, r.team_frame));
+    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, WorldFromMap(run, 0, r.team_frame));
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }

@@ -42,7 +42,9 @@ struct TrialSpec {
   double min_loop_utility = explore::ExplorationSelector().min_utility;  ///< the loop selector's floor (0: Algorithm 2 as published)
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
+  double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
+  bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
   std::string trace_dir;           ///< if set: the run's trace (TraceWriter) goes here ...
   int trace_every = 10;            ///< ... with a picture every this many ticks
@@ -79,14 +81,17 @@ struct TrialResult {
   std::size_t planning_errors = 0, refusals = 0;
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
+  std::size_t spent_found = 0, spent_heard = 0;  ///< spent places found and heard (summed over robots)
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why
   /// With a trace: of the tasks allocated over the run (per robot and tick), the share with less
   /// than kSpentAreaM2 of explorable ground left unseen within kSpentRadiusM (NaN: not traced).
   double spent_task_share = std::nan("");
+  double judged_spent_right = std::nan(""), judged_unseen_m2 = std::nan("");  ///< --trace only: TraceWriter
   std::string last_planning_error;
   std::vector<std::map<std::string, std::size_t>> states;  ///< per robot, ticks by state (ExplorationStats::states)
   std::vector<std::vector<ExplorationStats::Stretch>> stretches;  ///< per robot, runs of ticks without progress
   GraphCoverage graph;             ///< the first robot's fused graph at the end ...
+  GridAccuracy grid;               ///< ... its traversability grid against the world ...
   topo::FusionStats fusion;        ///< ... what went into it ...
   std::size_t own_vertices = 0;    ///< ... and the vertices of its own subgraph
   TeamFrameError team_frame;       ///< the first robot's estimate of the team's keyframes

@@ -147,7 +147,7 @@ void TeamRun::ExplorationTick() {
     if (mappers_[i]->keyframe_count() == 0) continue;
     own[i] = mappers_[i]->UpdateTasks();
     wire::Owned<cairn_team_TaskViewpoints> w;
-    mapping_service::ToWire(mappers_[i]->robot(), explorers_[i].Unvisited(own[i]), explorers_[i].goal(), mappers_[i]->graph(), *w);
+    mapping_service::ToWire(mappers_[i]->robot(), explorers_[i].Unvisited(own[i]), explorers_[i].goal(), mappers_[i]->graph(), *w, explorers_[i].Spent());
     (void)wire::SetString(w->header.source, mappers_[i]->robot());
     const auto n = wire::SerializedSize(wire::Reflect<cairn_team_TaskViewpoints>::Info(), w.get());
     ChannelBytes& c = traffic_["task_viewpoints"];
@@ -194,6 +194,8 @@ void TeamRun::ExplorationTick() {
       continue;
     }
     stats_.replans += plan->replans;
+    stats_.spent_found += plan->spent_found.size();
+    stats_.spent_heard += plan->spent_heard;
     if (!plan->goal_dropped.empty()) ++stats_.goal_drops[plan->goal_dropped];
     stats_.allocate_ms += plan->allocate_ms;
     stats_.select_ms += plan->select_ms;

@@ -47,6 +47,8 @@ struct ExplorationStats {
   std::map<std::string, std::size_t> idle;  ///< ticks without a path, by reason
   std::size_t shared_goals = 0;  ///< (tick, robot pair) with both robots' goals within 2 m (the same place)
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick (explore::TickPlan::replans)
+  std::size_t spent_found = 0;   ///< peers' tasks found spent in a robot's horizon (explore::TickPlan::spent_found)
+  std::size_t spent_heard = 0;   ///< spent places heard from the peers
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why (explore::TickPlan::goal_dropped)
   /// Per robot (team order), its ticks by what it did: "driving", "backtracking", the idle reason
   /// (explore::TickPlan::idle_reason), "planning error", or "vehicle blocked: obstacle" / "vehicle

@@ -142,6 +142,45 @@ GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedG
   return out;
 }
 
+namespace {
+
+std::size_t SeenCells(const std::array<std::size_t, 5>& c) { return c[0] + c[1] + c[2] + c[3] + c[4] - c[static_cast<std::size_t>(topo::CellLabel::kUnknown)]; }
+
+}  // namespace
+
+double GridAccuracy::FreeRead(std::size_t band) const {
+  const auto& c = counts.at(band)[0];
+  const std::size_t seen = SeenCells(c);
+  return seen ? static_cast<double>(c[static_cast<std::size_t>(topo::CellLabel::kTraversable)] + c[static_cast<std::size_t>(topo::CellLabel::kUnreachable)]) /
+                    static_cast<double>(seen)
+              : 0.0;
+}
+
+double GridAccuracy::FreeAsStep(std::size_t band) const {
+  const auto& c = counts.at(band)[0];
+  const std::size_t seen = SeenCells(c);
+  return seen ? static_cast<double>(c[static_cast<std::size_t>(topo::CellLabel::kUntraversable)]) / static_cast<double>(seen) : 0.0;
+}
+
+GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGrid& grid, const Eigen::Isometry3d& T_world_map) {
+  GridAccuracy out;
+  const sim::NavGrid& nav = sim.nav();
+  const Eigen::Vector2d centre = grid.Centre(grid.nx / 2, grid.ny / 2);
+  for (int y = 0; y < grid.ny; ++y) {
+    for (int x = 0; x < grid.nx; ++x) {
+      const Eigen::Vector2d c = grid.Centre(x, y);
+      const Eigen::Vector3d p = T_world_map * Eigen::Vector3d(c.x(), c.y(), 0.0);
+      if (!nav.Inside(p.x(), p.y())) continue;
+      const double d = (c - centre).norm();
+      std::size_t band = 0;
+      while (band < GridAccuracy::kBandsM.size() && d >= GridAccuracy::kBandsM[band]) ++band;
+      const std::size_t truth = nav.State(p.x(), p.y()) == sim::CellState::kFree ? 0 : 1;
+      ++out.counts[band][truth][static_cast<std::size_t>(grid.labels[grid.Index(x, y)])];
+    }
+  }
+  return out;
+}
+
 std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map) {
   std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> out;
   for (int a = 0; a < graph.node_capacity(); ++a) {
@@ -226,6 +265,15 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
     }
     spent_tasks_ += spent;
     all_tasks_ += p.tasks.size();
+    // The peers' tasks this robot found spent: how much was left unseen there in truth.
+    nlohmann::json judged = nlohmann::json::array();
+    for (const Eigen::Vector3d& q : p.spent_found) {
+      const double unseen = UnseenArea(run.sim(), (T_world_map[i] * q).head<2>(), kSpentRadiusM);
+      ++judged_spent_;
+      judged_spent_right_ += unseen < kSpentAreaM2;
+      judged_unseen_m2_ += unseen;
+      judged.push_back(std::round(unseen));
+    }
     auto& counted = states_[i][state];
     counted.emplace_back(tick.t_s, counted.empty() ? 1.0 : counted.back().second + 1);
     robots.push_back({{"id", run.mapper(i).robot()},
@@ -233,6 +281,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"truth", Xy(run.sim().vehicle(i).T_world_base().translation())},
                       {"depots", p.depots},
                       {"tasks", p.tasks.size()},
+                      {"spent_found_unseen_m2", judged},
                       {"unreachable_tasks", p.unreachable_tasks},
                       {"spent_tasks", spent},
                       {"goal_dropped", p.goal_dropped},

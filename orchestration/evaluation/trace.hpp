@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -19,6 +20,7 @@
 #include "cairn/result.hpp"
 #include "cairn/sim/simulator.hpp"
 #include "cairn/topo/fused_graph.hpp"
+#include "cairn/topo/traversability.hpp"
 #include "team_run.hpp"
 
 namespace cairn::evaluation {
@@ -38,6 +40,22 @@ struct GraphCoverage {
 /// A graph in its robot's map frame, placed in the world by T_world_map, against the simulator's
 /// explorable ground and what the robots saw of it.
 GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedGraph& graph, const Eigen::Isometry3d& T_world_map, double radius_m = 1.0);
+
+/// A robot's traversability grid against the world: per band of horizontal distance from the
+/// grid's centre (the robot at its last keyframe) and per truth, the cells of each label. Truth
+/// is the simulator's navigation grid at the cell's centre: flat ground the vehicle may stand on
+/// (`free`) or a cell it cannot (`blocked`: an obstacle, a step or a slope).
+struct GridAccuracy {
+  static constexpr std::array<double, 4> kBandsM{5, 10, 15, 25};  ///< upper ends of the bands [m]
+  /// [band][free=0/blocked=1][label] cell counts; the last band takes what lies beyond.
+  std::array<std::array<std::array<std::size_t, 5>, 2>, kBandsM.size() + 1> counts{};
+  /// Of the seen (labelled) free cells, the share labelled traversable or unreachable.
+  double FreeRead(std::size_t band) const;
+  /// Of the seen free cells, the share labelled a step or slope (untraversable).
+  double FreeAsStep(std::size_t band) const;
+};
+
+GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGrid& grid, const Eigen::Isometry3d& T_world_map);
 
 /// Explorable area within radius_m of p, in line of sight over the navigation grid, that no LiDAR
 /// has seen yet [m^2]: about what a viewpoint there can still add (the world's truth).
@@ -76,6 +94,10 @@ class TraceWriter {
   Result<void> Close(TeamRun& run);
   /// Of the tasks the robots allocated so far (summed over ticks), the share that was spent.
   double spent_task_share() const { return all_tasks_ ? static_cast<double>(spent_tasks_) / static_cast<double>(all_tasks_) : 0.0; }
+  /// Of the peers' tasks the robots found spent (Explorer: share_spent), the share that was (less
+  /// than kSpentAreaM2 unseen around it in truth), and the mean area left unseen there.
+  double judged_spent_right() const { return judged_spent_ ? static_cast<double>(judged_spent_right_) / static_cast<double>(judged_spent_) : 0.0; }
+  double judged_unseen_m2() const { return judged_spent_ ? judged_unseen_m2_ / static_cast<double>(judged_spent_) : 0.0; }
 
  private:
   TraceWriter(std::string dir, int png_every, std::FILE* lines) : dir_(std::move(dir)), png_every_(png_every), lines_(lines) {}
@@ -84,6 +106,8 @@ class TraceWriter {
   std::FILE* lines_ = nullptr;
   std::size_t ticks_ = 0;
   std::size_t spent_tasks_ = 0, all_tasks_ = 0;
+  std::size_t judged_spent_ = 0, judged_spent_right_ = 0;
+  double judged_unseen_m2_ = 0;
   std::vector<std::map<std::string, std::vector<std::pair<double, double>>>> states_;  ///< per robot, state -> (t, ticks so far)
   std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_;
 };

@@ -24,6 +24,19 @@ topo::TraversabilityGrid Blank(CellLabel label, int n = 100) {
   return g;
 }
 
+// A graph of vertices 1 m apart over [-9, 9]^2 (no edges).
+topo::FusedGraph Lattice() {
+  topo::FusedGraph graph;
+  topo::SubgraphDelta d;
+  d.seq = 1;
+  std::uint32_t id = 0;
+  for (double y = -9; y <= 9; y += 1) {
+    for (double x = -9; x <= 9; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
+  }
+  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  return graph;
+}
+
 TEST(Frontier, VisibleUnknownVolumeIsTheUnoccludedDisc) {
   FrontierConfig c;
   c.sensor_range_m = 5;
@@ -46,14 +59,7 @@ TEST(Frontier, VisibleUnknownVolumeIsTheUnoccludedDisc) {
 TEST(Frontier, ShadowsAreNoFrontiersOpenUnknownIs) {
   FrontierConfig c;
   c.max_shadow_m2 = 8.0;
-  topo::FusedGraph graph;
-  topo::SubgraphDelta d;
-  d.seq = 1;
-  std::uint32_t id = 0;
-  for (double y = -9; y <= 9; y += 1) {
-    for (double x = -9; x <= 9; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
-  }
-  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const topo::FusedGraph graph = Lattice();
   const auto hole = [](topo::TraversabilityGrid& g, double half_m) {
     for (int y = 0; y < g.ny; ++y) {
       for (int x = 0; x < g.nx; ++x) {
@@ -84,6 +90,34 @@ TEST(Frontier, ShadowsAreNoFrontiersOpenUnknownIs) {
   }
   const auto edge_open = OpenUnknown(edge, c);
   EXPECT_EQ(std::count(edge_open.begin(), edge_open.end(), 1), 25);
+}
+
+// Ground seen only from afar is not explored: with an explored mask (a disc of 5 m around the
+// robot) over a grid of known ground, the frontier is the disc's edge and the viewpoints look out
+// of it; the ground beyond counts as gain. Without the mask the same grid has no frontier.
+TEST(Frontier, GroundSeenFromAfarIsOpenSpaceWithAnExploredMask) {
+  FrontierConfig c;
+  const topo::FusedGraph graph = Lattice();
+  const topo::TraversabilityGrid g = Blank(CellLabel::kTraversable);
+  EXPECT_EQ(FindFrontiers(g, graph, c).frontier_cells, 0u);
+  std::vector<char> explored(g.labels.size(), 0);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) explored[g.Index(x, y)] = g.Centre(x, y).norm() < 5.0;
+  }
+  const FrontierResult f = FindFrontiers(g, graph, c, &explored);
+  EXPECT_GT(f.frontier_cells, 100u);  // the disc's rim: 2 pi 5 m / 0.2 m = 157 cells
+  ASSERT_FALSE(f.viewpoints.empty());
+  for (const auto& v : f.viewpoints) {
+    EXPECT_GT(v.gain_m3, 50.0);
+    EXPECT_GE(v.position.head<2>().norm(), 2.0) << v.position.transpose();  // 2.5 m in from the rim, on a node
+  }
+  // Open space: the ground outside the disc, and nothing inside.
+  const auto open = OpenSpace(g, c, &explored);
+  EXPECT_EQ(open[g.Index(50, 50)], 0);
+  EXPECT_EQ(open[g.Index(5, 5)], 1);
+  // A mask of the wrong size is ignored.
+  const std::vector<char> wrong(7, 1);
+  EXPECT_EQ(FindFrontiers(g, graph, c, &wrong).frontier_cells, 0u);
 }
 
 // A robot drives into a yard: the frontier viewpoints sit on graph nodes, look at unknown

@@ -76,5 +76,38 @@ TEST(CloudReply, RepliesThatDoNotHoldTheirPointsAreRefused) {
   EXPECT_EQ(FromWire(*m).error(), "cloud: quantum_m must be in (0, 1]");
 }
 
+TEST(TaskViewpoints, TasksGoalAndSpentPlacesComeBack) {
+  topo::FusedGraph graph;
+  std::vector<frontier::Viewpoint> tasks(2);
+  tasks[0].position = {1, 2, 0};
+  tasks[0].gain_m3 = 40;
+  tasks[1].position = {-3, 5, 0.2};
+  tasks[1].gain_m3 = 12;
+  const std::vector<Eigen::Vector3d> spent = {{4, 4, 0}, {-7.5, 2.25, 0.1}};
+  wire::Owned<cairn_team_TaskViewpoints> m;
+  ToWire("r1", tasks, Eigen::Vector3d(9, 9, 0), graph, *m, spent);
+  const auto back = FromWire(*m, "r1");
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->tasks.size(), 2u);
+  EXPECT_EQ(back->tasks[1].position, tasks[1].position);
+  EXPECT_FLOAT_EQ(static_cast<float>(back->tasks[0].gain_m3), 40.f);
+  ASSERT_TRUE(back->goal.has_value());
+  EXPECT_EQ(*back->goal, Eigen::Vector3d(9, 9, 0));
+  EXPECT_EQ(back->spent, spent);
+  // A sender with nothing spent (or one that predates the field) sends an empty list.
+  wire::Owned<cairn_team_TaskViewpoints> none;
+  ToWire("r1", tasks, std::nullopt, graph, *none);
+  ASSERT_TRUE(FromWire(*none, "r1").ok());
+  EXPECT_TRUE(FromWire(*none, "r1")->spent.empty());
+  EXPECT_FALSE(FromWire(*none, "r1")->goal.has_value());
+}
+
+TEST(TaskViewpoints, APlaceThatIsNotFiniteIsRefusedByName) {
+  topo::FusedGraph graph;
+  wire::Owned<cairn_team_TaskViewpoints> m;
+  ToWire("r1", {}, std::nullopt, graph, *m, {{1, 1, 0}, {std::nan(""), 0, 0}});
+  EXPECT_EQ(FromWire(*m, "r1").error(), "spent place 1 is not finite");
+}
+
 }  // namespace
 }  // namespace cairn::mapping_service

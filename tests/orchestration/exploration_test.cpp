@@ -17,8 +17,9 @@ TrialSpec Short(const std::string& planner, double seconds = 25) {
 
 TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // Long enough for the loops of the start (all robots together) to leave the cooldown gate; the
-  // selector as published (no floor on the gain, any detour), so that loop waypoints come in 45 s.
-  TrialSpec spec = Short("mdvrp+loop", 45);
+  // selector as published (no floor on the gain, any detour), so that loop waypoints come in 60 s
+  // (in 45 s none came once the frontiers counted ground seen only from afar as unexplored).
+  TrialSpec spec = Short("mdvrp+loop", 60);
   spec.min_loop_utility = 0;
   spec.max_loop_detour_m = 0;
   auto a = RunTrial(spec);
@@ -58,6 +59,12 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
     misplaced += counts.second;
   }
   EXPECT_LT(static_cast<double>(misplaced), 0.08 * static_cast<double>(nodes)) << misplaced << " of " << nodes;
+  // The first robot's traversability grid reads the flat ground it saw as ground, near and far
+  // (this run: 91-97 % in every band; urban-M reads only 61-72 % of it 10-25 m away, see
+  // docs/exploration.md).
+  for (std::size_t band = 0; band < 5; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
+  // Robots tell the team the places they found spent, and hear each other's (this run: 58).
+  EXPECT_GT(a->spent_heard, 0u);
   // Goals end, each with its reason, and some by being reached.
   std::size_t drops = 0;
   for (const auto& [why, n] : a->goal_drops) drops += n;

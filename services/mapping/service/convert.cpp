@@ -422,9 +422,11 @@ Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_d
 Result<Eigen::Isometry3d> FromOdometry(const nav_msgs_msg_dds__Odometry_& odom) { return FromPose(odom.pose.pose, "odometry pose"); }
 
 void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const std::optional<Eigen::Vector3d>& goal,
-            const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out) {
+            const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out, const std::vector<Eigen::Vector3d>& spent) {
   out.has_goal = goal.has_value();
   if (goal) out.goal = {goal->x(), goal->y(), goal->z()};
+  auto sp = wire::Resize(out.spent, static_cast<std::uint32_t>(spent.size()));
+  for (std::size_t i = 0; i < spent.size(); ++i) sp[i] = {spent[i].x(), spent[i].y(), spent[i].z()};
   auto v = wire::Resize(out.viewpoints, static_cast<std::uint32_t>(tasks.size()));
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const auto& p = tasks[i];
@@ -448,6 +450,11 @@ Result<explore::PeerReport> FromWire(const cairn_team_TaskViewpoints& m, const s
     const Eigen::Vector3d g(m.goal.x, m.goal.y, m.goal.z);
     if (!g.allFinite()) return Error{"goal is not finite"};
     out.goal = g;
+  }
+  for (const auto& p : wire::Elements(m.spent)) {
+    const Eigen::Vector3d q(p.x, p.y, p.z);
+    if (!q.allFinite()) return Error{"spent place " + std::to_string(out.spent.size()) + " is not finite"};
+    out.spent.push_back(q);
   }
   return out;
 }

@@ -45,7 +45,7 @@ Result<mapper::SubgraphRequest> FromWire(const cairn_team_SubgraphRequest& m);
 /// V_task at 1 Hz: a viewpoint's node is sent as the robot's own subgraph vertex under it (none:
 /// 0xffffffff). Received viewpoints are checked (finite, gain >= 0); `from` is the sender.
 void ToWire(const std::string& robot, const std::vector<frontier::Viewpoint>& tasks, const std::optional<Eigen::Vector3d>& goal,
-            const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out);
+            const topo::FusedGraph& graph, cairn_team_TaskViewpoints& out, const std::vector<Eigen::Vector3d>& spent = {});
 Result<explore::PeerReport> FromWire(const cairn_team_TaskViewpoints& m, const std::string& from);
 
 /// The team.idl type and channel of each core message, and one way to convert any of them.

@@ -335,7 +335,7 @@ void MappingNode::PublishTasks(std::int64_t now_ns) {
   next_tasks_ns_ = now_ns + 1'000'000'000;
   own_tasks_ = mapper_.UpdateTasks();
   wire::Owned<cairn_team_TaskViewpoints> msg;
-  ToWire(options_.robot, explorer_.Unvisited(own_tasks_), explorer_.goal(), mapper_.graph(), *msg);
+  ToWire(options_.robot, explorer_.Unvisited(own_tasks_), explorer_.goal(), mapper_.graph(), *msg, explorer_.Spent());
   if (auto ok = team_.Send(*msg); !ok) Count("send", ok.error());
 }
 

@@ -162,6 +162,19 @@ std::vector<geometry::Matrix6d> DriftCovariances(const mapper::Mapper& mapper, c
   return out;
 }
 
+void Explorer::MarkSpent(double now_s, const Eigen::Vector3d& p) {
+  visited_.push_back(p);
+  spent_.emplace_back(now_s, p);
+}
+
+std::vector<Eigen::Vector3d> Explorer::Spent() const {
+  std::vector<Eigen::Vector3d> out;
+  if (!options_.share_spent || spent_.empty()) return out;
+  const double since = spent_.back().first - options_.spent_memory_s;
+  for (auto it = spent_.rbegin(); it != spent_.rend() && it->first >= since; ++it) out.push_back(it->second);
+  return out;
+}
+
 std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewpoint> tasks) const {
   std::erase_if(tasks, [&](const frontier::Viewpoint& v) { return Near(visited_, v.position, options_.visited_radius_m); });
   return tasks;
@@ -227,6 +240,30 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     const auto T = mapper.FrameOf(peer);
     if (!T || peer == self) continue;  // not tied: its frame means nothing here
     for (const auto& t : report.tasks) tasks.push_back({*T * t.position, t.gain_m3, peer});
+    if (!options_.share_spent) continue;
+    for (const Eigen::Vector3d& p : report.spent) {
+      const Eigen::Vector3d q = *T * p;
+      if (Near(visited_, q, 0.5)) continue;
+      visited_.push_back(q);
+      ++plan.spent_heard;
+    }
+  }
+  // The peers' tasks in our horizon that our map shows seen to the end.
+  if (options_.share_spent && mapper.grid()) {
+    const topo::TraversabilityGrid& g = *mapper.grid();
+    const frontier::FrontierConfig& fc = mapper.config().frontier;
+    const Eigen::Vector2d lo = g.origin + Eigen::Vector2d::Constant(fc.sensor_range_m),
+                          hi = g.origin + Eigen::Vector2d(g.nx, g.ny) * g.resolution_m - Eigen::Vector2d::Constant(fc.sensor_range_m);
+    std::vector<char> open;
+    for (const TeamTask& t : tasks) {
+      if (t.owner == self || Near(visited_, t.position, options_.visited_radius_m)) continue;
+      const Eigen::Vector2d p = t.position.head<2>();
+      if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any() || g.LabelAt(p) != topo::CellLabel::kTraversable) continue;
+      if (open.empty()) open = frontier::OpenSpace(g, fc, mapper.explored().empty() ? nullptr : &mapper.explored());
+      if (frontier::VisibleUnknownVolume(g, p, fc, &open) >= options_.spent_ratio * t.gain_m3) continue;
+      MarkSpent(input.now_s, t.position);
+      plan.spent_found.push_back(t.position);
+    }
   }
   // A goal the robot stood on is done, whether or not its frontier went away (what is left
   // unknown there is out of the sensor's view from that viewpoint).
@@ -242,7 +279,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     plan.goal_dropped = why;
   };
   if (goal_ && reached(*goal_)) {
-    visited_.push_back(*goal_);
+    MarkSpent(input.now_s, *goal_);
     drop("reached");
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(visited_, t.position, options_.visited_radius_m); });

@@ -47,6 +47,16 @@ std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const Fronti
   return open;
 }
 
+std::vector<char> OpenSpace(const topo::TraversabilityGrid& grid, const FrontierConfig& config, const std::vector<char>* explored) {
+  std::vector<char> open = OpenUnknown(grid, config);
+  if (!explored || explored->size() != open.size()) return open;
+  for (std::size_t i = 0; i < open.size(); ++i) {
+    const CellLabel l = grid.labels[i];
+    if ((l == CellLabel::kTraversable || l == CellLabel::kUnreachable) && !(*explored)[i]) open[i] = 1;
+  }
+  return open;
+}
+
 double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
   std::vector<char> counted(grid.labels.size(), 0);
   std::size_t unknown = 0;
@@ -61,7 +71,7 @@ double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::V
       const std::size_t idx = grid.Index(c.x(), c.y());
       const CellLabel l = grid.labels[idx];
       if (l == CellLabel::kObstacle) break;
-      if (l == CellLabel::kUnknown && !counted[idx] && (!open || (*open)[idx])) {
+      if (!counted[idx] && (open ? (*open)[idx] != 0 : l == CellLabel::kUnknown)) {
         counted[idx] = 1;
         ++unknown;
       }
@@ -70,16 +80,18 @@ double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::V
   return static_cast<double>(unknown) * grid.resolution_m * grid.resolution_m * config.gain_height_m;
 }
 
-FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config) {
+FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config,
+                             const std::vector<char>* explored) {
   FrontierResult out;
   const int nx = grid.nx, ny = grid.ny;
+  if (explored && explored->size() != grid.labels.size()) explored = nullptr;
   // Frontier cells; the grid's border is not a frontier (beyond it is another horizon's business).
-  const std::vector<char> open = OpenUnknown(grid, config);
+  const std::vector<char> open = OpenSpace(grid, config, explored);
   const auto open_at = [&](int x, int y) { return open[grid.Index(x, y)] != 0; };
   std::vector<char> frontier(grid.labels.size(), 0);
   for (int y = 1; y + 1 < ny; ++y) {
     for (int x = 1; x + 1 < nx; ++x) {
-      if (grid.Label(x, y) != CellLabel::kTraversable) continue;
+      if (grid.Label(x, y) != CellLabel::kTraversable || open_at(x, y)) continue;
       if (open_at(x + 1, y) || open_at(x - 1, y) || open_at(x, y + 1) || open_at(x, y - 1)) {
         frontier[grid.Index(x, y)] = 1;
         ++out.frontier_cells;

@@ -295,6 +295,7 @@ void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
   }
   grid_ = topo::ComputeTraversability(map_, c - Eigen::Vector2d::Constant(half), c + Eigen::Vector2d::Constant(half), T_world_base.translation().z(),
                                       config_.traversability, seeds);
+  UpdateExplored();
   if (replaying) return;  // the stored deltas rebuild the graph
   const auto own_pose = [&](std::uint32_t k) { return Estimate(self_, k); };
   topo::SubgraphDelta delta = builder_.Update(keyframe, T_world_base, map_, *grid_, own_pose);
@@ -303,6 +304,37 @@ void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
   own_deltas_.push_back(delta);
   records_.push_back(SubgraphUpdate{robot_, delta});
   Send(SubgraphUpdate{robot_, std::move(delta)});
+}
+
+void Mapper::UpdateExplored() {
+  explored_.clear();
+  if (!grid_ || config_.explored_radius_m <= 0) return;
+  const topo::TraversabilityGrid& g = *grid_;
+  explored_.assign(g.labels.size(), 0);
+  const double R = config_.explored_radius_m;
+  const Eigen::Vector2d lo = g.origin - Eigen::Vector2d::Constant(R), hi = g.origin + Eigen::Vector2d(g.nx, g.ny) * g.resolution_m + Eigen::Vector2d::Constant(R);
+  const int r = static_cast<int>(std::ceil(R / g.resolution_m));
+  const double r2 = (R / g.resolution_m) * (R / g.resolution_m);
+  // Each keyframe's disc, row by row (keyframes a metre apart paint mostly the same cells: a
+  // keyframe within a tenth of the radius of the last one painted adds little and is skipped).
+  std::vector<Eigen::Vector2d> painted;
+  for (std::size_t i = 0; i < config_.team.size(); ++i) {
+    if (static_cast<int>(i) != self_ && !Tied(config_.team[i])) continue;
+    for (const KeyframePose& k : KeyframePoses(config_.team[i])) {
+      const Eigen::Vector2d p = k.T_world_base.translation().head<2>();
+      if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+      if (!painted.empty() && (painted.back() - p).norm() < 0.1 * R) continue;
+      painted.push_back(p);
+      const Eigen::Vector2i c = g.CellOf(p);
+      for (int dy = -r; dy <= r; ++dy) {
+        const int y = c.y() + dy;
+        if (y < 0 || y >= g.ny) continue;
+        const int w = static_cast<int>(std::floor(std::sqrt(std::max(0.0, r2 - dy * dy))));
+        const int x0 = std::max(0, c.x() - w), x1 = std::min(g.nx - 1, c.x() + w);
+        if (x0 <= x1) std::fill(explored_.begin() + static_cast<std::ptrdiff_t>(g.Index(x0, y)), explored_.begin() + static_cast<std::ptrdiff_t>(g.Index(x1, y)) + 1, 1);
+      }
+    }
+  }
 }
 
 Result<void> Mapper::MarkBlocked() {
@@ -921,7 +953,7 @@ std::vector<frontier::Viewpoint> Mapper::UpdateTasks() {
 
 frontier::FrontierResult Mapper::Frontiers() const {
   if (!grid_) return {};
-  return frontier::FindFrontiers(*grid_, fused_, config_.frontier);
+  return frontier::FindFrontiers(*grid_, fused_, config_.frontier, explored_.empty() ? nullptr : &explored_);
 }
 
 }  // namespace cairn::mapper

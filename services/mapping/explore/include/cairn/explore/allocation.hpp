@@ -28,6 +28,7 @@ struct TeamTask {
 struct PeerReport {
   std::vector<TeamTask> tasks;
   std::optional<Eigen::Vector3d> goal;
+  std::vector<Eigen::Vector3d> spent;  ///< places it found spent lately (Explorer::Spent)
 };
 
 struct AllocationOptions {

@@ -103,6 +103,15 @@ struct ExploreOptions {
   /// Off: at 3 it helped on two small worlds and cost on both M worlds tried (docs/exploration.md),
   /// since each replan also marks one more goal visited for good.
   int max_replans = 0;
+  /// Spent places shared: a robot tells the team the goals it reached and the peers' tasks it
+  /// finds spent in its own horizon (the viewpoint on ground it has seen, at least sensor range
+  /// inside its grid, and the unknown volume left in sight from there below spent_ratio of the
+  /// task's gain), and drops the tasks near the places the others tell it. Without it a task a
+  /// robot found stays in its list, and in the team's allocation, until that robot comes back,
+  /// however much of it the others saw.
+  bool share_spent = true;
+  double spent_ratio = 0.3;
+  double spent_memory_s = 10;             ///< a spent place is repeated at this many ticks (lost messages) [s]
 };
 
 struct TickInput {
@@ -118,6 +127,8 @@ struct TickPlan {
   std::vector<std::string> depots;        ///< the robots planned for
   std::size_t team_tasks = 0;             ///< after merging
   std::vector<Eigen::Vector3d> tasks;     ///< the tasks allocated (after merging, less the visited and the others' goals)
+  std::vector<Eigen::Vector3d> spent_found;  ///< peers' tasks this tick found spent in our horizon
+  std::size_t spent_heard = 0;            ///< new spent places the peers told
   std::vector<double> task_gains_m3;      ///< their gains, by the same index
   std::size_t unreachable_tasks = 0;      ///< of those, the ones no robot reaches on the graph
   std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
@@ -147,8 +158,10 @@ class Explorer {
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
   /// What this robot tells the team at a tick: its tasks less the goals it reached ...
   std::vector<frontier::Viewpoint> Unvisited(std::vector<frontier::Viewpoint> tasks) const;
-  /// ... and the goal it is committed to.
+  /// ... the goal it is committed to ...
   const std::optional<Eigen::Vector3d>& goal() const { return goal_; }
+  /// ... and the places it found spent lately (reached goals, peers' tasks seen to the end).
+  std::vector<Eigen::Vector3d> Spent() const;
   const ExploreOptions& options() const { return options_; }
 
  private:
@@ -156,7 +169,10 @@ class Explorer {
 
   ExploreOptions options_;
   std::optional<Eigen::Vector3d> goal_;
-  std::vector<Eigen::Vector3d> visited_;  ///< goals reached
+  std::vector<Eigen::Vector3d> visited_;  ///< goals reached, given up, and places the team found spent
+  std::vector<std::pair<double, Eigen::Vector3d>> spent_;  ///< (tick time, place) this robot found spent
+  /// Records a place found spent here: visited for us and told to the team.
+  void MarkSpent(double now_s, const Eigen::Vector3d& p);
 };
 
 /// A path in the robot's world frame moved into its odometry frame, what the vehicle follows

@@ -54,15 +54,23 @@ struct FrontierResult {
   std::size_t frontier_cells = 0;
 };
 
-FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config = {});
+/// With `explored` (per grid cell, 1 where a robot of the team has been within the coverage
+/// radius), ground seen only from afar is unexplored too: it is open space a frontier faces and
+/// gain counts, and a frontier cell must itself be explored. Without it every cell with ground is
+/// explored (the frontier is the edge of the unknown).
+FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config = {},
+                             const std::vector<char>* explored = nullptr);
 
-/// Unknown volume visible from a point over the grid [m^3]; with `open`, only the unknown cells
-/// it marks count (OpenUnknown).
+/// Unknown volume visible from a point over the grid [m^3]; with `open`, the cells it marks count
+/// instead (OpenUnknown, or OpenSpace: also the ground not explored yet).
 double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config = {},
                             const std::vector<char>* open = nullptr);
 
 /// Per cell: unknown and open (connected to the grid's border or to an unknown region of at
 /// least config.max_shadow_m2), the unknown a frontier faces.
 std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const FrontierConfig& config = {});
+
+/// OpenUnknown, and with `explored` also the ground cells (traversable or unreachable) not in it.
+std::vector<char> OpenSpace(const topo::TraversabilityGrid& grid, const FrontierConfig& config, const std::vector<char>* explored);
 
 }  // namespace cairn::frontier

@@ -98,8 +98,13 @@ struct MapperConfig {
   topo::SubgraphConfig subgraph;
   topo::FusionConfig fusion;
   frontier::FrontierConfig frontier;
-  double reintegrate_m = 0.1;             ///< a corrected keyframe moved this much is re-placed in the map [m] ...
-  double reintegrate_deg = 1.0;           ///< ... or turned this much [deg] ...
+  /// Ground is explored where a keyframe of ours or of a tied peer lay within this (the
+  /// simulator's coverage radius, how near a LiDAR must come for its ground to count as seen);
+  /// ground the grid knows only from farther is open space for the frontiers. 0: any ground seen
+  /// is explored (the frontier is the edge of the unknown).
+  double explored_radius_m = 10.0;
+  double reintegrate_m = 0.02;            ///< a corrected keyframe moved this much is re-placed in the map [m] ...
+  double reintegrate_deg = 0.1;           ///< ... or turned this much [deg] ...
   double reintegrate_radius_m = 30.0;     ///< ... once it is this near the robot [m]
   double peer_exclusion_radius_m = 0.8;   ///< points this close to a tied peer's position are the peer [m]
   bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
@@ -200,6 +205,8 @@ class Mapper {
   const topo::FusedGraph& graph() const { return fused_; }
   const topo::SubgraphBuilder& subgraph() const { return builder_; }
   const std::optional<topo::TraversabilityGrid>& grid() const { return grid_; }
+  /// Per cell of grid(): explored (MapperConfig::explored_radius_m); empty when that is 0.
+  const std::vector<char>& explored() const { return explored_; }
   const pose_graph::PoseGraph& pose_graph() const { return optimizer_.graph(); }
   /// Whether the last solve found loop edge `edge` (an index into pose_graph().edges) inconsistent.
   bool LoopRejected(std::size_t edge) const { return optimizer_.rejected(edge); }
@@ -287,6 +294,8 @@ class Mapper {
   topo::FusedGraph fused_;
   std::vector<topo::SubgraphDelta> own_deltas_;
   std::optional<topo::TraversabilityGrid> grid_;
+  std::vector<char> explored_;
+  void UpdateExplored();
   std::vector<frontier::Viewpoint> tasks_;
   std::map<std::pair<int, std::uint64_t>, std::uint32_t> gap_requested_;  ///< (robot, from_seq) -> keyframe count when asked
   std::vector<Outgoing> outbox_;
