@@ -148,12 +148,14 @@ std::size_t SeenCells(const std::array<std::size_t, 5>& c) { return c[0] + c[1] 
 
 }  // namespace
 
-double GridAccuracy::FreeRead(std::size_t band) const {
-  const auto& c = counts.at(band)[0];
-  const std::size_t seen = SeenCells(c);
-  return seen ? static_cast<double>(c[static_cast<std::size_t>(topo::CellLabel::kTraversable)] + c[static_cast<std::size_t>(topo::CellLabel::kUnreachable)]) /
-                    static_cast<double>(seen)
-              : 0.0;
+double GridAccuracy::FreeRead(std::size_t first, std::size_t last) const {
+  std::size_t seen = 0, read = 0;
+  for (std::size_t b = first; b <= last; ++b) {
+    const auto& c = counts.at(b)[0];
+    seen += SeenCells(c);
+    read += c[static_cast<std::size_t>(topo::CellLabel::kTraversable)] + c[static_cast<std::size_t>(topo::CellLabel::kUnreachable)];
+  }
+  return seen ? static_cast<double>(read) / static_cast<double>(seen) : 0.0;
 }
 
 double GridAccuracy::FreeAsStep(std::size_t band) const {
@@ -301,6 +303,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   coverage_.emplace_back(tick.t_s, 100 * g.seen_share);
   graph_share_.emplace_back(tick.t_s, 100 * g.graph_share);
   graph_of_seen_.emplace_back(tick.t_s, 100 * g.graph_of_seen);
+  if (const auto& grid = run.mapper(0).grid()) grid_far_read_.emplace_back(tick.t_s, 100 * MeasureGrid(run.sim(), *grid, T_world_map[0]).FreeRead(2, 3));
   sim::RenderOptions ro;
   ro.metres_per_pixel = std::max(0.1, (run.sim().world().max - run.sim().world().min).maxCoeff() / 1500.0);
   ro.tint = &run.sim().team_seen();
@@ -343,11 +346,12 @@ Result<void> TraceWriter::Close(TeamRun& run) {
   so.height = 550;
   if (auto ok = WriteText(dir_ + "/states.svg", report::LineChart(series, so)); !ok) return ok;
   report::ChartOptions go;
-  go.title = "Explorable area seen, and within 1 m of the first robot's graph";
+  go.title = "Explorable area seen, within 1 m of the first robot's graph; its grid's flat ground 10-25 m away read as ground";
   go.x_label = "sim time [s]";
-  go.y_label = "% of the explorable area";
+  go.y_label = "%";
   return WriteText(dir_ + "/graph.svg", report::LineChart({{"seen by a LiDAR", coverage_}, {"within 1 m of a graph vertex", graph_share_},
-                                                           {"of the seen, within 1 m of a vertex", graph_of_seen_}},
+                                                           {"of the seen, within 1 m of a vertex", graph_of_seen_},
+                                                           {"grid: flat ground 10-25 m away read as ground", grid_far_read_}},
                                                           go));
 }
 

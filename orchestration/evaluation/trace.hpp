@@ -6,7 +6,8 @@
 //                 robot's fused graph, every robot's tasks, goals, plans and tracks so far
 //   grid_NNNNN.png the first robot's traversability grid then, its graph's nodes on it
 //   states.svg    per robot, its ticks in each non-driving state over time (cumulative)
-//   graph.svg     coverage and the first robot's graph coverage over time
+//   graph.svg     coverage, the first robot's graph coverage and its grid's reading of the flat
+//                 ground 10-25 m away (GridAccuracy) over time
 #pragma once
 
 #include <Eigen/Geometry>
@@ -49,8 +50,10 @@ struct GridAccuracy {
   static constexpr std::array<double, 4> kBandsM{5, 10, 15, 25};  ///< upper ends of the bands [m]
   /// [band][free=0/blocked=1][label] cell counts; the last band takes what lies beyond.
   std::array<std::array<std::array<std::size_t, 5>, 2>, kBandsM.size() + 1> counts{};
-  /// Of the seen (labelled) free cells, the share labelled traversable or unreachable.
-  double FreeRead(std::size_t band) const;
+  /// Of the seen (labelled) free cells, the share labelled traversable or unreachable (in one
+  /// band, or in bands first..last).
+  double FreeRead(std::size_t band) const { return FreeRead(band, band); }
+  double FreeRead(std::size_t first, std::size_t last) const;
   /// Of the seen free cells, the share labelled a step or slope (untraversable).
   double FreeAsStep(std::size_t band) const;
 };
@@ -109,7 +112,7 @@ class TraceWriter {
   std::size_t judged_spent_ = 0, judged_spent_right_ = 0;
   double judged_unseen_m2_ = 0;
   std::vector<std::map<std::string, std::vector<std::pair<double, double>>>> states_;  ///< per robot, state -> (t, ticks so far)
-  std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_;
+  std::vector<std::pair<double, double>> coverage_, graph_share_, graph_of_seen_, grid_far_read_;
 };
 
 }  // namespace cairn::evaluation

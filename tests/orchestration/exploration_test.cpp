@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
 namespace cairn::evaluation {
 namespace {
 
@@ -74,6 +78,30 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   EXPECT_EQ(a->distance_m, b->distance_m);
   EXPECT_EQ(a->coverage, b->coverage);
   EXPECT_EQ(a->loop_waypoints, b->loop_waypoints);
+}
+
+TEST(Exploration, TheTraceWritesItsFilesAndCharts) {
+  TrialSpec s = Short("mdvrp", 12);
+  s.trace_dir = ::testing::TempDir() + "/cairn_trace_test";
+  std::filesystem::remove_all(s.trace_dir);
+  s.trace_every = 5;
+  auto r = RunTrial(s);
+  ASSERT_TRUE(r.ok()) << r.error();
+  std::ifstream lines(s.trace_dir + "/ticks.jsonl");
+  std::size_t n = 0;
+  for (std::string line; std::getline(lines, line);) {
+    const auto j = nlohmann::json::parse(line);
+    EXPECT_EQ(j.at("robots").size(), 3u);
+    ++n;
+  }
+  EXPECT_GE(n, 10u);
+  EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/tick_00005.png"));
+  EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/grid_00005.png"));
+  EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/states.svg"));
+  std::ifstream svg(s.trace_dir + "/graph.svg");
+  const std::string chart((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+  EXPECT_NE(chart.find("grid: flat ground 10-25 m away read as ground"), std::string::npos);
+  EXPECT_FALSE(std::isnan(r->spent_task_share));
 }
 
 TEST(Exploration, WithoutLoopSelectionNoLoopWaypoints) {
