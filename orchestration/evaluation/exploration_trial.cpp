@@ -317,10 +317,13 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.last_planning_error = x.last_error;
   r.states = x.states;
   r.stretches = x.stretches;
+  // The first robot's map in the world, by its team frame's alignment.
+  Eigen::Isometry3d T_world_map = Eigen::Isometry3d::Identity();
   if (run.size() > 0) {
     r.team_frame = MeasureTeamFrame(run, 0);
-    r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), WorldFromMap(run, 0, r.team_frame));
-    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, WorldFromMap(run, 0, r.team_frame));
+    T_world_map = WorldFromMap(run, 0, r.team_frame);
+    r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), T_world_map);
+    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, T_world_map);
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }
@@ -332,8 +335,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
       for (const TrackPoint& p : run.tracks()[i]) t.points.push_back(p.p.head<2>());
       ro.trajectories.push_back(std::move(t));
     }
-    // The first robot's fused graph, placed by its team frame's alignment.
-    if (run.size() > 0) ro.segments = GraphSegments(run.mapper(0).graph(), WorldFromMap(run, 0, r.team_frame));
+    if (run.size() > 0) ro.segments = GraphSegments(run.mapper(0).graph(), T_world_map);
     if (auto ok = sim::WritePng(spec.plot, sim::RenderTopDown(run.sim().world(), run.sim().nav(), ro)); !ok) return Error{"plot: " + ok.error()};
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -5,13 +5,20 @@
 #include <filesystem>
 #include <map>
 
+#include "cairn/sim/worldgen.hpp"
 #include "exploration_trial.hpp"
 #include "report/svg_plot.hpp"
 #include "table.hpp"
 
 namespace cairn::evaluation {
 const std::vector<std::string>& ScaleWorlds() {
-  static const std::vector<std::string> w = {"urban", "campus", "industrial", "suburban", "open"};
+  static const std::vector<std::string> w = [] {
+    std::vector<std::string> names;
+    for (const auto& info : sim::WorldCatalog()) {
+      if (info.generated) names.emplace_back(info.name);
+    }
+    return names;
+  }();
   return w;
 }
 
@@ -21,7 +28,9 @@ std::string Validate(const ScaleOptions& o) {
   if (o.worlds.empty()) return "no world";
   for (const auto& w : o.worlds) {
     if (std::find(ScaleWorlds().begin(), ScaleWorlds().end(), w) == ScaleWorlds().end()) {
-      return "world '" + w + "' is not one of urban, campus, industrial, suburban, open";
+      std::string names;
+      for (const auto& n : ScaleWorlds()) names += (names.empty() ? "" : ", ") + n;
+      return "world '" + w + "' is not one of " + names;
     }
   }
   if (o.size != 'S' && o.size != 'M' && o.size != 'L') return std::string("size '") + o.size + "' is not S, M or L";
@@ -38,21 +47,28 @@ std::string Validate(const ScaleOptions& o) {
 
 double OverlapShare(const TrialResult& t) { return t.total_distance_m > 0 ? t.overlap_m / t.total_distance_m : 0.0; }
 
-double WorstUnproductive(const TrialResult& t) {
-  double worst = 0;
-  for (const auto& states : t.states) worst = std::max(worst, UnproductiveShare(states));
+// The ticks by state of the robot with the largest share without progress (null: no robot).
+const std::map<std::string, std::size_t>* WorstRobot(const TrialResult& t) {
+  const std::map<std::string, std::size_t>* worst = nullptr;
+  double share = -1;
+  for (const auto& states : t.states) {
+    if (const double s = UnproductiveShare(states); s > share) share = s, worst = &states;
+  }
   return worst;
+}
+
+double WorstUnproductive(const TrialResult& t) {
+  const auto* worst = WorstRobot(t);
+  return worst ? UnproductiveShare(*worst) : 0.0;
 }
 
 // The state that cost the worst robot most ticks without progress ("" when it had none).
 std::string WorstReason(const TrialResult& t) {
-  const std::map<std::string, std::size_t>* worst = nullptr;
-  for (const auto& states : t.states) {
-    if (!worst || UnproductiveShare(states) > UnproductiveShare(*worst)) worst = &states;
-  }
+  const auto* worst = WorstRobot(t);
+  if (!worst) return "";
   std::string reason;
   std::size_t most = 0;
-  for (const auto& [state, n] : worst ? *worst : std::map<std::string, std::size_t>{}) {
+  for (const auto& [state, n] : *worst) {
     if (!Productive(state) && n > most) {
       most = n;
       reason = state;

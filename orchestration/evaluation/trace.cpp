@@ -142,26 +142,14 @@ GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedG
   return out;
 }
 
-namespace {
-
-std::size_t SeenCells(const std::array<std::size_t, 5>& c) { return c[0] + c[1] + c[2] + c[3] + c[4] - c[static_cast<std::size_t>(topo::CellLabel::kUnknown)]; }
-
-}  // namespace
-
-double GridAccuracy::FreeRead(std::size_t first, std::size_t last) const {
-  std::size_t seen = 0, read = 0;
+double GridAccuracy::FreeShare(std::size_t first, std::size_t last, std::initializer_list<topo::CellLabel> labels) const {
+  std::size_t seen = 0, hit = 0;
   for (std::size_t b = first; b <= last; ++b) {
     const auto& c = counts.at(b)[0];
-    seen += SeenCells(c);
-    read += c[static_cast<std::size_t>(topo::CellLabel::kTraversable)] + c[static_cast<std::size_t>(topo::CellLabel::kUnreachable)];
+    for (std::size_t l = 0; l < c.size(); ++l) seen += l == static_cast<std::size_t>(topo::CellLabel::kUnknown) ? 0 : c[l];
+    for (const topo::CellLabel l : labels) hit += c[static_cast<std::size_t>(l)];
   }
-  return seen ? static_cast<double>(read) / static_cast<double>(seen) : 0.0;
-}
-
-double GridAccuracy::FreeAsStep(std::size_t band) const {
-  const auto& c = counts.at(band)[0];
-  const std::size_t seen = SeenCells(c);
-  return seen ? static_cast<double>(c[static_cast<std::size_t>(topo::CellLabel::kUntraversable)]) / static_cast<double>(seen) : 0.0;
+  return seen ? static_cast<double>(hit) / static_cast<double>(seen) : 0.0;
 }
 
 GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGrid& grid, const Eigen::Isometry3d& T_world_map) {

@@ -12,6 +12,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <initializer_list>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -53,9 +54,11 @@ struct GridAccuracy {
   /// Of the seen (labelled) free cells, the share labelled traversable or unreachable (in one
   /// band, or in bands first..last).
   double FreeRead(std::size_t band) const { return FreeRead(band, band); }
-  double FreeRead(std::size_t first, std::size_t last) const;
+  double FreeRead(std::size_t first, std::size_t last) const { return FreeShare(first, last, {topo::CellLabel::kTraversable, topo::CellLabel::kUnreachable}); }
   /// Of the seen free cells, the share labelled a step or slope (untraversable).
-  double FreeAsStep(std::size_t band) const;
+  double FreeAsStep(std::size_t band) const { return FreeShare(band, band, {topo::CellLabel::kUntraversable}); }
+  /// Of the seen free cells in bands first..last, the share with one of `labels`.
+  double FreeShare(std::size_t first, std::size_t last, std::initializer_list<topo::CellLabel> labels) const;
 };
 
 GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGrid& grid, const Eigen::Isometry3d& T_world_map);

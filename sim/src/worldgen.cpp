@@ -598,8 +598,8 @@ const std::vector<WorldInfo>& WorldCatalog() {
       {"industrial", "warehouses and rows of identical containers (aliasing)"},
       {"suburban", "houses along long roads, cul-de-sacs, few loops"},
       {"open", "a playground with sparse features"},
-      {"kitti", "roads along a KITTI trajectory (--file poses.txt), buildings, trees, cars beside them"},
-      {"file", "a world file (--file world.yaml): primitives and PLY/OBJ meshes"},
+      {"kitti", "roads along a KITTI trajectory (--file poses.txt), buildings, trees, cars beside them", false},
+      {"file", "a world file (--file world.yaml): primitives and PLY/OBJ meshes", false},
   };
   return catalog;
 }

@@ -29,6 +29,7 @@ struct WorldSpec {
 struct WorldInfo {
   const char* name;
   const char* summary;
+  bool generated = true;  ///< made from a size and a seed alone (kitti and file need a --file)
 };
 const std::vector<WorldInfo>& WorldCatalog();
 
