@@ -134,6 +134,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   static bool no_ground_lock = false;
   ex->add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");
+  ex->add_option("--removal-radius", t.removal_radius_m, "graph vertices and edges go only when seen blocked from at most this far (0: anywhere in the horizon)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--explored-radius", t.explored_radius_m, "ground counts as explored within this of a team keyframe, for the frontiers (0: any ground seen)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   static bool no_share_spent = false;
   ex->add_flag("--no-share-spent", no_share_spent, "robots do not tell the team the places they found spent (reached goals, peers' tasks seen to the end)");

@@ -114,6 +114,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"max_loop_detour_m", r.spec.max_loop_detour_m},
           {"ground_lock", r.spec.ground_lock},
           {"explored_radius_m", r.spec.explored_radius_m},
+          {"removal_radius_m", r.spec.removal_radius_m},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
@@ -204,6 +205,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.loop_closure = spec.localization != "odom";
   mc.ground_lock.enabled = spec.ground_lock;
   mc.explored_radius_m = spec.explored_radius_m;
+  mc.subgraph.removal_radius_m = spec.removal_radius_m;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
   }

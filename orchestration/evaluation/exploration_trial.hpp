@@ -43,6 +43,7 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
+  double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks

@@ -296,6 +296,43 @@ TEST(Subgraph, GroundCutOffOrUnknownForNowKeepsItsEdgesGroundSeenBlockedLosesThe
   }
 }
 
+TEST(Subgraph, GroundSeenBlockedFromAfarKeepsWhatWasBuiltThereFromNearLosesIt) {
+  // Flat ground seen 15-25 m away reads as steps in rings (the tilt errors of the keyframes that
+  // saw it differ by tenths of a degree): a vertex goes only when a keyframe within
+  // removal_radius_m sees its ground blocked.
+  AroundTheWall fixture;
+  auto& [m, config, builder, pose, g] = fixture;
+  const SubgraphDelta built = builder.Update(0, m.poses[0], m.map, g, pose);
+  const Eigen::Vector2d block(-3, 8);
+  std::size_t under = 0;
+  for (const auto& v : built.vertices) under += ((m.poses[0] * v.offset).head<2>() - block).norm() < 1.0;
+  ASSERT_GT(under, 0u);
+  TraversabilityGrid later = g;
+  for (int y = 0; y < later.ny; ++y) {
+    for (int x = 0; x < later.nx; ++x) {
+      if ((later.Centre(x, y) - block).norm() < 1.0) later.labels[later.Index(x, y)] = CellLabel::kUntraversable;
+    }
+  }
+  ASSERT_GT((m.poses[0].translation().head<2>() - block).norm(), config.removal_radius_m + 5.0);
+  const SubgraphDelta afar = builder.Update(0, m.poses[0], m.map, later, pose);
+  EXPECT_TRUE(afar.removed.empty()) << afar.removed.size() << " vertices removed from " << (m.poses[0].translation().head<2>() - block).norm() << " m";
+  EXPECT_TRUE(afar.removed_edges.empty()) << afar.removed_edges.size() << " edges removed";
+  // The keyframe nearest the place sees the same: now they go.
+  std::size_t nearest = 0;
+  for (std::size_t k = 0; k < m.poses.size(); ++k) {
+    if ((m.poses[k].translation().head<2>() - block).norm() < (m.poses[nearest].translation().head<2>() - block).norm()) nearest = k;
+  }
+  ASSERT_LT((m.poses[nearest].translation().head<2>() - block).norm(), config.removal_radius_m);
+  const SubgraphDelta near = builder.Update(static_cast<std::uint32_t>(nearest), m.poses[nearest], m.map, later, pose);
+  EXPECT_FALSE(near.removed.empty());
+  // Without the radius (0), the far keyframe's word removes them too.
+  SubgraphConfig anywhere = config;
+  anywhere.removal_radius_m = 0;
+  SubgraphBuilder old(anywhere);
+  ASSERT_FALSE(old.Update(0, m.poses[0], m.map, g, pose).empty());
+  EXPECT_FALSE(old.Update(0, m.poses[0], m.map, later, pose).removed.empty());
+}
+
 // The fused graph of one robot's first keyframe in the yard of Mapped({0, 0}, {-8, 0}, {-8, -10}).
 FusedGraph YardGraph() {
   Mapped m({{0, 0}, {-8, 0}, {-8, -10}});

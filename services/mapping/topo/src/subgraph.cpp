@@ -52,6 +52,8 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
   const Eigen::Vector2d centre = T_map_keyframe.translation().head<2>();
   const Eigen::Vector2d lo = centre - Eigen::Vector2d::Constant(half), hi = centre + Eigen::Vector2d::Constant(half);
   auto in_horizon = [&](const Eigen::Vector3d& p) { return (p.head<2>().array() >= lo.array()).all() && (p.head<2>().array() <= hi.array()).all(); };
+  // Whether the grid's word on p may remove what is there (seen from near enough).
+  auto may_remove = [&](const Eigen::Vector3d& p) { return config_.removal_radius_m <= 0 || (p.head<2>() - centre).norm() <= config_.removal_radius_m; };
 
   // Where the vertices are now.
   std::unordered_map<std::uint32_t, Eigen::Vector3d> position;
@@ -86,10 +88,10 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
     return grid.SegmentBlocked(a.head<2>(), b.head<2>(), radius) || !checker.SegmentFree(a, b);
   };
 
-  // Vertices whose footprint is now seen blocked.
+  // Vertices whose footprint is now seen blocked from near.
   for (const auto& [id, p] : position) {
     const CellLabel here = grid.LabelAt(p.head<2>());
-    if (!in_horizon(p) || here == CellLabel::kUnknown || here == CellLabel::kUnreachable) continue;
+    if (!in_horizon(p) || !may_remove(p) || here == CellLabel::kUnknown || here == CellLabel::kUnreachable) continue;
     if (grid.FootprintBlocked(p.head<2>(), radius)) delta.removed.push_back(id);
   }
   std::sort(delta.removed.begin(), delta.removed.end());
@@ -125,7 +127,7 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
       const Eigen::Vector3d& q = position.at(n);
       const auto adj = adjacency_.find(id);
       const bool existing = adj != adjacency_.end() && adj->second.count(n);
-      if (existing && edge_blocked(p, q)) delta.removed_edges.push_back({key.first, key.second, (p - q).norm()});
+      if (existing && may_remove(p) && may_remove(q) && edge_blocked(p, q)) delta.removed_edges.push_back({key.first, key.second, (p - q).norm()});
       if (!existing && edge_valid(p, q)) delta.edges.push_back({key.first, key.second, (p - q).norm()});
     }
   }

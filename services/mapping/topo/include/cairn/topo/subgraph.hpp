@@ -50,6 +50,12 @@ struct SubgraphConfig {
   double vertex_spacing_m = 1.0;  ///< lattice pitch [m]
   double edge_max_m = 1.5;        ///< longest edge (the lattice diagonal fits) [m]
   double horizon_m = 40.0;        ///< L: side of the square around the robot that is updated [m]
+  /// A vertex or an edge goes only when it is seen blocked from at most this far (the keyframe's
+  /// distance to it) [m]; 0: anywhere in the horizon. The grid's heights at range are the means of
+  /// a few hits from keyframes whose small tilt errors differ (0.2 degrees is 7 cm at 20 m against
+  /// a 4 cm step test): flat ground seen from afar reads as steps and obstacles in rings, and
+  /// removing what was built on it from near split the graph.
+  double removal_radius_m = 10.0;
   /// Footprint radius, body height, and the clearance below which FCL ignores voxels: the ground
   /// voxel under a vertex reaches up to one voxel above the ground, so the clearance is a step
   /// plus a voxel; lower things are the traversability grid's to refuse.
