@@ -127,6 +127,8 @@ void AddBenchCommands(CLI::App& app, Context&) {
   static bool unknown_starts = false;
   ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  ex->add_option("--run-on", t.run_on_m, "metres the local plan goes on past the goal toward the next task (0: it ends at the goal)")->capture_default_str()->check(CLI::Range(0.0, 50.0));
+  ex->add_option("--turn-cost", t.turn_cost_m_per_rad, "metres of driving a radian of turn toward a first task costs in the allocation (0: free)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--max-replans", t.max_replans, "blocked goals re-allocated within a tick (0: none, the robot waits for the next tick)")->capture_default_str()->check(CLI::Range(0, 100));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_option("--trace", t.trace_dir, "write the run's trace here: ticks.jsonl, a picture every --trace-every ticks, states.svg, graph.svg");
@@ -134,6 +136,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_flag("--unknown-starts", unknown_starts, "robots do not know their relative start poses: loop closures tie their frames");
   static bool no_ground_lock = false;
   ex->add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");
+  ex->add_option("--max-reach", t.max_reach_m, "a frontier the graph ends short of is seen from the nearest graph node within this (0: it gives no task)")->capture_default_str()->check(CLI::Range(0.0, 50.0));
   ex->add_option("--removal-radius", t.removal_radius_m, "graph vertices and edges go only when seen blocked from at most this far (0: anywhere in the horizon)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--explored-radius", t.explored_radius_m, "ground counts as explored within this of a team keyframe, for the frontiers (0: any ground seen)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   static bool no_share_spent = false;

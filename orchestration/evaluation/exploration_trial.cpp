@@ -115,9 +115,12 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"ground_lock", r.spec.ground_lock},
           {"explored_radius_m", r.spec.explored_radius_m},
           {"removal_radius_m", r.spec.removal_radius_m},
+          {"max_reach_m", r.spec.max_reach_m},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
+          {"run_on_m", r.spec.run_on_m},
+          {"turn_cost_m_per_rad", r.spec.turn_cost_m_per_rad},
           {"spent_found", r.spent_found},
           {"spent_heard", r.spent_heard},
           {"goal_drops", r.goal_drops},
@@ -136,6 +139,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"loops_inter", r.loops_inter},
           {"loops_intra", r.loops_intra},
           {"ground_locks", r.ground_locks},
+          {"tasks_reached_back", r.tasks_reached_back},
+          {"clusters_unplaced", r.clusters_unplaced},
           {"loops_wrong", r.loops_wrong},
           {"cloud_requests", r.cloud_requests},
           {"loops_refused", r.loops_refused},
@@ -206,6 +211,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.ground_lock.enabled = spec.ground_lock;
   mc.explored_radius_m = spec.explored_radius_m;
   mc.subgraph.removal_radius_m = spec.removal_radius_m;
+  mc.frontier.max_reach_m = spec.max_reach_m;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
   }
@@ -218,6 +224,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   eo.max_replans = spec.max_replans;
   eo.share_spent = spec.share_spent;
+  eo.run_on_m = spec.run_on_m;
+  eo.turn_cost_m_per_rad = spec.turn_cost_m_per_rad;
   run.EnableExploration(eo);
   if (spec.UsesRadio()) {
     radio::LinkConfig link;
@@ -272,6 +280,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.loops_inter += s.loops_inter_verified;
     r.loops_intra += s.loops_intra;
     r.ground_locks += s.ground_locks;
+    r.tasks_reached_back += s.tasks_reached_back;
+    r.clusters_unplaced += s.clusters_unplaced;
     r.cloud_requests += s.requests_sent;
     for (const auto& [gate, n] : s.refused) r.loops_refused[gate] += n;
     r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;

@@ -43,9 +43,12 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
+  double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
+  double run_on_m = explore::ExploreOptions().run_on_m;      ///< the local plan goes on past the goal this far (0: ends there)
+  double turn_cost_m_per_rad = explore::ExploreOptions().turn_cost_m_per_rad;  ///< turning toward a first task, in metres per radian (0: free)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
   std::string trace_dir;           ///< if set: the run's trace (TraceWriter) goes here ...
   int trace_every = 10;            ///< ... with a picture every this many ticks
@@ -68,6 +71,8 @@ struct TrialResult {
   std::vector<double> ate_m, ate_odom_m;  ///< per robot: estimate and raw odometry vs ground truth (keyframes)
   std::size_t loops_inter = 0, loops_intra = 0;  ///< verified by the robots (each counted once, by its verifier)
   std::size_t ground_locks = 0;                  ///< keyframes the robots moved onto their map's ground
+  std::size_t tasks_reached_back = 0;            ///< task computations that placed a viewpoint back from the graph's end (summed over robots)
+  std::size_t clusters_unplaced = 0;             ///< frontier clusters no graph node saw (summed over robots and task computations)
   std::size_t loops_wrong = 0;                   ///< loops some robot's graph keeps that are over 0.5 m off the truth
   std::size_t cloud_requests = 0;                ///< keyframe clouds the robots asked for (loop candidates)
   std::map<std::string, std::size_t> loops_refused;  ///< candidates by the verification gate that refused them

@@ -278,6 +278,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"task_gains", gains},  // per task: [its gain m^3, unseen m^2 within the coverage radius (truth)]
                       {"route", Polyline(T_world_map[i], p.route)},
                       {"path", Polyline(T_world_map[i], p.path)},
+                      {"run_on_m", std::round(10 * p.run_on_m) / 10},
                       {"loop_waypoints", Polyline(T_world_map[i], p.loop_waypoints)},
                       {"graph_nodes", run.mapper(i).graph().node_count()},
                       {"keyframes", run.mapper(i).keyframe_count()}});

@@ -1,4 +1,5 @@
 #include "cairn/explore/allocation.hpp"
+#include "cairn/explore/explorer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -98,6 +99,57 @@ TEST(Allocation, CostsAreGraphShortestPathsAndUnreachableTasksAreNamed) {
   EXPECT_EQ(none->unreachable.size(), tasks.size());
   EXPECT_TRUE(none->problem.tasks.empty());
   EXPECT_EQ(BuildAllocation(g, {}, tasks).error(), "allocation: no robots");
+}
+
+TEST(Allocation, TurningTowardTheFirstTaskCostsItsTimeInMetres) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  // A robot at (2, 2) heading east; one task 2 m behind it, one 2 m ahead.
+  const std::vector<TeamTask> tasks = {{{0, 2, 0}, 10, "a"}, {{4, 2, 0}, 10, "a"}};
+  AllocationOptions o;
+  o.headings = {0.0};
+  const auto plain = BuildAllocation(g, {{2, 2, 0}}, tasks, o);
+  ASSERT_TRUE(plain.ok()) << plain.error();
+  EXPECT_NEAR(plain->problem.costs(0, 1), 2.0, 1e-9);
+  EXPECT_NEAR(plain->problem.costs(0, 2), 2.0, 1e-9);
+  o.turn_cost_m_per_rad = 1.2;
+  const auto turning = BuildAllocation(g, {{2, 2, 0}}, tasks, o);
+  ASSERT_TRUE(turning.ok()) << turning.error();
+  EXPECT_NEAR(turning->problem.costs(0, 1), 2.0 + 1.2 * M_PI, 1e-9);  // a half turn
+  EXPECT_NEAR(turning->problem.costs(1, 0), turning->problem.costs(0, 1), 1e-12);
+  EXPECT_NEAR(turning->problem.costs(0, 2), 2.0, 1e-9);
+  EXPECT_NEAR(turning->problem.costs(1, 2), 4.0, 1e-9);  // between tasks: the path only
+  const auto s = mdvrp::Solve(turning->problem);
+  ASSERT_TRUE(s.ok()) << s.error();
+  ASSERT_EQ(s->routes[0].size(), 2u);
+  EXPECT_EQ(s->routes[0].front(), 2) << "ahead first";
+  // No heading (the robot sets out from its goal), or closed tours: no turn cost.
+  o.headings = {std::nullopt};
+  EXPECT_NEAR(BuildAllocation(g, {{2, 2, 0}}, tasks, o)->problem.costs(0, 1), 2.0, 1e-9);
+  o.headings = {0.0};
+  o.closed = true;
+  EXPECT_NEAR(BuildAllocation(g, {{2, 2, 0}}, tasks, o)->problem.costs(0, 1), 2.0, 1e-9);
+}
+
+// A robot on the island at x = 20-22 that came there from the lattice, then turned on the spot
+// (a keyframe per 15 degrees, a hand's width apart): the way back is its track through places a
+// metre apart at least, to where the lattice (which holds the task) begins; not a jitter in place.
+TEST(Allocation, TheWayBackFromAnIslandFollowsTheTrackNotItsJitter) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  std::vector<Eigen::Vector3d> track;
+  for (double x = 8; x <= 21; x += 1) track.emplace_back(x, 0, 0);
+  for (int k = 0; k < 30; ++k) track.emplace_back(21 + 0.15 * std::cos(k), 0.15 * std::sin(k), 0);
+  const std::vector<TeamTask> tasks = {{{2, 5, 0}, 10, "a"}};
+  const Eigen::Vector3d here(21.1, 0.1, 0);
+  const auto path = BacktrackPath(g, track, tasks, here, 2.0, 60.0);
+  ASSERT_GE(path.size(), 3u);
+  EXPECT_EQ(path.front(), here);
+  for (std::size_t i = 1; i < path.size(); ++i) EXPECT_GE((path[i] - path[i - 1]).head<2>().norm(), 1.0) << "at " << path[i].transpose();
+  EXPECT_LE(path.back().x(), 11.0 + 1e-9) << "ends where the lattice is within 2 m";
+  EXPECT_GE(path.back().x(), 10.0);
+  // The only task off the graph: nowhere to go back to.
+  EXPECT_TRUE(BacktrackPath(g, track, {{{50, 50, 0}, 10, "a"}}, here, 2.0, 60.0).empty());
 }
 
 TEST(Allocation, PathsFollowTheGraphAndTasksMerge) {

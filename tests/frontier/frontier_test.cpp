@@ -122,6 +122,48 @@ TEST(Frontier, GroundSeenFromAfarIsOpenSpaceWithAnExploredMask) {
 
 // A robot drives into a yard: the frontier viewpoints sit on graph nodes, look at unknown
 // ground, and their number and gain shrink as the robot covers the yard.
+// A street seen from its end: ground is known to x = 6, unknown beyond, but the graph (a chain
+// of connected vertices along y = 0) ends at x = 0, short of the frontier: the footprint test
+// refuses ground seen only from afar. The frontier's task is then the graph's end that sees it;
+// a wall between them hides it.
+TEST(Frontier, AFrontierBeyondTheGraphsEndIsSeenFromTheNearestNodeInSight) {
+  topo::TraversabilityGrid g = Blank(CellLabel::kTraversable);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      if (g.Centre(x, y).x() > 6) g.labels[g.Index(x, y)] = CellLabel::kUnknown;
+    }
+  }
+  topo::FusedGraph graph;
+  topo::SubgraphDelta d;
+  d.seq = 1;
+  for (std::uint32_t i = 0; i <= 8; ++i) {
+    d.vertices.push_back({i, 0, Eigen::Vector3d(-8.0 + i, 0, 0)});
+    if (i > 0) d.edges.push_back({i - 1, i, 1.0});
+  }
+  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  FrontierConfig c;
+  c.max_reach_m = 0;
+  const FrontierResult none = FindFrontiers(g, graph, c);
+  ASSERT_FALSE(none.clusters.empty());
+  EXPECT_TRUE(none.viewpoints.empty()) << "no graph node within " << c.max_projection_m << " m of a shell candidate";
+  EXPECT_EQ(none.unplaced, none.clusters.size());
+  c.max_reach_m = 7.5;
+  const FrontierResult reached = FindFrontiers(g, graph, c);
+  ASSERT_FALSE(reached.viewpoints.empty());
+  EXPECT_EQ(reached.reached_back, reached.viewpoints.size());
+  for (const Viewpoint& v : reached.viewpoints) {
+    const Eigen::Vector3d centroid = reached.clusters[static_cast<std::size_t>(v.cluster)].centroid;
+    EXPECT_LE((v.position - centroid).head<2>().norm(), c.max_reach_m);
+    EXPECT_GT(v.gain_m3, c.min_gain_m3);
+    // The node nearest the centroid: none of the chain's is nearer.
+    for (std::uint32_t i = 0; i <= 8; ++i) EXPECT_GE((Eigen::Vector2d(-8.0 + i, 0) - centroid.head<2>()).norm(), (v.position - centroid).head<2>().norm() - 1e-9);
+  }
+  // A wall across the street at x = 3 hides the frontier from every node.
+  for (int y = 0; y < g.ny; ++y) g.labels[g.Index(g.CellOf({3.1, 0}).x(), y)] = CellLabel::kObstacle;
+  const FrontierResult hidden = FindFrontiers(g, graph, c);
+  EXPECT_TRUE(hidden.viewpoints.empty());
+}
+
 TEST(Frontier, ViewpointsAreOnTheGraphAndShrinkAsTheYardIsCovered) {
   sim::World w;
   w.min = {-30, -30};

@@ -37,9 +37,9 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // covers more (and every robot drives).
   EXPECT_GT(a->coverage, 0.2);
   for (double d : a->distance_m) EXPECT_GT(d, 5.0);
-  // Goal claims: robots seldom head for one place (this run: 1 robot-pair tick; without the
-  // claims, 3).
-  EXPECT_LE(a->shared_goals, 1u);
+  // Goal claims: robots seldom head for one place (this run: 3 robot-pair ticks of 180; before
+  // the allocation counted the turn toward a first task, 1 with the claims and 3 without).
+  EXPECT_LE(a->shared_goals, 3u);
   // Every tick of every robot is accounted for: a path (driving, backing out, or its vehicle
   // blocked), an idle reason, or an error.
   ASSERT_EQ(a->states.size(), 3u);

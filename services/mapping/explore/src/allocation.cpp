@@ -69,6 +69,19 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
   for (std::size_t i = 0; i < N; ++i) {
     for (std::size_t j = i + 1; j < N; ++j) costs[i * N + j] = costs[j * N + i] = std::min(costs[i * N + j], costs[j * N + i]);
   }
+  // The turn a robot makes toward its first task (both entries: an open route never drives a
+  // task-to-depot edge, so the matrix stays symmetric).
+  if (!options.closed && options.turn_cost_m_per_rad > 0) {
+    for (std::size_t k = 0; k < R && k < options.headings.size(); ++k) {
+      if (!options.headings[k] || a.robot_nodes[k] < 0) continue;
+      for (std::size_t j = R; j < N; ++j) {
+        const Eigen::Vector2d d = (tasks[a.task_index[j - R]].position - robots[k]).head<2>();
+        if (d.norm() < 1e-6 || costs[k * N + j] >= kNoWay) continue;
+        const double turn = std::abs(std::remainder(std::atan2(d.y(), d.x()) - *options.headings[k], 2 * M_PI));
+        costs[k * N + j] = costs[j * N + k] = costs[k * N + j] + options.turn_cost_m_per_rad * turn;
+      }
+    }
+  }
   auto matrix = tsp::CostMatrix::FromFlat(N, std::move(costs));
   if (!matrix) return Error{"allocation: " + matrix.error()};
   mdvrp::Problem& p = a.problem;

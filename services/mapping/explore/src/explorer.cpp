@@ -70,7 +70,15 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
 // node lies in a component that holds a task (at most max_m of track; points join the graph within
 // snap_m); empty when there is none, else `here` and at least one keyframe.
 std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double snap_m, double max_m) {
-  const topo::FusedGraph& graph = mapper.graph();
+  std::vector<Eigen::Vector3d> track;
+  for (const auto& k : mapper.KeyframePoses(mapper.robot())) track.push_back(k.T_world_base.translation());
+  return BacktrackPath(mapper.graph(), track, tasks, here, snap_m, max_m);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
+                                           const Eigen::Vector3d& here, double snap_m, double max_m) {
   // Connected components of the graph; those a task snaps to.
   const std::vector<int> component = graph.Components();
   const int components = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
@@ -78,16 +86,19 @@ std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::
   for (const TeamTask& t : tasks) {
     if (const int n = graph.NearestConnected(t.position, snap_m); n >= 0) with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] = true;
   }
-  const auto track = mapper.KeyframePoses(mapper.robot());
   if (track.empty()) return {};
   std::size_t nearest = 0;
   for (std::size_t i = 1; i < track.size(); ++i) {
-    if ((track[i].T_world_base.translation() - here).squaredNorm() < (track[nearest].T_world_base.translation() - here).squaredNorm()) nearest = i;
+    if ((track[i] - here).squaredNorm() < (track[nearest] - here).squaredNorm()) nearest = i;
   }
+  // Keyframes a metre apart at least: a robot that turned on the spot has a keyframe per 15
+  // degrees there, and a path through all of them jitters in place (suburban-M 101: 100 s).
+  constexpr double kSpacingM = 1.0;
   std::vector<Eigen::Vector3d> path = {here};
   double length = 0;
   for (std::size_t i = nearest + 1; i-- > 0 && length <= max_m;) {
-    const Eigen::Vector3d p = track[i].T_world_base.translation();
+    const Eigen::Vector3d& p = track[i];
+    if ((p - path.back()).head<2>().norm() < kSpacingM) continue;
     length += (p - path.back()).norm();
     path.push_back(p);
     const int n = graph.NearestConnected(p, snap_m);
@@ -95,8 +106,6 @@ std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::
   }
   return {};
 }
-
-}  // namespace
 
 std::vector<Eigen::Vector3d> InOdometryFrame(const mapper::Mapper& mapper, const std::vector<Eigen::Vector3d>& path) {
   const Eigen::Isometry3d T_odom_world = mapper.OdometryPose() * mapper.CurrentPose().inverse();
@@ -217,22 +226,29 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     std::string claimer;
   };
   std::vector<Claim> claims;
+  std::vector<std::optional<double>> headings;  // of the robots that set out from where they stand
   std::size_t me = 0;
   for (const std::string& r : mapper.config().team) {
     if (r != self && input.absent.count(r)) continue;
     const auto T = mapper.LatestPose(r);
     if (!T) continue;
     Eigen::Vector3d at = T->translation();
+    // Every robot's heading at its latest keyframe, ours too: what the peers know of it, so that
+    // each robot solves the team's allocation from the same costs (with our current heading the
+    // robots' solutions differed, and two headed for one place on 3 ticks of urban-S's 60 s, not 1).
+    std::optional<double> heading = Yaw(*T);
     if (r == self) {
       me = plan.depots.size();
     } else if (const auto peer = input.peers.find(r); peer != input.peers.end() && peer->second.goal) {
       if (const auto F = mapper.FrameOf(r)) {
         at = *F * *peer->second.goal;
         claims.push_back({at, T->translation(), r});
+        heading.reset();
       }
     }
     plan.depots.push_back(r);
     positions.push_back(at);
+    headings.push_back(heading);
   }
   std::vector<TeamTask> tasks;
   for (const auto& v : input.own_tasks) tasks.push_back({v.position, v.gain_m3, self});
@@ -305,6 +321,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   }
   if (goal_) {
     positions[me] = *goal_;
+    headings[me].reset();
     taken.push_back(*goal_);
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(taken, t.position, options_.merge_radius_m); });
@@ -323,6 +340,8 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     AllocationOptions ao;
     ao.lambda = options_.mdvrp ? options_.lambda : 0.0;
     ao.closed = !options_.mdvrp;
+    ao.headings = headings;
+    ao.turn_cost_m_per_rad = options_.turn_cost_m_per_rad;
     auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
     if (!alloc) return Error{alloc.error()};
     plan.unreachable_tasks = alloc->unreachable.size();
@@ -516,14 +535,39 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
                  : rp.graph.vertices.empty()     ? Result<refiner::RefineResult>(Error{"no graph vertex in R_p"})
                                                  : planners.Refine(rp, ro);
   plan.refine_ms = Ms(t0);
+  // Past the goal (in R_p) the path runs on along the global path to the next task, as far as
+  // run_on_m and the occupancy allow: the vehicle keeps its speed through the goal.
+  std::vector<Eigen::Vector3d> run_on;
+  if (goal_inside && options_.run_on_m > 0 && first_leg_end + 1 < global.size()) {
+    const collision::CollisionChecker checker(rp.occupancy, robot);
+    Eigen::Vector3d last = plan.route.front();
+    double length = 0;
+    for (std::size_t i = first_leg_end + 1; i < global.size() && length < options_.run_on_m; ++i) {
+      const Eigen::Vector3d& p = global[i];
+      const double d = (p - last).head<2>().norm();
+      if (d < 0.3) continue;
+      if (!region.Contains(p) || !checker.SegmentFree(last, p)) break;
+      run_on.push_back(p);
+      length += d;
+      last = p;
+    }
+  }
+  const auto with_run_on = [&](std::vector<Eigen::Vector3d> path) {
+    if (run_on.empty() || path.empty() || (path.back() - plan.route.front()).head<2>().norm() > 0.5) return path;
+    for (const auto& p : run_on) {
+      plan.run_on_m += (p - path.back()).head<2>().norm();
+      path.push_back(p);
+    }
+    return path;
+  };
   if (refined && refined->path.size() >= 2) {
     plan.refined = true;
     plan.refine_blocked = refined->blocked.size();
-    plan.path = refined->path;
+    plan.path = with_run_on(refined->path);
     // Cut short by what the occupancy shows (the graph is older), where the robot already is: the
     // goal cannot be reached from here for now. It is given up (as if visited), and the next tick
     // allocates without it; else the robot would stand at the cut for good.
-    if (!refined->blocked.empty() && (plan.path.back() - here).head<2>().norm() <= options_.commit_m) {
+    if (!refined->blocked.empty() && (refined->path.back() - here).head<2>().norm() <= options_.commit_m) {
       visited_.push_back(*goal_);
       drop("blocked");
       plan.path.clear();
@@ -532,7 +576,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     return plan;
   }
   // The refiner could not help (no local vertex, a cut at the start): the global path's segment.
-  plan.path = segment;
+  plan.path = with_run_on(segment);
   if (plan.path.size() < 2) plan.idle_reason = refined ? "the local plan is empty" : "refine: " + refined.error();
   return plan;
 }

@@ -1,5 +1,6 @@
 #include "cairn/frontier/frontier.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 
@@ -56,6 +57,19 @@ std::vector<char> OpenSpace(const topo::TraversabilityGrid& grid, const Frontier
   }
   return open;
 }
+
+namespace {
+
+// No obstacle cell on the segment from a to b (sampled every half cell), as the gain rays see.
+bool InSight(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * grid.resolution_m))));
+  for (int i = 0; i <= n; ++i) {
+    if (grid.LabelAt(a + (b - a) * (static_cast<double>(i) / n)) == CellLabel::kObstacle) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
   std::vector<char> counted(grid.labels.size(), 0);
@@ -149,6 +163,28 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
         best = {q, std::atan2(to.y(), to.x()), gain, node, static_cast<int>(k)};
       }
     }
+    if (best.node < 0 && config.max_reach_m > 0) {
+      // The graph ends short of the frontier: the nearest connected node that sees the centroid.
+      const Eigen::Vector2d c = f.centroid.head<2>();
+      const double reach2 = config.max_reach_m * config.max_reach_m;
+      int nearest = -1;
+      double nearest2 = reach2;
+      for (int n = 0; n < graph.node_capacity(); ++n) {
+        if (!graph.Alive(n) || graph.Adjacent(n).empty()) continue;
+        const double d2 = (graph.Position(n).head<2>() - c).squaredNorm();
+        if (d2 < nearest2 && InSight(grid, graph.Position(n).head<2>(), c)) {
+          nearest2 = d2;
+          nearest = n;
+        }
+      }
+      if (nearest >= 0) {
+        const Eigen::Vector3d& q = graph.Position(nearest);
+        const Eigen::Vector2d to = c - q.head<2>();
+        best = {q, std::atan2(to.y(), to.x()), VisibleUnknownVolume(grid, q.head<2>(), config, &open), nearest, static_cast<int>(k)};
+        if (best.gain_m3 >= config.min_gain_m3) ++out.reached_back;
+      }
+    }
+    if (best.node < 0) ++out.unplaced;
     if (best.node >= 0 && best.gain_m3 >= config.min_gain_m3) out.viewpoints.push_back(best);
   }
   return out;

@@ -934,6 +934,8 @@ Eigen::Isometry3d Mapper::CurrentPose() const {
 std::vector<frontier::Viewpoint> Mapper::UpdateTasks() {
   if (!grid_) return tasks_;
   const frontier::FrontierResult now = Frontiers();
+  stats_.tasks_reached_back += now.reached_back;
+  stats_.clusters_unplaced += now.unplaced;
   const topo::TraversabilityGrid& g = *grid_;
   const Eigen::Vector2d lo = g.origin, hi = g.origin + Eigen::Vector2d(g.nx, g.ny) * g.resolution_m;
   std::vector<frontier::Viewpoint> kept;

@@ -35,6 +35,13 @@ struct AllocationOptions {
   double snap_m = 2.0;   ///< a robot or task at most this far from a graph node [m]
   double lambda = 1.0;   ///< weight of L_max (Eq. 8)
   bool closed = false;   ///< mTSP baseline: closed tours
+  /// Per robot (the robots' order), its heading [rad] where it sets out from where it stands;
+  /// none (or a shorter list): no turn cost for that robot (its route starts at its goal).
+  std::vector<std::optional<double>> headings;
+  /// What turning costs, in metres of driving per radian (top speed / turn rate): the edge from a
+  /// robot to a task costs this times the turn from its heading toward the task on top of the
+  /// path. Open routes only: a closed tour's depot edges are also its way back [m/rad].
+  double turn_cost_m_per_rad = 0;
 };
 
 struct Allocation {

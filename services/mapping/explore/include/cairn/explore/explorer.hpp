@@ -6,7 +6,8 @@
 //   3. the global path: the graph path along the robot's route; R_p is the square of
 //      region_half_m around the robot. The local plan ends at the route's first task (the goal,
 //      kept until reached while it stays on the route) when the path to it stays in R_p, else
-//      where the path leaves R_p (I_p).
+//      where the path leaves R_p (I_p). A plan that ends at the goal may run on past it toward
+//      the route's next task (run_on_m, off by default).
 //   4. loop_selector (loop-aware variants): the open-loop uncertainty propagated along that
 //      segment (Eq. 15-18) and the peer keyframes in R_p scored by Eq. 19-20, top K kept.
 //   5. tsp_refiner: V_info = the local end + the loop waypoints (Eq. 21-22), ordered by the
@@ -97,6 +98,18 @@ struct ExploreOptions {
   std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
   double repair_ms = 200;                 ///< the refiner's wall-time cap on a repair (its iterations decide)
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
+  /// The local plan runs on past the goal this far along the graph toward the route's next task
+  /// (inside R_p, free in the occupancy) [m]; 0: it ends at the goal (the default). A path that
+  /// ends at the goal makes the vehicle brake to a stop there and wait for the next tick's plan.
+  /// Off: at 4 m the speed over urban-M 101's first 60 s was the same (0.741 against 0.739 m/s;
+  /// the standing came from turning after a goal changed), and in paired M runs at 200 s it
+  /// moved single runs by up to 22 points either way, lower on average (docs/exploration.md).
+  double run_on_m = 0;
+  /// Turning toward a first task costs this many metres per radian in the allocation (the
+  /// vehicle's top speed over its turn rate, 1.2 m/s / 1 rad/s): a third of the new goals on
+  /// suburban-M 101 lay more than 90 degrees off the way the robot drove. 0: none. The mTSP
+  /// baseline's closed tours take none (their depot edges are also the way back).
+  double turn_cost_m_per_rad = 1.2;
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
   double backtrack_m = 60;                ///< how far back along its own track a robot on a graph island goes [m]
   /// Blocked goals re-allocated within one tick, at most (0: the robot plans again next tick).
@@ -137,6 +150,7 @@ struct TickPlan {
   std::size_t refine_blocked = 0;
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
+  double run_on_m = 0;                    ///< how far the path goes on past the goal toward the next task [m]
   std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
   std::string goal_dropped;               ///< why the goal held at the tick's start went: "reached", "its task went", ...
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
@@ -174,6 +188,13 @@ class Explorer {
   /// Records a place found spent here: visited for us and told to the team.
   void MarkSpent(double now_s, const Eigen::Vector3d& p);
 };
+
+/// A robot on a graph island (no task reachable from its node): the way back along its own
+/// track (keyframe positions, oldest first), from the keyframe nearest `here` to the first one
+/// within snap_m of a part of the graph that leads to a task, through keyframes at least 1 m
+/// apart, at most about max_m long; empty when there is none.
+std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
+                                           const Eigen::Vector3d& here, double snap_m, double max_m);
 
 /// A path in the robot's world frame moved into its odometry frame, what the vehicle follows
 /// (the first point: where the odometry says the robot is).

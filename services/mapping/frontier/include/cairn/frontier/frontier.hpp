@@ -29,6 +29,12 @@ struct FrontierConfig {
   int gain_rays = 120;             ///< rays per candidate over 360 deg
   double gain_height_m = 2.0;      ///< unknown volume an unknown cell stands for, per m^2 [m]
   double min_gain_m3 = 2.0;        ///< below this a cluster gives no task [m^3]
+  /// A cluster none of whose shell candidates has a graph node within max_projection_m (the graph
+  /// ends short of the frontier: the ground there is seen only from afar, in rings the footprint
+  /// test refuses) takes the connected graph node nearest its centroid within this, in line of
+  /// sight over the grid [m]; 0: such a cluster gives no task. Without it the frontier of a
+  /// street seen from its end vanished (industrial-M 104: half the world left with no task at 300 s).
+  double max_reach_m = 7.5;
   /// An enclosed unknown region smaller than this is a shadow, no frontier [m^2]; 0: none is (the
   /// default: 8 m^2 covered urban-S seed 1 to 48 % in 60 s against 58 % without, two robots
   /// heading for one place on 7 ticks against 1; on urban-M seed 17 it gained 0.2 points in 120 s).
@@ -52,6 +58,8 @@ struct FrontierResult {
   std::vector<Frontier> clusters;
   std::vector<Viewpoint> viewpoints;  ///< best per cluster with gain >= min_gain_m3
   std::size_t frontier_cells = 0;
+  std::size_t reached_back = 0;       ///< viewpoints placed at a node up to max_reach_m back (no shell candidate on the graph)
+  std::size_t unplaced = 0;           ///< clusters with no graph node to see them from
 };
 
 /// With `explored` (per grid cell, 1 where a robot of the team has been within the coverage

@@ -127,6 +127,8 @@ struct MapperStats {
   std::size_t optimizations = 0, reintegrated = 0;
   std::size_t blocked_marks = 0;                ///< places the vehicle refused (MarkBlocked)
   std::size_t ground_locks = 0;                 ///< keyframes moved in z onto the map's ground
+  std::size_t tasks_reached_back = 0;           ///< over UpdateTasks: viewpoints placed back from where the graph ends (FrontierConfig::max_reach_m)
+  std::size_t clusters_unplaced = 0;            ///< over UpdateTasks: frontier clusters no graph node sees
   double ground_lock_sum_m = 0;                 ///< the sum of those moves' sizes [m]
   std::size_t loops_rejected = 0;               ///< loop edges the last solve found inconsistent (PCM)
   double last_solve_ms = 0;

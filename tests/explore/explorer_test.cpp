@@ -1,0 +1,90 @@
+#include "cairn/explore/explorer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "team_run.hpp"
+
+namespace cairn::explore {
+namespace {
+
+using evaluation::HeadingDriftRobot;
+using evaluation::RingWorld;
+using evaluation::TeamRun;
+
+// One robot on the ring road's southern straight, stopped, with two tasks ahead on the road: the
+// goal 4 m on and the next 11 m on.
+struct OnTheStraight {
+  TeamRun team{RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1)}, [] {
+                 mapper::MapperConfig c;
+                 c.subgraph.horizon_m = 30;
+                 return c;
+               }()};
+  TickInput input;
+  Eigen::Vector3d goal, next;
+
+  OnTheStraight() {
+    team.legs[0] = {{{-15, -15}, {-9, -15}}};
+    EXPECT_TRUE(team.Run(12).ok());
+    const mapper::Mapper& m = team.mapper(0);
+    const Eigen::Vector3d here = m.CurrentPose().translation();
+    goal = TaskAt(m, here + Eigen::Vector3d(4, 0, 0));
+    next = TaskAt(m, here + Eigen::Vector3d(11, 0, 0));
+    input.now_s = team.sim().time_s();
+    for (const Eigen::Vector3d& p : {goal, next}) {
+      frontier::Viewpoint v;
+      v.position = p;
+      v.gain_m3 = 50;
+      v.node = m.graph().Nearest(p, 1.0);
+      input.own_tasks.push_back(v);
+    }
+  }
+  static Eigen::Vector3d TaskAt(const mapper::Mapper& m, const Eigen::Vector3d& p) {
+    const int n = m.graph().NearestConnected(p, 1.0);
+    EXPECT_GE(n, 0) << "no graph node near " << p.transpose();
+    return n >= 0 ? m.graph().Position(n) : p;
+  }
+  TickPlan Plan(double run_on_m) {
+    ExploreOptions o;
+    o.loop_aware = false;
+    o.run_on_m = run_on_m;
+    Explorer explorer(o);
+    LocalPlanners planners;
+    auto plan = explorer.Tick(team.mapper(0), input, planners);
+    EXPECT_TRUE(plan.ok()) << plan.error();
+    return plan.ok() ? *plan : TickPlan{};
+  }
+};
+
+double Length(const std::vector<Eigen::Vector3d>& path) {
+  double s = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) s += (path[i] - path[i - 1]).head<2>().norm();
+  return s;
+}
+
+// A path that ends at the goal makes the vehicle brake to a stop there and wait for the next
+// tick; the plan runs on along the graph toward the route's next task instead.
+TEST(Explorer, ThePlanRunsOnPastTheGoalTowardTheNextTask) {
+  OnTheStraight s;
+  const TickPlan ends = s.Plan(0);
+  ASSERT_EQ(ends.route.size(), 2u);
+  EXPECT_LT((ends.route.front() - s.goal).norm(), 1e-9);
+  ASSERT_GE(ends.path.size(), 2u);
+  EXPECT_LT((ends.path.back() - s.goal).head<2>().norm(), 0.5) << "without run-on the path ends at the goal";
+  EXPECT_EQ(ends.run_on_m, 0.0);
+
+  const TickPlan runs = s.Plan(4.0);
+  ASSERT_GE(runs.path.size(), 2u);
+  EXPECT_GT(runs.run_on_m, 3.0);
+  EXPECT_LT(runs.run_on_m, 4.0 + 1.5);
+  // It passes the goal, and goes on toward the next task.
+  double closest = 1e9;
+  for (const auto& p : runs.path) closest = std::min(closest, (p - s.goal).head<2>().norm());
+  EXPECT_LT(closest, 0.5);
+  EXPECT_LT((runs.path.back() - s.next).head<2>().norm(), (s.goal - s.next).head<2>().norm() - 3.0);
+  EXPECT_NEAR(Length(runs.path), Length(ends.path) + runs.run_on_m, 0.5);
+}
+
+}  // namespace
+}  // namespace cairn::explore
