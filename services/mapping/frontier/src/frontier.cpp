@@ -166,13 +166,12 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
     if (best.node < 0 && config.max_reach_m > 0) {
       // The graph ends short of the frontier: the nearest connected node that sees the centroid.
       const Eigen::Vector2d c = f.centroid.head<2>();
-      const double reach2 = config.max_reach_m * config.max_reach_m;
       int nearest = -1;
-      double nearest2 = reach2;
-      for (int n = 0; n < graph.node_capacity(); ++n) {
-        if (!graph.Alive(n) || graph.Adjacent(n).empty()) continue;
+      double nearest2 = config.max_reach_m * config.max_reach_m;
+      for (const int n : graph.ConnectedWithinXy(f.centroid, config.max_reach_m)) {
         const double d2 = (graph.Position(n).head<2>() - c).squaredNorm();
-        if (d2 < nearest2 && InSight(grid, graph.Position(n).head<2>(), c)) {
+        // Ties to the lower node, as a scan in node order would.
+        if ((d2 < nearest2 || (d2 == nearest2 && nearest >= 0 && n < nearest)) && InSight(grid, graph.Position(n).head<2>(), c)) {
           nearest2 = d2;
           nearest = n;
         }

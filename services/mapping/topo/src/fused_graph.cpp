@@ -184,6 +184,16 @@ int FusedGraph::Nearest(const Eigen::Vector3d& p, double max_distance_m) const {
   return static_cast<int>(hash_.Nearest(p, max_distance_m, at));
 }
 
+std::vector<int> FusedGraph::ConnectedWithinXy(const Eigen::Vector3d& p, double max_distance_m) const {
+  const auto at = [&](std::uint32_t id) -> const Eigen::Vector3d& { return nodes_[id].position; };
+  std::vector<int> out;
+  for (std::uint32_t id : hash_.WithinXy(p, max_distance_m, at)) {
+    const int n = static_cast<int>(id);
+    if (Alive(n) && !Adjacent(n).empty()) out.push_back(n);
+  }
+  return out;
+}
+
 int FusedGraph::NearestConnected(const Eigen::Vector3d& p, double max_distance_m) const {
   const int n = Nearest(p, max_distance_m);
   if (n < 0 || !Adjacent(n).empty()) return n;

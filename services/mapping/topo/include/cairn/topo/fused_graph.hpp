@@ -65,6 +65,8 @@ class FusedGraph {
   /// The nearest node with an edge, or -1: where a robot or a task joins the graph (an isolated
   /// node, e.g. one whose edges a refusal cut, leads nowhere).
   int NearestConnected(const Eigen::Vector3d& p, double max_distance_m) const;
+  /// Alive nodes with an edge within max_distance_m of p in x-y, in no particular order.
+  std::vector<int> ConnectedWithinXy(const Eigen::Vector3d& p, double max_distance_m) const;
   /// Node of a robot's vertex, or -1.
   int NodeOf(const std::string& robot, std::uint32_t vertex) const;
   std::optional<GraphPath> ShortestPath(int from, int to) const;  ///< A*

@@ -39,6 +39,16 @@ class SpatialHash {
     });
     return out;
   }
+  /// Ids within r of p in x-y (heights aside).
+  template <class At>
+  std::vector<std::uint32_t> WithinXy(const Eigen::Vector3d& p, double r, const At& at) const {
+    std::vector<std::uint32_t> out;
+    Visit(p, r, at, [&](std::uint32_t id, double) {
+      out.push_back(id);
+      return true;
+    }, /*xy=*/true);
+    return out;
+  }
   template <class At>
   bool AnyWithin(const Eigen::Vector3d& p, double r, const At& at) const {
     bool any = false;
@@ -60,9 +70,9 @@ class SpatialHash {
  private:
   std::int64_t Bucket(const Eigen::Vector3d& p) const { return Key(static_cast<std::int64_t>(std::floor(p.x() / cell_)), static_cast<std::int64_t>(std::floor(p.y() / cell_))); }
   static std::int64_t Key(std::int64_t x, std::int64_t y) { return (x << 32) ^ (y & 0xffffffff); }
-  /// f(id, distance) for ids within r; f returns false to stop.
+  /// f(id, distance) for ids within r (3-D, or x-y only); f returns false to stop.
   template <class At, class F>
-  void Visit(const Eigen::Vector3d& p, double r, const At& at, F&& f) const {
+  void Visit(const Eigen::Vector3d& p, double r, const At& at, F&& f, bool xy = false) const {
     const auto x0 = static_cast<std::int64_t>(std::floor((p.x() - r) / cell_)), x1 = static_cast<std::int64_t>(std::floor((p.x() + r) / cell_));
     const auto y0 = static_cast<std::int64_t>(std::floor((p.y() - r) / cell_)), y1 = static_cast<std::int64_t>(std::floor((p.y() + r) / cell_));
     for (auto y = y0; y <= y1; ++y) {
@@ -70,7 +80,7 @@ class SpatialHash {
         const auto it = buckets_.find(Key(x, y));
         if (it == buckets_.end()) continue;
         for (std::uint32_t id : it->second) {
-          const double d = (at(id) - p).norm();
+          const double d = xy ? (at(id) - p).template head<2>().norm() : (at(id) - p).norm();
           if (d <= r && !f(id, d)) return;
         }
       }
