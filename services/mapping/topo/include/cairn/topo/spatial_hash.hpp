@@ -31,24 +31,10 @@ class SpatialHash {
 
   /// Ids within r of p (3-D distance); `at(id)` gives an id's position.
   template <class At>
-  std::vector<std::uint32_t> Within(const Eigen::Vector3d& p, double r, const At& at) const {
-    std::vector<std::uint32_t> out;
-    Visit(p, r, at, [&](std::uint32_t id, double) {
-      out.push_back(id);
-      return true;
-    });
-    return out;
-  }
+  std::vector<std::uint32_t> Within(const Eigen::Vector3d& p, double r, const At& at) const { return Collect(p, r, at, false); }
   /// Ids within r of p in x-y (heights aside).
   template <class At>
-  std::vector<std::uint32_t> WithinXy(const Eigen::Vector3d& p, double r, const At& at) const {
-    std::vector<std::uint32_t> out;
-    Visit(p, r, at, [&](std::uint32_t id, double) {
-      out.push_back(id);
-      return true;
-    }, /*xy=*/true);
-    return out;
-  }
+  std::vector<std::uint32_t> WithinXy(const Eigen::Vector3d& p, double r, const At& at) const { return Collect(p, r, at, true); }
   template <class At>
   bool AnyWithin(const Eigen::Vector3d& p, double r, const At& at) const {
     bool any = false;
@@ -70,6 +56,15 @@ class SpatialHash {
  private:
   std::int64_t Bucket(const Eigen::Vector3d& p) const { return Key(static_cast<std::int64_t>(std::floor(p.x() / cell_)), static_cast<std::int64_t>(std::floor(p.y() / cell_))); }
   static std::int64_t Key(std::int64_t x, std::int64_t y) { return (x << 32) ^ (y & 0xffffffff); }
+  template <class At>
+  std::vector<std::uint32_t> Collect(const Eigen::Vector3d& p, double r, const At& at, bool xy) const {
+    std::vector<std::uint32_t> out;
+    Visit(p, r, at, [&](std::uint32_t id, double) {
+      out.push_back(id);
+      return true;
+    }, xy);
+    return out;
+  }
   /// f(id, distance) for ids within r (3-D, or x-y only); f returns false to stop.
   template <class At, class F>
   void Visit(const Eigen::Vector3d& p, double r, const At& at, F&& f, bool xy = false) const {
