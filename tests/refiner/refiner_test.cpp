@@ -165,6 +165,35 @@ TEST(Refiner, AStaleGraphThroughAWallIsRepairedOrCutNeverCrossed) {
   for (const auto& q : closed->path) EXPECT_LT(q.x(), 10.0);
 }
 
+TEST(Refiner, AWaypointJoinsTheGraphWhereAnEdgeLeadsOnAndTheWayThereIsFree) {
+  // The start's nearest vertex lost its edges (a refusal cut them): it joins at the next one.
+  RefineProblem p = Open();
+  p.start = {0.2, 0.1, 0};
+  std::erase_if(p.graph.edges, [](const GraphEdge& e) { return e.a == 0 || e.b == 0; });
+  const auto r = Refine(p);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_TRUE(r->unreachable.empty()) << r->unreachable.size() << " unreachable from the isolated vertex";
+  EXPECT_NE(r->order.front().vertex, 0);
+  ExpectPathFree(p, *r);
+  // East of a wall, the nearest vertex lies west of it, 1.4 m off; an east one 2 m off joins.
+  RefineProblem q;
+  q.occupancy = Site();
+  Wall(q.occupancy, 30);
+  q.graph.vertices = {{9.3, 5, 0}, {9.3, 8, 0}, {10.7, 7, 0}, {14, 7, 0}};
+  q.graph.edges = {{0, 1, 3.0}, {2, 3, 3.3}};
+  q.start = {10.7, 5, 0};
+  q.intersections = {{14, 7, 0}};
+  q.exit = 0;
+  const auto e = Refine(q);
+  ASSERT_TRUE(e.ok()) << e.error();
+  EXPECT_TRUE(e->unreachable.empty());
+  EXPECT_TRUE(e->blocked.empty());
+  EXPECT_EQ(e->order.front().vertex, 2);
+  ExpectPathFree(q, *e);
+  ASSERT_FALSE(e->path.empty());
+  EXPECT_TRUE((e->path.back() - q.intersections[0]).norm() < 1e-6);
+}
+
 TEST(Refiner, UnreachableWaypointsAreReported) {
   RefineProblem p = Open();
   p.graph.vertices.emplace_back(40, 40, 0);  // an island: no edges

@@ -11,12 +11,13 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <algorithm>
 #include <chrono>
-#include <random>
 #include <cmath>
 #include <limits>
 #include <mutex>
 #include <queue>
+#include <random>
 
 namespace cairn::refiner {
 namespace {
@@ -179,7 +180,16 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   std::mt19937_64 rng(o.seed);
   const CollisionChecker checker(p.occupancy, p.robot);
 
-  // V_info with the start first, each on its nearest vertex.
+  std::vector<std::vector<std::pair<int, double>>> adj(p.graph.vertices.size());
+  for (const auto& e : p.graph.edges) {
+    adj[static_cast<std::size_t>(e.a)].push_back({e.b, e.cost});
+    adj[static_cast<std::size_t>(e.b)].push_back({e.a, e.cost});
+  }
+  // V_info with the start first, each on a vertex: of those at most kJoinSlackM farther than its
+  // nearest, the nearest with an edge that the straight way to is free; else its nearest. (The
+  // nearest alone may be one whose edges a refusal or a blocked way cut, or lie across a hedge:
+  // the start on it reached nothing, or had its first leg blocked where it stood.)
+  constexpr double kJoinSlackM = 1.0;
   std::vector<Waypoint> all = {{WaypointKind::kStart, 0, p.start, -1}};
   for (std::size_t i = 0; i < p.intersections.size(); ++i) all.push_back({WaypointKind::kIntersection, static_cast<int>(i), p.intersections[i], -1});
   for (std::size_t i = 0; i < p.frontiers.size(); ++i) all.push_back({WaypointKind::kFrontier, static_cast<int>(i), p.frontiers[i], -1});
@@ -190,14 +200,20 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
       const double d = (p.graph.vertices[v] - w.position).squaredNorm();
       if (d < best) best = d, w.vertex = static_cast<int>(v);
     }
-  }
-  for (const auto& w : all) {
     if (w.vertex < 0) return Error{"internal: a waypoint has no nearest vertex"};
-  }
-  std::vector<std::vector<std::pair<int, double>>> adj(p.graph.vertices.size());
-  for (const auto& e : p.graph.edges) {
-    adj[static_cast<std::size_t>(e.a)].push_back({e.b, e.cost});
-    adj[static_cast<std::size_t>(e.b)].push_back({e.a, e.cost});
+    const double reach = std::sqrt(best) + kJoinSlackM;
+    std::vector<std::pair<double, int>> near;
+    for (std::size_t v = 0; v < p.graph.vertices.size(); ++v) {
+      const double d = (p.graph.vertices[v] - w.position).norm();
+      if (d <= reach && !adj[v].empty()) near.emplace_back(d, static_cast<int>(v));
+    }
+    std::sort(near.begin(), near.end());
+    for (const auto& [d, v] : near) {
+      if (checker.SegmentFree(w.position, p.graph.vertices[static_cast<std::size_t>(v)])) {
+        w.vertex = v;
+        break;
+      }
+    }
   }
   // One Dijkstra per distinct vertex (several waypoints often share one); the start's first, to
   // tell which waypoints it reaches.
