@@ -124,6 +124,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"spent_found", r.spent_found},
           {"spent_heard", r.spent_heard},
           {"goal_drops", r.goal_drops},
+          {"blocked_by", r.blocked_by},
           {"spent_task_share", std::isnan(r.spent_task_share) ? nlohmann::json(nullptr) : nlohmann::json(r.spent_task_share)},
           {"judged_spent_right", std::isnan(r.judged_spent_right) ? nlohmann::json(nullptr) : nlohmann::json(r.judged_spent_right)},
           {"judged_unseen_m2", std::isnan(r.judged_unseen_m2) ? nlohmann::json(nullptr) : nlohmann::json(r.judged_unseen_m2)},
@@ -174,7 +175,8 @@ nlohmann::json ToJson(const TrialResult& r) {
             {"vertices_removed", r.fusion.vertices_removed},
             {"edges_added", r.fusion.edges_added},
             {"edges_blocked", r.fusion.edges_blocked},
-            {"edges_removed", r.fusion.edges_removed}}},
+            {"edges_removed", r.fusion.edges_removed},
+            {"edges_cut", r.fusion.edges_cut}}},
           {"grid_labels", GridJson(r.grid)},
           {"team_frame_rmse_m", std::isnan(r.team_frame.rmse_m) ? nlohmann::json(nullptr) : nlohmann::json(r.team_frame.rmse_m)},
           {"team_frame_by_robot", r.team_frame.by_robot},
@@ -321,6 +323,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.spent_found = x.spent_found;
   r.spent_heard = x.spent_heard;
   r.goal_drops = x.goal_drops;
+  r.blocked_by = x.blocked_by;
   if (trace) {
     r.spent_task_share = trace->spent_task_share();
     r.judged_spent_right = trace->judged_spent_right();

@@ -89,6 +89,7 @@ struct TrialResult {
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
   std::size_t spent_found = 0, spent_heard = 0;  ///< spent places found and heard (summed over robots)
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why
+  std::map<std::string, std::size_t> blocked_by;  ///< ways found blocked where the robot stood, by what the local plan says
   /// With a trace: of the tasks allocated over the run (per robot and tick), the share with less
   /// than kSpentAreaM2 of explorable ground left unseen within kSpentRadiusM (NaN: not traced).
   double spent_task_share = std::nan("");

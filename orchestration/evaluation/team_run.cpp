@@ -65,6 +65,18 @@ std::optional<Eigen::Isometry3d> TeamRun::TruthAt(std::size_t i, double stamp_s)
 
 bool Productive(const std::string& state) { return state == "driving" || state == "backtracking"; }
 
+std::string ProgressWindow::Judge(double t_s, const Eigen::Vector2d& at, const std::string& state) {
+  if (!Productive(state)) {
+    stood_.clear();
+    return state;
+  }
+  while (!stood_.empty() && stood_.front().first < t_s - window_s_ - 1e-6) stood_.pop_front();
+  const bool full = !stood_.empty() && stood_.front().first <= t_s - window_s_ + 1e-6;
+  const bool stuck = full && (at - stood_.front().second).norm() < min_m_;
+  stood_.emplace_back(t_s, at);
+  return stuck ? "no progress (" + state + ")" : state;
+}
+
 sim::World RingWorld() {
   sim::World w;
   w.name = "ring";
@@ -124,6 +136,7 @@ void TeamRun::EnableExploration(explore::ExploreOptions options, double tick_s) 
   stats_.states.assign(mappers_.size(), {});
   stats_.stretches.assign(mappers_.size(), {});
   last_states_.assign(mappers_.size(), {});
+  progress_.assign(mappers_.size(), ProgressWindow());
   tick_s_ = tick_s;
 }
 
@@ -176,7 +189,8 @@ void TeamRun::ExplorationTick() {
     in.own_tasks = own[i];
     in.peers = peers_[i];
     auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
-    const std::string state = TickState(plan, sim_.vehicle(i).state());
+    const sim::VehicleState& vehicle = sim_.vehicle(i).state();
+    const std::string state = progress_[i].Judge(sim_.time_s(), {vehicle.x, vehicle.y}, TickState(plan, vehicle));
     ++stats_.states[i][state];
     last_states_[i] = state;
     auto& runs = stats_.stretches[i];
@@ -193,10 +207,12 @@ void TeamRun::ExplorationTick() {
       stats_.last_error = mappers_[i]->robot() + ": " + plan.error();
       continue;
     }
+    mappers_[i]->CutEdges(plan->blocked_edges);  // the next tick allocates around them
     stats_.replans += plan->replans;
     stats_.spent_found += plan->spent_found.size();
     stats_.spent_heard += plan->spent_heard;
     if (!plan->goal_dropped.empty()) ++stats_.goal_drops[plan->goal_dropped];
+    if (!plan->blocked_reason.empty()) ++stats_.blocked_by[plan->blocked_reason + (plan->blocked_edges.empty() ? "" : " (edges cut)")];
     stats_.allocate_ms += plan->allocate_ms;
     stats_.select_ms += plan->select_ms;
     stats_.refine_ms += plan->refine_ms;

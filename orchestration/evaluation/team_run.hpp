@@ -50,6 +50,7 @@ struct ExplorationStats {
   std::size_t spent_found = 0;   ///< peers' tasks found spent in a robot's horizon (explore::TickPlan::spent_found)
   std::size_t spent_heard = 0;   ///< spent places heard from the peers
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why (explore::TickPlan::goal_dropped)
+  std::map<std::string, std::size_t> blocked_by;  ///< ways blocked where the robot stood, by the local plan's reason (TickPlan::blocked_reason)
   /// Per robot (team order), its ticks by what it did: "driving", "backtracking", the idle reason
   /// (explore::TickPlan::idle_reason), "planning error", or "vehicle blocked: obstacle" / "vehicle
   /// blocked: robot" when it had a path but its vehicle stood blocked at the tick.
@@ -72,6 +73,20 @@ struct TickSnapshot {
 
 /// Whether a tick state counts as productive (the robot had a path and its vehicle moved on it).
 bool Productive(const std::string& state);
+
+/// A robot whose state was productive at every tick of the last window_s and that stands less
+/// than min_m from where it stood at the window's start makes no progress (it turns or dithers
+/// in place on a path it does not follow): its tick state is "no progress (<state>)", not
+/// productive. Fed a robot's ticks in time order.
+class ProgressWindow {
+ public:
+  explicit ProgressWindow(double window_s = 5.0, double min_m = 0.5) : window_s_(window_s), min_m_(min_m) {}
+  std::string Judge(double t_s, const Eigen::Vector2d& at, const std::string& state);
+
+ private:
+  double window_s_, min_m_;
+  std::deque<std::pair<double, Eigen::Vector2d>> stood_;  ///< (tick time, place) of the productive ticks in the window
+};
 
 class TeamRun {
  public:
@@ -157,6 +172,7 @@ class TeamRun {
   explore::LocalPlanners planners_;
   double tick_s_ = 1.0, next_tick_s_ = 0, last_busy_s_ = 0;
   std::vector<std::string> last_states_;  ///< per robot, its state at the last tick
+  std::vector<ProgressWindow> progress_;  ///< per robot, over its vehicle's true places
   std::vector<std::map<std::string, explore::PeerReport>> peers_;  ///< per receiver: what each peer said last
   std::vector<std::vector<Eigen::Vector3d>> plans_;  ///< per robot, odometry frame
   std::vector<std::uint64_t> plan_ids_;              ///< per robot, the plan's id

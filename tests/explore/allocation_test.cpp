@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
 namespace cairn::explore {
 namespace {
@@ -150,6 +151,52 @@ TEST(Allocation, TheWayBackFromAnIslandFollowsTheTrackNotItsJitter) {
   EXPECT_GE(path.back().x(), 10.0);
   // The only task off the graph: nowhere to go back to.
   EXPECT_TRUE(BacktrackPath(g, track, {{{50, 50, 0}, 10, "a"}}, here, 2.0, 60.0).empty());
+}
+
+TEST(Allocation, TheWayBackFromAnIslandCutsOutTheDeadEndTheRobotDroveIntoAndOutOf) {
+  const Lattice l;
+  const topo::FusedGraph g = l.Fused();
+  // Along y = 0 to the island at x = 21, 6 m south into a dead end, and 4 m back north.
+  std::vector<Eigen::Vector3d> track;
+  for (double x = 8; x <= 21; x += 1) track.emplace_back(x, 0, 0);
+  for (double y = -1; y >= -6; y -= 1) track.emplace_back(21, y, 0);
+  for (double y = -5; y <= -2; y += 1) track.emplace_back(21.3, y, 0);
+  const std::vector<TeamTask> tasks = {{{2, 5, 0}, 10, "a"}};
+  const Eigen::Vector3d here(21.4, -2, 0);
+  const auto path = BacktrackPath(g, track, tasks, here, 2.0, 60.0);
+  ASSERT_GE(path.size(), 3u);
+  EXPECT_EQ(path.front(), here);
+  for (const auto& p : path) EXPECT_GE(p.y(), -2.0) << "back into the dead end at " << p.transpose();
+  for (std::size_t i = 1; i < path.size(); ++i) EXPECT_GE((path[i] - path[i - 1]).head<2>().norm(), 1.0) << "at " << path[i].transpose();
+  EXPECT_LE(path.back().x(), 11.0 + 1e-9) << "ends where the lattice is within 2 m";
+  EXPECT_GE(path.back().x(), 10.0);
+}
+
+TEST(Allocation, TheEdgesABlockedStretchCrossesAreNamedAndCutTheNextPathGoesAround) {
+  const Lattice l;
+  topo::FusedGraph g = l.Fused();
+  // Something on the edge (1, 2)-(1, 3) that the graph does not know of.
+  const auto free = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const Eigen::Vector3d m = 0.5 * (a + b);
+    return (m.head<2>() - Eigen::Vector2d(1, 2.5)).norm() > 0.1;
+  };
+  const Eigen::Vector3d from(1.1, 0.1, 0), to(1, 5, 0);
+  const auto edges = BlockedEdges(g, from, to, free, 1.0);
+  ASSERT_EQ(edges.size(), 1u);
+  const std::set<int> ends = {edges[0].first, edges[0].second};
+  EXPECT_EQ(ends, (std::set<int>{g.NodeOf("a", static_cast<std::uint32_t>(l.Id(1, 2))), g.NodeOf("a", static_cast<std::uint32_t>(l.Id(1, 3)))}));
+  const int a = g.NearestConnected(from, 1.0), b = g.NearestConnected(to, 1.0);
+  ASSERT_NEAR(g.ShortestPath(a, b)->cost, 5.0, 1e-9);
+  EXPECT_TRUE(g.Cut(edges[0].first, edges[0].second));
+  EXPECT_FALSE(g.Cut(edges[0].first, edges[0].second)) << "cut already";
+  EXPECT_EQ(g.stats().edges_cut, 1u);
+  EXPECT_NEAR(g.ShortestPath(a, b)->cost, 7.0, 1e-9) << "around the cut edge";
+  EXPECT_TRUE(BlockedEdges(g, from, to, free, 1.0).empty()) << "the way around is free";
+  // Nothing blocked, an end off the graph, ends not connected: nothing to cut.
+  const auto all_free = [](const Eigen::Vector3d&, const Eigen::Vector3d&) { return true; };
+  EXPECT_TRUE(BlockedEdges(g, {0, 0, 0}, {9, 9, 0}, all_free, 1.0).empty());
+  EXPECT_TRUE(BlockedEdges(g, {0, 0, 0}, {50, 50, 0}, free, 1.0).empty());
+  EXPECT_TRUE(BlockedEdges(g, {0, 0, 0}, {21, 0, 0}, free, 1.0).empty());
 }
 
 TEST(Allocation, PathsFollowTheGraphAndTasksMerge) {

@@ -124,6 +124,21 @@ TEST(Exploration, TheRadiosDelayAndQueueingAreReported) {
   EXPECT_EQ(ideal->radio_delay_max_s, 0.0);
 }
 
+TEST(Exploration, ARobotOnAPathThatStandsFiveSecondsMakesNoProgress) {
+  ProgressWindow w;
+  // Turning on the spot toward a new goal (3 s) and driving off: progress.
+  for (int t = 0; t <= 3; ++t) EXPECT_EQ(w.Judge(t, {0, 0}, "driving"), "driving") << t;
+  for (int t = 4; t <= 8; ++t) EXPECT_EQ(w.Judge(t, {0.9 * (t - 3), 0}, "driving"), "driving") << t;
+  // Dithering within 0.3 m of where it came at 8 s, on a path (backing out): from 13 s on, none.
+  for (int t = 9; t <= 12; ++t) EXPECT_EQ(w.Judge(t, {4.5 + 0.3 * (t % 2), 0}, "backtracking"), "backtracking") << t;
+  for (int t = 13; t <= 16; ++t) EXPECT_EQ(w.Judge(t, {4.5 + 0.3 * (t % 2), 0}, "backtracking"), "no progress (backtracking)") << t;
+  // An idle tick is what it says, and the window starts again after it.
+  EXPECT_EQ(w.Judge(17, {4.5, 0}, "no task left"), "no task left");
+  for (int t = 18; t <= 22; ++t) EXPECT_EQ(w.Judge(t, {4.5, 0}, "driving"), "driving") << t;
+  EXPECT_EQ(w.Judge(23, {4.5, 0}, "driving"), "no progress (driving)");
+  EXPECT_FALSE(Productive("no progress (driving)"));
+}
+
 TEST(Exploration, BadSpecsAreRefusedByName) {
   TrialSpec s = Short("greedy");
   auto r = RunTrial(s);

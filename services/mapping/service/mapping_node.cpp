@@ -384,6 +384,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   }
   auto plan = explorer_.Tick(mapper_, in, *planners_);
   if (!plan) return Count("explore", plan.error());
+  mapper_.CutEdges(plan->blocked_edges);  // the next tick allocates around them
   planning_ms_total_ += plan->allocate_ms + plan->select_ms + plan->refine_ms;
   last_plan_ = *plan;
   mode_ = plan->path.size() >= 2 ? cairn_team_EXPLORING : plan->idle_reason == "no task left" ? cairn_team_DONE : cairn_team_IDLE;

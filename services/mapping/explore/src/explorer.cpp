@@ -95,16 +95,42 @@ std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const 
   // degrees there, and a path through all of them jitters in place (suburban-M 101: 100 s).
   constexpr double kSpacingM = 1.0;
   std::vector<Eigen::Vector3d> path = {here};
-  double length = 0;
-  for (std::size_t i = nearest + 1; i-- > 0 && length <= max_m;) {
+  std::vector<double> length = {0.0};  // along the path to each of its points
+  double walked = 0;                   // along the track, its loops included
+  for (std::size_t i = nearest + 1; i-- > 0 && length.back() <= max_m && walked <= 4 * max_m;) {
     const Eigen::Vector3d& p = track[i];
     if ((p - path.back()).head<2>().norm() < kSpacingM) continue;
-    length += (p - path.back()).norm();
+    walked += (p - path.back()).norm();
+    // Where the track comes back to a place the path passed, the loop between is cut out: the
+    // robot drove into a dead end and out again, and the way back need not (suburban-M 101: a
+    // robot backing out of a yard drove to the yard's end first and stood 40 s turning there).
+    const auto again = std::find_if(path.begin(), path.end() - 1, [&](const Eigen::Vector3d& q) { return (p - q).head<2>().norm() < kSpacingM; });
+    if (again != path.end() - 1) {
+      const auto keep = static_cast<std::size_t>(again - path.begin()) + 1;
+      path.resize(keep);
+      length.resize(keep);
+      continue;
+    }
+    length.push_back(length.back() + (p - path.back()).norm());
     path.push_back(p);
     const int n = graph.NearestConnected(p, snap_m);
-    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length > 1.0) return path;
+    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length.back() > 1.0) return path;
   }
   return {};
+}
+
+std::vector<std::pair<int, int>> BlockedEdges(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                              const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& free, double snap_m) {
+  const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
+  if (a < 0 || b < 0 || a == b) return {};
+  const auto path = graph.ShortestPath(a, b);
+  if (!path) return {};
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t i = 0; i + 1 < path->nodes.size(); ++i) {
+    const int u = path->nodes[i], v = path->nodes[i + 1];
+    if (!free(graph.Position(u), graph.Position(v))) out.emplace_back(u, v);
+  }
+  return out;
 }
 
 std::vector<Eigen::Vector3d> InOdometryFrame(const mapper::Mapper& mapper, const std::vector<Eigen::Vector3d>& path) {
@@ -199,7 +225,8 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     select_ms += plan->select_ms;
     refine_ms += plan->refine_ms;
     if (dropped.empty()) dropped = plan->goal_dropped;
-    if (plan->idle_reason != kBlocked || replans >= options_.max_replans) {
+    // Blocked edges are cut by the caller: a replan before that would meet them again.
+    if (plan->idle_reason != kBlocked || !plan->blocked_edges.empty() || replans >= options_.max_replans) {
       plan->replans = static_cast<std::size_t>(replans);
       plan->goal_dropped = dropped;
       plan->allocate_ms = allocate_ms;
@@ -568,7 +595,13 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     // goal cannot be reached from here for now. It is given up (as if visited), and the next tick
     // allocates without it; else the robot would stand at the cut for good.
     if (!refined->blocked.empty() && (refined->path.back() - here).head<2>().norm() <= options_.commit_m) {
-      visited_.push_back(*goal_);
+      // The graph leads through what the map now shows occupied: those edges go, not the task
+      // (urban-M 101 gave up seven tasks in seven ticks, each planned through one cut edge).
+      const collision::CollisionChecker checker(rp.occupancy, robot);
+      const refiner::BlockedSegment& cut = refined->blocked.front();
+      plan.blocked_reason = cut.reason;
+      plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return checker.SegmentFree(a, b); }, snap_m);
+      if (plan.blocked_edges.empty()) visited_.push_back(*goal_);
       drop("blocked");
       plan.path.clear();
       plan.idle_reason = kBlocked;

@@ -364,6 +364,12 @@ Result<void> Mapper::MarkBlocked() {
   return Ok();
 }
 
+std::size_t Mapper::CutEdges(const std::vector<std::pair<int, int>>& edges) {
+  std::size_t cut = 0;
+  for (const auto& [a, b] : edges) cut += fused_.Cut(a, b) ? 1 : 0;
+  return cut;
+}
+
 void Mapper::Reintegrate() {
   // Keyframes a correction moved, near the robot: their rays re-placed in the map. Farther ones
   // wait until the robot comes back (their map is not looked at before).

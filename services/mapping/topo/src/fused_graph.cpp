@@ -22,6 +22,13 @@ std::size_t FusedGraph::edge_count() const {
   return n / 2;
 }
 
+bool FusedGraph::Cut(int a, int b) {
+  if (!Alive(a) || !Alive(b) || a == b || !nodes_[static_cast<std::size_t>(a)].adjacent.erase(b)) return false;
+  nodes_[static_cast<std::size_t>(b)].adjacent.erase(a);
+  ++stats_.edges_cut;
+  return true;
+}
+
 std::uint64_t FusedGraph::LastApplied(const std::string& robot) const {
   const auto it = logs_.find(robot);
   return it == logs_.end() ? 0 : it->second.applied;

@@ -26,6 +26,7 @@
 // report between anchors, at the cost of one pass over the keyframes.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -148,6 +149,11 @@ struct TickPlan {
   std::vector<Eigen::Vector3d> loop_waypoints;
   std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered
   std::size_t refine_blocked = 0;
+  /// The way to the goal blocked where the robot stands: the fused-graph edges on the blocked
+  /// stretch that the map's occupancy blocks (node pairs, valid until the graph next changes).
+  /// The caller cuts them (Mapper::CutEdges) before the next tick.
+  std::vector<std::pair<int, int>> blocked_edges;
+  std::string blocked_reason;  ///< the local plan's, when the way was blocked where the robot stands
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
   double run_on_m = 0;                    ///< how far the path goes on past the goal toward the next task [m]
@@ -166,9 +172,12 @@ class Explorer {
   /// route from its goal (its depot is the goal) and leave the goal's task to it, so two robots do
   /// not head for one place and routes do not flip while a robot drives.
   ///
-  /// A goal whose way the local plan finds blocked where the robot stands is given up (as
-  /// visited) and the team's tasks are allocated again at once, up to max_replans times a tick:
-  /// the robot does not stand for a tick per blocked goal.
+  /// A goal whose way the local plan finds blocked where the robot stands is given up, and the
+  /// team's tasks are allocated again: where graph edges on the blocked stretch are what the map
+  /// blocks, the plan names them (blocked_edges) for the caller to cut, the goal's task stays, and
+  /// the next tick allocates over the cut graph; else (the robot stands in what the map shows
+  /// occupied) the goal is given up as visited and allocated again at once, up to max_replans
+  /// times a tick.
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
   /// What this robot tells the team at a tick: its tasks less the goals it reached ...
   std::vector<frontier::Viewpoint> Unvisited(std::vector<frontier::Viewpoint> tasks) const;
@@ -192,9 +201,17 @@ class Explorer {
 /// A robot on a graph island (no task reachable from its node): the way back along its own
 /// track (keyframe positions, oldest first), from the keyframe nearest `here` to the first one
 /// within snap_m of a part of the graph that leads to a task, through keyframes at least 1 m
-/// apart, at most about max_m long; empty when there is none.
+/// apart, at most about max_m long; a loop in the track (into a dead end and out again, back
+/// within 1 m of where the path passed) is cut out. Empty when there is none.
 std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
                                            const Eigen::Vector3d& here, double snap_m, double max_m);
+
+/// The graph edges on a stretch the local plan found blocked: along the graph's shortest path
+/// between the nodes nearest `from` and `to` (within snap_m), those `free` refuses (the straight
+/// segment between their nodes is not collision-free). Empty when either end has no node, the
+/// nodes are not connected, or every edge between is free.
+std::vector<std::pair<int, int>> BlockedEdges(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                              const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& free, double snap_m);
 
 /// A path in the robot's world frame moved into its odometry frame, what the vehicle follows
 /// (the first point: where the odometry says the robot is).

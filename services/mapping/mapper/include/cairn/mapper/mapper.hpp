@@ -194,6 +194,10 @@ class Mapper {
   /// graph is updated at once (its delta goes to the team, so peers avoid the place too). Not
   /// stored: a restarted robot learns it again.
   Result<void> MarkBlocked();
+  /// Fused-graph edges (node pairs, as the graph numbers them now) that the local plan found
+  /// blocked by the map: cut from this robot's graph, so that the next allocation goes another
+  /// way. Pairs that are no edge are skipped; returns how many were cut.
+  std::size_t CutEdges(const std::vector<std::pair<int, int>>& edges);
   /// Frontier viewpoints in the horizon of the last keyframe.
   frontier::FrontierResult Frontiers() const;
   /// The robot's tasks (V_task): the horizon's frontier viewpoints now, and those found earlier

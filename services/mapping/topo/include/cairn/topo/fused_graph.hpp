@@ -39,6 +39,7 @@ struct FusionStats {
   std::size_t deltas = 0, duplicates = 0, waiting = 0;
   std::size_t vertices_added = 0, vertices_merged = 0, vertices_moved = 0, vertices_removed = 0;
   std::size_t edges_added = 0, edges_existing = 0, edges_blocked = 0, edges_bad = 0, edges_removed = 0;
+  std::size_t edges_cut = 0;  ///< by Cut: edges this robot's local plans found blocked
 };
 
 struct GraphPath {
@@ -70,6 +71,9 @@ class FusedGraph {
   /// Node of a robot's vertex, or -1.
   int NodeOf(const std::string& robot, std::uint32_t vertex) const;
   std::optional<GraphPath> ShortestPath(int from, int to) const;  ///< A*
+  /// Removes the edge between two nodes (here only: what this robot's map shows blocks it); false
+  /// when there is none. A later delta that brings the edge again joins the nodes again.
+  bool Cut(int a, int b);
   /// Path costs from one node to every node (inf where unreachable), Dijkstra.
   std::vector<double> Distances(int from) const;
   /// Per node (node_capacity() of them), its connected component, numbered from 0 in node order;
