@@ -128,6 +128,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--min-loop-utility", t.min_loop_utility, "information gain a loop waypoint must promise (0: Algorithm 2 as published)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--max-loop-detour", t.max_loop_detour_m, "metres a loop waypoint may add to the drive over the graph (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   ex->add_option("--run-on", t.run_on_m, "metres the local plan goes on past the goal toward the next task (0: it ends at the goal)")->capture_default_str()->check(CLI::Range(0.0, 50.0));
+  ex->add_option("--cut-blocked", t.cut_blocked_edges, "a way the local plan finds blocked where the robot stands cuts the graph edges the map blocks on it, and the goal's task stays (0: the goal is given up as visited)")->capture_default_str();
   ex->add_option("--turn-cost", t.turn_cost_m_per_rad, "metres of driving a radian of turn toward a first task costs in the allocation (0: free)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--max-replans", t.max_replans, "blocked goals re-allocated within a tick (0: none, the robot waits for the next tick)")->capture_default_str()->check(CLI::Range(0, 100));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");

@@ -121,6 +121,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"share_spent", r.spec.share_spent},
           {"run_on_m", r.spec.run_on_m},
           {"turn_cost_m_per_rad", r.spec.turn_cost_m_per_rad},
+          {"cut_blocked_edges", r.spec.cut_blocked_edges},
           {"spent_found", r.spent_found},
           {"spent_heard", r.spent_heard},
           {"goal_drops", r.goal_drops},
@@ -228,6 +229,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.share_spent = spec.share_spent;
   eo.run_on_m = spec.run_on_m;
   eo.turn_cost_m_per_rad = spec.turn_cost_m_per_rad;
+  eo.cut_blocked_edges = spec.cut_blocked_edges;
   run.EnableExploration(eo);
   if (spec.UsesRadio()) {
     radio::LinkConfig link;

@@ -49,6 +49,7 @@ struct TrialSpec {
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
   double run_on_m = explore::ExploreOptions().run_on_m;      ///< the local plan goes on past the goal this far (0: ends there)
   double turn_cost_m_per_rad = explore::ExploreOptions().turn_cost_m_per_rad;  ///< turning toward a first task, in metres per radian (0: free)
+  bool cut_blocked_edges = explore::ExploreOptions().cut_blocked_edges;      ///< a blocked way cuts its edges, not its task (ExploreOptions)
   std::string plot;                ///< if set: a PNG of the world with the robots' ground-truth tracks
   std::string trace_dir;           ///< if set: the run's trace (TraceWriter) goes here ...
   int trace_every = 10;            ///< ... with a picture every this many ticks

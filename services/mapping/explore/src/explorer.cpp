@@ -600,7 +600,9 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
       const collision::CollisionChecker checker(rp.occupancy, robot);
       const refiner::BlockedSegment& cut = refined->blocked.front();
       plan.blocked_reason = cut.reason;
-      plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return checker.SegmentFree(a, b); }, snap_m);
+      if (options_.cut_blocked_edges) {
+        plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return checker.SegmentFree(a, b); }, snap_m);
+      }
       if (plan.blocked_edges.empty()) visited_.push_back(*goal_);
       drop("blocked");
       plan.path.clear();

@@ -111,6 +111,11 @@ struct ExploreOptions {
   /// suburban-M 101 lay more than 90 degrees off the way the robot drove. 0: none. The mTSP
   /// baseline's closed tours take none (their depot edges are also the way back).
   double turn_cost_m_per_rad = 1.2;
+  /// A way blocked where the robot stands: cut the graph edges on it that the map blocks
+  /// (TickPlan::blocked_edges) and keep the goal's task, instead of giving the goal up as visited.
+  /// Off: on urban-M (seeds 101-103, 200 s) it cost coverage on every seed against the same code
+  /// without it, with more overlap (docs/exploration.md); why is not known yet.
+  bool cut_blocked_edges = false;
   double visited_radius_m = 2.0;          ///< ... and then tasks this near it are done [m]
   double backtrack_m = 60;                ///< how far back along its own track a robot on a graph island goes [m]
   /// Blocked goals re-allocated within one tick, at most (0: the robot plans again next tick).
@@ -173,9 +178,9 @@ class Explorer {
   /// not head for one place and routes do not flip while a robot drives.
   ///
   /// A goal whose way the local plan finds blocked where the robot stands is given up, and the
-  /// team's tasks are allocated again: where graph edges on the blocked stretch are what the map
-  /// blocks, the plan names them (blocked_edges) for the caller to cut, the goal's task stays, and
-  /// the next tick allocates over the cut graph; else (the robot stands in what the map shows
+  /// team's tasks are allocated again: with cut_blocked_edges, where graph edges on the blocked
+  /// stretch are what the map blocks, the plan names them (blocked_edges) for the caller to cut,
+  /// the goal's task stays, and the next tick allocates over the cut graph; else (the robot stands in what the map shows
   /// occupied) the goal is given up as visited and allocated again at once, up to max_replans
   /// times a tick.
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
