@@ -95,9 +95,9 @@ std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const 
   // degrees there, and a path through all of them jitters in place (suburban-M 101: 100 s).
   constexpr double kSpacingM = 1.0;
   std::vector<Eigen::Vector3d> path = {here};
-  std::vector<double> length = {0.0};  // along the path to each of its points
-  double walked = 0;                   // along the track, its loops included
-  for (std::size_t i = nearest + 1; i-- > 0 && length.back() <= max_m && walked <= 4 * max_m;) {
+  double length = 0;  // of the path
+  double walked = 0;  // along the track, its loops included
+  for (std::size_t i = nearest + 1; i-- > 0 && length <= max_m && walked <= 4 * max_m;) {
     const Eigen::Vector3d& p = track[i];
     if ((p - path.back()).head<2>().norm() < kSpacingM) continue;
     walked += (p - path.back()).norm();
@@ -106,15 +106,15 @@ std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const 
     // robot backing out of a yard drove to the yard's end first and stood 40 s turning there).
     const auto again = std::find_if(path.begin(), path.end() - 1, [&](const Eigen::Vector3d& q) { return (p - q).head<2>().norm() < kSpacingM; });
     if (again != path.end() - 1) {
-      const auto keep = static_cast<std::size_t>(again - path.begin()) + 1;
-      path.resize(keep);
-      length.resize(keep);
+      path.erase(again + 1, path.end());
+      length = 0;
+      for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
       continue;
     }
-    length.push_back(length.back() + (p - path.back()).norm());
+    length += (p - path.back()).norm();
     path.push_back(p);
     const int n = graph.NearestConnected(p, snap_m);
-    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length.back() > 1.0) return path;
+    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length > 1.0) return path;
   }
   return {};
 }
@@ -562,18 +562,24 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
                  : rp.graph.vertices.empty()     ? Result<refiner::RefineResult>(Error{"no graph vertex in R_p"})
                                                  : planners.Refine(rp, ro);
   plan.refine_ms = Ms(t0);
+  // Collision checks over R_p's occupancy, built when first needed (a broad phase over every
+  // occupied run of voxels: not on the ticks that need none).
+  std::optional<collision::CollisionChecker> checker;
+  const auto segment_free = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    if (!checker) checker.emplace(rp.occupancy, robot);
+    return checker->SegmentFree(a, b);
+  };
   // Past the goal (in R_p) the path runs on along the global path to the next task, as far as
   // run_on_m and the occupancy allow: the vehicle keeps its speed through the goal.
   std::vector<Eigen::Vector3d> run_on;
   if (goal_inside && options_.run_on_m > 0 && first_leg_end + 1 < global.size()) {
-    const collision::CollisionChecker checker(rp.occupancy, robot);
     Eigen::Vector3d last = plan.route.front();
     double length = 0;
     for (std::size_t i = first_leg_end + 1; i < global.size() && length < options_.run_on_m; ++i) {
       const Eigen::Vector3d& p = global[i];
       const double d = (p - last).head<2>().norm();
       if (d < 0.3) continue;
-      if (!region.Contains(p) || !checker.SegmentFree(last, p)) break;
+      if (!region.Contains(p) || !segment_free(last, p)) break;
       run_on.push_back(p);
       length += d;
       last = p;
@@ -592,17 +598,14 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     plan.refine_blocked = refined->blocked.size();
     plan.path = with_run_on(refined->path);
     // Cut short by what the occupancy shows (the graph is older), where the robot already is: the
-    // goal cannot be reached from here for now. It is given up (as if visited), and the next tick
-    // allocates without it; else the robot would stand at the cut for good.
+    // goal cannot be reached from here for now, and the next tick allocates without it (else the
+    // robot would stand at the cut for good). With cut_blocked_edges the graph edges on the cut
+    // that the occupancy blocks go and the task stays; else, or with none to cut, the goal is
+    // given up as if visited.
     if (!refined->blocked.empty() && (refined->path.back() - here).head<2>().norm() <= options_.commit_m) {
-      // The graph leads through what the map now shows occupied: those edges go, not the task
-      // (urban-M 101 gave up seven tasks in seven ticks, each planned through one cut edge).
-      const collision::CollisionChecker checker(rp.occupancy, robot);
       const refiner::BlockedSegment& cut = refined->blocked.front();
       plan.blocked_reason = cut.reason;
-      if (options_.cut_blocked_edges) {
-        plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return checker.SegmentFree(a, b); }, snap_m);
-      }
+      if (options_.cut_blocked_edges) plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, segment_free, snap_m);
       if (plan.blocked_edges.empty()) visited_.push_back(*goal_);
       drop("blocked");
       plan.path.clear();

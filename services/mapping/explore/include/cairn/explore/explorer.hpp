@@ -180,9 +180,8 @@ class Explorer {
   /// A goal whose way the local plan finds blocked where the robot stands is given up, and the
   /// team's tasks are allocated again: with cut_blocked_edges, where graph edges on the blocked
   /// stretch are what the map blocks, the plan names them (blocked_edges) for the caller to cut,
-  /// the goal's task stays, and the next tick allocates over the cut graph; else (the robot stands in what the map shows
-  /// occupied) the goal is given up as visited and allocated again at once, up to max_replans
-  /// times a tick.
+  /// the goal's task stays, and the next tick allocates over the cut graph; else the goal is
+  /// given up as visited and allocated again at once, up to max_replans times a tick.
   Result<TickPlan> Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners);
   /// What this robot tells the team at a tick: its tasks less the goals it reached ...
   std::vector<frontier::Viewpoint> Unvisited(std::vector<frontier::Viewpoint> tasks) const;
