@@ -22,6 +22,13 @@ nlohmann::json Polyline(const Eigen::Isometry3d& T, const std::vector<Eigen::Vec
   return out;
 }
 
+// What the fused graph did so far, cumulative: a count that moves between two ticks says which
+// path (a peer's delta, a refused edge, a cut) changed the graph there.
+nlohmann::json FusionCounts(const topo::FusionStats& f) {
+  return {{"vertices_removed", f.vertices_removed}, {"edges_removed", f.edges_removed}, {"edges_blocked", f.edges_blocked},
+          {"edges_cut", f.edges_cut}, {"vertices_moved", f.vertices_moved}};
+}
+
 }  // namespace
 
 double UnseenArea(const sim::Simulator& sim, const Eigen::Vector2d& p, double radius_m) {
@@ -276,6 +283,8 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"spent_tasks", spent},
                       {"goal_dropped", p.goal_dropped},
                       {"task_gains", gains},  // per task: [its gain m^3, unseen m^2 within the coverage radius (truth)]
+                      {"task_xy", Polyline(T_world_map[i], p.tasks)},
+                      {"graph_changes", FusionCounts(run.mapper(i).graph().stats())},
                       {"route", Polyline(T_world_map[i], p.route)},
                       {"path", Polyline(T_world_map[i], p.path)},
                       {"run_on_m", std::round(10 * p.run_on_m) / 10},
