@@ -116,6 +116,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"explored_radius_m", r.spec.explored_radius_m},
           {"removal_radius_m", r.spec.removal_radius_m},
           {"max_reach_m", r.spec.max_reach_m},
+          {"peer_explored_unknown_open", r.spec.peer_explored_unknown_open},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
@@ -215,6 +216,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.explored_radius_m = spec.explored_radius_m;
   mc.subgraph.removal_radius_m = spec.removal_radius_m;
   mc.frontier.max_reach_m = spec.max_reach_m;
+  mc.frontier.peer_explored_unknown_open = spec.peer_explored_unknown_open;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);
   }

@@ -102,7 +102,7 @@ TEST(Frontier, GroundSeenFromAfarIsOpenSpaceWithAnExploredMask) {
   EXPECT_EQ(FindFrontiers(g, graph, c).frontier_cells, 0u);
   std::vector<char> explored(g.labels.size(), 0);
   for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) explored[g.Index(x, y)] = g.Centre(x, y).norm() < 5.0;
+    for (int x = 0; x < g.nx; ++x) explored[g.Index(x, y)] = g.Centre(x, y).norm() < 5.0 ? kExplored : kUnexplored;
   }
   const FrontierResult f = FindFrontiers(g, graph, c, &explored);
   EXPECT_GT(f.frontier_cells, 100u);  // the disc's rim: 2 pi 5 m / 0.2 m = 157 cells
@@ -118,6 +118,38 @@ TEST(Frontier, GroundSeenFromAfarIsOpenSpaceWithAnExploredMask) {
   // A mask of the wrong size is ignored.
   const std::vector<char> wrong(7, 1);
   EXPECT_EQ(FindFrontiers(g, graph, c, &wrong).frontier_cells, 0u);
+}
+
+// Ground a peer drove along, known here only from afar: rings of ground 1 m apart with unknown
+// between them (a LiDAR's rings at 20 m). Where the peer saw it, the peer's map speaks: the
+// unknown between the rings faces no frontier and counts for no gain. Where this robot came near
+// (or a peer came near but could not see), it is a frontier as before (the same rings, the same
+// unknown), and so it is with peer_explored_unknown_open.
+TEST(Frontier, UnknownAPeerSawFacesNoFrontier) {
+  const topo::FusedGraph graph = Lattice();
+  topo::TraversabilityGrid g = Blank(CellLabel::kTraversable);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      if (y % 5 != 0) g.labels[g.Index(x, y)] = CellLabel::kUnknown;  // a ring every 5 cells
+    }
+  }
+  for (const char who : {kSeenByPeer, kExplored}) {
+    const std::vector<char> explored(g.labels.size(), who);
+    FrontierConfig c;
+    c.peer_explored_unknown_open = false;
+    const FrontierResult f = FindFrontiers(g, graph, c, &explored);
+    if (who == kSeenByPeer) {
+      EXPECT_EQ(f.frontier_cells, 0u);
+      EXPECT_TRUE(f.viewpoints.empty());
+      const std::vector<char> open = OpenSpace(g, c, &explored);
+      EXPECT_EQ(VisibleUnknownVolume(g, {0, 0}, c, &open), 0.0);
+      c.peer_explored_unknown_open = true;
+      EXPECT_GT(FindFrontiers(g, graph, c, &explored).frontier_cells, 1000u);
+    } else {
+      EXPECT_GT(f.frontier_cells, 1000u);  // every ring cell but the border's: 19 rings of 98
+      EXPECT_FALSE(f.viewpoints.empty());
+    }
+  }
 }
 
 // A robot drives into a yard: the frontier viewpoints sit on graph nodes, look at unknown

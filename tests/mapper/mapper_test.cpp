@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "cairn/frontier/frontier.hpp"
 #include "team_run.hpp"
 
 namespace cairn::mapper {
@@ -313,6 +314,35 @@ TEST(Mapper, TasksLeftBehindStayUntilSeenAgain) {
     for (const auto& e : early) far_and_early += (e.position - t.position).norm() < 0.5;
   }
   EXPECT_GT(far_and_early, 0u) << early.size() << " early tasks, " << late.size() << " now";
+}
+
+// What a tied peer saw is marked in our explored mask, what it could not see is not: robot a
+// stays near its start while b drives on along the ring road's south side. Road b drove past and
+// a did not is kSeenByPeer in a's mask; the inner building's inside, within b's reach but behind
+// its wall, is only kExplored; around a's own keyframes a's map judges (kExplored).
+TEST(Mapper, ATiedPeerMarksWhatItSawNotWhatItsWallsHid) {
+  MapperConfig config;
+  config.loop_closure = false;
+  config.starts = {{"a", geometry::PlanarPose(-15, -15, 0)}, {"b", geometry::PlanarPose(-11, -15, 0)}};
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 0), HeadingDriftRobot("b", {-11, -15, 0}, 0)}, config);
+  team.legs[0] = {{{-14, -15}}};
+  team.legs[1] = {{{4, -15}}};
+  ASSERT_TRUE(team.Run(14).ok());
+  const Mapper& a = team.mapper(0);
+  ASSERT_TRUE(a.Tied("b"));
+  ASSERT_TRUE(a.grid().has_value());
+  const topo::TraversabilityGrid& g = *a.grid();
+  ASSERT_EQ(a.explored().size(), g.labels.size());
+  const auto at = [&](double x, double y) {  // world x, y; a's map frame is its start's
+    const Eigen::Vector2i c = g.CellOf(Eigen::Vector2d(x + 15, y + 15));
+    EXPECT_TRUE(g.Inside(c.x(), c.y())) << x << ", " << y;
+    return g.Inside(c.x(), c.y()) ? a.explored()[g.Index(c.x(), c.y())] : frontier::kUnexplored;
+  };
+  EXPECT_EQ(at(-14, -15), frontier::kExplored);   // a's own
+  EXPECT_EQ(at(1, -15), frontier::kSeenByPeer);   // the road b drove, 15 m on from a
+  EXPECT_EQ(at(1, -18), frontier::kSeenByPeer);   // beside it
+  EXPECT_EQ(at(1, -7), frontier::kExplored);      // inside the building, 8 m from b's track
+  EXPECT_EQ(at(1, 0), frontier::kUnexplored);     // beyond b's reach
 }
 
 TEST(Mapper, BadInputIsRefusedAndCounted) {

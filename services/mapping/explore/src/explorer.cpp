@@ -294,7 +294,10 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   // The peers' tasks in our horizon that our map shows seen to the end.
   if (options_.share_spent && mapper.grid()) {
     const topo::TraversabilityGrid& g = *mapper.grid();
-    const frontier::FrontierConfig& fc = mapper.config().frontier;
+    // Every unknown cell of our map counts here, also where only a peer has been: a peer's task is
+    // spent only when our own map shows it seen.
+    frontier::FrontierConfig fc = mapper.config().frontier;
+    fc.peer_explored_unknown_open = true;
     const Eigen::Vector2d lo = g.origin + Eigen::Vector2d::Constant(fc.sensor_range_m),
                           hi = g.origin + Eigen::Vector2d(g.nx, g.ny) * g.resolution_m - Eigen::Vector2d::Constant(fc.sensor_range_m);
     std::vector<char> open;

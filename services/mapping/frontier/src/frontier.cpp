@@ -53,7 +53,9 @@ std::vector<char> OpenSpace(const topo::TraversabilityGrid& grid, const Frontier
   if (!explored || explored->size() != open.size()) return open;
   for (std::size_t i = 0; i < open.size(); ++i) {
     const CellLabel l = grid.labels[i];
-    if ((l == CellLabel::kTraversable || l == CellLabel::kUnreachable) && !(*explored)[i]) open[i] = 1;
+    const char e = (*explored)[i];
+    if ((l == CellLabel::kTraversable || l == CellLabel::kUnreachable) && e == kUnexplored) open[i] = 1;
+    if (l == CellLabel::kUnknown && e == kSeenByPeer && !config.peer_explored_unknown_open) open[i] = 0;
   }
   return open;
 }
@@ -118,11 +120,11 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
     for (int x = 0; x < nx; ++x) {
       if (!frontier[grid.Index(x, y)] || taken[grid.Index(x, y)]) continue;
       Frontier f;
-      std::deque<Eigen::Vector2i> open{{x, y}};
+      std::deque<Eigen::Vector2i> queue{{x, y}};
       taken[grid.Index(x, y)] = 1;
-      while (!open.empty()) {
-        const Eigen::Vector2i c = open.front();
-        open.pop_front();
+      while (!queue.empty()) {
+        const Eigen::Vector2i c = queue.front();
+        queue.pop_front();
         f.cells.push_back(c);
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dx = -1; dx <= 1; ++dx) {
@@ -130,7 +132,7 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
             if (!grid.Inside(n.x(), n.y()) || !frontier[grid.Index(n.x(), n.y())] || taken[grid.Index(n.x(), n.y())]) continue;
             if ((n - Eigen::Vector2i(x, y)).cast<double>().squaredNorm() > r2) continue;
             taken[grid.Index(n.x(), n.y())] = 1;
-            open.push_back(n);
+            queue.push_back(n);
           }
         }
       }

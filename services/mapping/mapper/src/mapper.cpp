@@ -317,24 +317,46 @@ void Mapper::UpdateExplored() {
   const double r2 = (R / g.resolution_m) * (R / g.resolution_m);
   // Each keyframe's disc, row by row (keyframes a metre apart paint mostly the same cells: a
   // keyframe within a tenth of the radius of the last one painted adds little and is skipped).
-  std::vector<Eigen::Vector2d> painted;
-  for (std::size_t i = 0; i < config_.team.size(); ++i) {
-    if (static_cast<int>(i) != self_ && !Tied(config_.team[i])) continue;
-    for (const KeyframePose& k : KeyframePoses(config_.team[i])) {
+  // A peer's keyframe also marks what it saw: the cells in its line of sight over our grid (rays
+  // stopped by an obstacle cell; unknown cells let them through, as between a LiDAR's rings seen
+  // from afar). Ours come last: ground we came near ourselves is ours to judge.
+  const int rays = static_cast<int>(std::ceil(2 * M_PI * R / g.resolution_m));
+  const int steps = static_cast<int>(std::floor(R / g.resolution_m));
+  const auto paint = [&](const std::string& robot, bool peer) {
+    std::optional<Eigen::Vector2d> last;
+    for (const KeyframePose& k : KeyframePoses(robot)) {
       const Eigen::Vector2d p = k.T_world_base.translation().head<2>();
       if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
-      if (!painted.empty() && (painted.back() - p).norm() < 0.1 * R) continue;
-      painted.push_back(p);
+      if (last && (*last - p).norm() < 0.1 * R) continue;
+      last = p;
       const Eigen::Vector2i c = g.CellOf(p);
       for (int dy = -r; dy <= r; ++dy) {
         const int y = c.y() + dy;
         if (y < 0 || y >= g.ny) continue;
         const int w = static_cast<int>(std::floor(std::sqrt(std::max(0.0, r2 - dy * dy))));
         const int x0 = std::max(0, c.x() - w), x1 = std::min(g.nx - 1, c.x() + w);
-        if (x0 <= x1) std::fill(explored_.begin() + static_cast<std::ptrdiff_t>(g.Index(x0, y)), explored_.begin() + static_cast<std::ptrdiff_t>(g.Index(x1, y)) + 1, 1);
+        for (int x = x0; x <= x1; ++x) {
+          char& e = explored_[g.Index(x, y)];
+          if (!peer || e == frontier::kUnexplored) e = frontier::kExplored;
+        }
+      }
+      if (!peer) continue;
+      for (int i = 0; i < rays; ++i) {
+        const double a = 2 * M_PI * i / rays;
+        const Eigen::Vector2d step = g.resolution_m * Eigen::Vector2d(std::cos(a), std::sin(a));
+        for (int j = 0; j <= steps; ++j) {
+          const Eigen::Vector2i q = g.CellOf(p + j * step);
+          if (!g.Inside(q.x(), q.y())) continue;  // a keyframe off the grid's edge looks in
+          if (g.Label(q.x(), q.y()) == topo::CellLabel::kObstacle) break;
+          explored_[g.Index(q.x(), q.y())] = frontier::kSeenByPeer;
+        }
       }
     }
+  };
+  for (std::size_t i = 0; i < config_.team.size(); ++i) {
+    if (static_cast<int>(i) != self_ && Tied(config_.team[i])) paint(config_.team[i], true);
   }
+  paint(robot_, false);
 }
 
 Result<void> Mapper::MarkBlocked() {

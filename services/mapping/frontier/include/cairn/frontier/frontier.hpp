@@ -39,7 +39,19 @@ struct FrontierConfig {
   /// default: 8 m^2 covered urban-S seed 1 to 48 % in 60 s against 58 % without, two robots
   /// heading for one place on 7 ticks against 1; on urban-M seed 17 it gained 0.2 points in 120 s).
   double max_shadow_m2 = 0.0;
+  /// Unknown cells a peer saw (explored mask kSeenByPeer) are open space too. Off, the peer's map
+  /// speaks there (its frontiers are shared as tasks): this robot's map knows such ground from
+  /// afar, in LiDAR rings with unknown between them, and every ring made a frontier no one could
+  /// clear (industrial-M 103: a row of tasks along a fence a peer had driven, none with anything
+  /// unseen left in truth). Off cut the tasks with nothing unseen left from 11.8 % to 4.0 % there,
+  /// but over 9 paired M runs of 200 s it did not cover more (docs/exploration.md), so it is on.
+  bool peer_explored_unknown_open = true;
 };
+
+/// Values of the explored mask (FindFrontiers): not explored; explored (a keyframe of this robot or
+/// of a tied peer within the coverage radius); seen by a peer (a tied peer's keyframe within the
+/// coverage radius and in its line of sight over this robot's grid, none of this robot's near).
+constexpr char kUnexplored = 0, kExplored = 1, kSeenByPeer = 2;
 
 struct Frontier {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< ground height of the nearest cell
@@ -62,9 +74,10 @@ struct FrontierResult {
   std::size_t unplaced = 0;           ///< clusters with no graph node to see them from
 };
 
-/// With `explored` (per grid cell, 1 where a robot of the team has been within the coverage
-/// radius), ground seen only from afar is unexplored too: it is open space a frontier faces and
-/// gain counts, and a frontier cell must itself be explored. Without it every cell with ground is
+/// With `explored` (per grid cell, kExplored or kSeenByPeer where a robot of the team has been
+/// within the coverage radius), ground seen only from afar is unexplored too: it is open space a
+/// frontier faces and gain counts, and a frontier cell must itself be explored; unknown a peer saw
+/// is not open (FrontierConfig::peer_explored_unknown_open). Without it every cell with ground is
 /// explored (the frontier is the edge of the unknown).
 FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config = {},
                              const std::vector<char>* explored = nullptr);
@@ -78,7 +91,8 @@ double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::V
 /// least config.max_shadow_m2), the unknown a frontier faces.
 std::vector<char> OpenUnknown(const topo::TraversabilityGrid& grid, const FrontierConfig& config = {});
 
-/// OpenUnknown, and with `explored` also the ground cells (traversable or unreachable) not in it.
+/// OpenUnknown, and with `explored` also the ground cells (traversable or unreachable) not in it,
+/// less the unknown a peer saw (unless config.peer_explored_unknown_open).
 std::vector<char> OpenSpace(const topo::TraversabilityGrid& grid, const FrontierConfig& config, const std::vector<char>* explored);
 
 }  // namespace cairn::frontier
