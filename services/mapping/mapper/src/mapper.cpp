@@ -348,7 +348,8 @@ void Mapper::UpdateExplored() {
           const Eigen::Vector2i q = g.CellOf(p + j * step);
           if (!g.Inside(q.x(), q.y())) continue;  // a keyframe off the grid's edge looks in
           if (g.Label(q.x(), q.y()) == topo::CellLabel::kObstacle) break;
-          explored_[g.Index(q.x(), q.y())] = frontier::kSeenByPeer;
+          char& e = explored_[g.Index(q.x(), q.y())];
+          if (e != frontier::kUnexplored) e = frontier::kSeenByPeer;  // in the disc (a ray's last cell may lie past its rim)
         }
       }
     }
