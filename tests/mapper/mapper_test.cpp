@@ -323,6 +323,7 @@ TEST(Mapper, TasksLeftBehindStayUntilSeenAgain) {
 TEST(Mapper, ATiedPeerMarksWhatItSawNotWhatItsWallsHid) {
   MapperConfig config;
   config.loop_closure = false;
+  config.frontier.peer_explored_unknown_open = false;  // what reads the marks
   config.starts = {{"a", geometry::PlanarPose(-15, -15, 0)}, {"b", geometry::PlanarPose(-11, -15, 0)}};
   TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 0), HeadingDriftRobot("b", {-11, -15, 0}, 0)}, config);
   team.legs[0] = {{{-14, -15}}};

@@ -317,10 +317,17 @@ void Mapper::UpdateExplored() {
   const double r2 = (R / g.resolution_m) * (R / g.resolution_m);
   // Each keyframe's disc, row by row (keyframes a metre apart paint mostly the same cells: a
   // keyframe within a tenth of the radius of the last one painted adds little and is skipped).
-  // A peer's keyframe also marks what it saw: the cells in its line of sight over our grid (rays
-  // stopped by an obstacle cell; unknown cells let them through, as between a LiDAR's rings seen
-  // from afar). Ours come last: ground we came near ourselves is ours to judge.
-  const int rays = static_cast<int>(std::ceil(2 * M_PI * R / g.resolution_m));
+  // With the peers' seen unknown closed (FrontierConfig::peer_explored_unknown_open off, the only
+  // reader of kSeenByPeer), a peer's keyframe also marks what it saw: the cells of its disc in its
+  // line of sight over our grid (rays stopped by an obstacle cell; unknown cells let them through,
+  // as between a LiDAR's rings seen from afar). Ours come last: ground we came near ourselves is
+  // ours to judge.
+  const bool mark_seen = !config_.frontier.peer_explored_unknown_open;
+  std::vector<Eigen::Vector2d> ray_steps;  // a cell along each ray, every ~cell at the rim
+  if (mark_seen) {
+    const int rays = static_cast<int>(std::ceil(2 * M_PI * R / g.resolution_m));
+    for (int i = 0; i < rays; ++i) ray_steps.push_back(g.resolution_m * Eigen::Vector2d(std::cos(2 * M_PI * i / rays), std::sin(2 * M_PI * i / rays)));
+  }
   const int steps = static_cast<int>(std::floor(R / g.resolution_m));
   const auto paint = [&](const std::string& robot, bool peer) {
     std::optional<Eigen::Vector2d> last;
@@ -335,15 +342,16 @@ void Mapper::UpdateExplored() {
         if (y < 0 || y >= g.ny) continue;
         const int w = static_cast<int>(std::floor(std::sqrt(std::max(0.0, r2 - dy * dy))));
         const int x0 = std::max(0, c.x() - w), x1 = std::min(g.nx - 1, c.x() + w);
-        for (int x = x0; x <= x1; ++x) {
-          char& e = explored_[g.Index(x, y)];
-          if (!peer || e == frontier::kUnexplored) e = frontier::kExplored;
+        if (x0 > x1) continue;
+        const auto row = explored_.begin() + static_cast<std::ptrdiff_t>(g.Index(x0, y)), end = row + (x1 - x0 + 1);
+        if (peer) {
+          std::replace(row, end, frontier::kUnexplored, frontier::kExplored);  // what a peer saw stays marked
+        } else {
+          std::fill(row, end, frontier::kExplored);
         }
       }
-      if (!peer) continue;
-      for (int i = 0; i < rays; ++i) {
-        const double a = 2 * M_PI * i / rays;
-        const Eigen::Vector2d step = g.resolution_m * Eigen::Vector2d(std::cos(a), std::sin(a));
+      if (!peer || !mark_seen) continue;
+      for (const Eigen::Vector2d& step : ray_steps) {
         for (int j = 0; j <= steps; ++j) {
           const Eigen::Vector2i q = g.CellOf(p + j * step);
           if (!g.Inside(q.x(), q.y())) continue;  // a keyframe off the grid's edge looks in

@@ -212,8 +212,9 @@ class Mapper {
   const topo::SubgraphBuilder& subgraph() const { return builder_; }
   const std::optional<topo::TraversabilityGrid>& grid() const { return grid_; }
   /// Per cell of grid(): explored (MapperConfig::explored_radius_m; frontier::kExplored), seen by a
-  /// tied peer from within that radius where this robot did not come as near (kSeenByPeer), or
-  /// not; empty when the radius is 0.
+  /// tied peer from within that radius where this robot did not come as near (kSeenByPeer, marked
+  /// only with FrontierConfig::peer_explored_unknown_open off, its only reader), or not; empty when
+  /// the radius is 0.
   const std::vector<char>& explored() const { return explored_; }
   const pose_graph::PoseGraph& pose_graph() const { return optimizer_.graph(); }
   /// Whether the last solve found loop edge `edge` (an index into pose_graph().edges) inconsistent.
