@@ -63,7 +63,11 @@ nlohmann::json GridJson(const GridAccuracy& g) {
   for (std::size_t b = 0; b < g.counts.size(); ++b) {
     nlohmann::json band{{"to_m", b < GridAccuracy::kBandsM.size() ? nlohmann::json(GridAccuracy::kBandsM[b]) : nlohmann::json(nullptr)},
                         {"free_read", g.FreeRead(b)},
-                        {"free_as_step", g.FreeAsStep(b)}};
+                        {"free_as_step", g.FreeAsStep(b)},
+                        {"ground_error", {{"cells", g.ground[b].cells},
+                                          {"mean_m", g.ground[b].mean_m()},
+                                          {"mean_abs_m", g.ground[b].mean_abs_m()},
+                                          {"off_share", g.ground[b].off_share()}}}};
     for (std::size_t t = 0; t < 2; ++t) {
       nlohmann::json counts;
       for (std::size_t l = 0; l < 5; ++l) counts[kLabels[l]] = g.counts[b][t][l];
@@ -116,6 +120,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"explored_radius_m", r.spec.explored_radius_m},
           {"removal_radius_m", r.spec.removal_radius_m},
           {"max_reach_m", r.spec.max_reach_m},
+          {"min_task_gain_m3", r.spec.min_task_gain_m3},
           {"peer_explored_unknown_open", r.spec.peer_explored_unknown_open},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
@@ -182,6 +187,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"grid_labels", GridJson(r.grid)},
           {"team_frame_rmse_m", std::isnan(r.team_frame.rmse_m) ? nlohmann::json(nullptr) : nlohmann::json(r.team_frame.rmse_m)},
           {"team_frame_by_robot", r.team_frame.by_robot},
+          {"team_frame_tilt_deg", r.team_frame.tilt_deg},  // per robot: [RMS, max]
           {"wall_s", r.wall_s}};
 }
 
@@ -216,6 +222,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.explored_radius_m = spec.explored_radius_m;
   mc.subgraph.removal_radius_m = spec.removal_radius_m;
   mc.frontier.max_reach_m = spec.max_reach_m;
+  mc.frontier.min_gain_m3 = spec.min_task_gain_m3;
   mc.frontier.peer_explored_unknown_open = spec.peer_explored_unknown_open;
   if (spec.known_starts) {
     for (const auto& r : specs) mc.starts[r.id] = geometry::PlanarPose(r.start.x, r.start.y, r.start.yaw);

@@ -43,6 +43,7 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
+  double min_task_gain_m3 = frontier::FrontierConfig().min_gain_m3;     ///< a frontier cluster whose best viewpoint sees less unknown gives no task
   double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   bool peer_explored_unknown_open = frontier::FrontierConfig().peer_explored_unknown_open;  ///< unknown a tied peer saw from near faces a frontier (FrontierConfig)
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)

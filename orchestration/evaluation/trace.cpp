@@ -173,6 +173,15 @@ GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGr
       while (band < GridAccuracy::kBandsM.size() && d >= GridAccuracy::kBandsM[band]) ++band;
       const std::size_t truth = nav.State(p.x(), p.y()) == sim::CellState::kFree ? 0 : 1;
       ++out.counts[band][truth][static_cast<std::size_t>(grid.labels[grid.Index(x, y)])];
+      const float z = grid.ground_z[grid.Index(x, y)];
+      if (truth != 0 || std::isnan(z)) continue;
+      const Eigen::Vector3d q = T_world_map * Eigen::Vector3d(c.x(), c.y(), z);
+      const double e = q.z() - sim.world().terrain.Height(q.x(), q.y());
+      GridAccuracy::GroundError& ge = out.ground[band];
+      ++ge.cells;
+      ge.sum_m += e;
+      ge.sum_abs_m += std::abs(e);
+      ge.off += std::abs(e) > GridAccuracy::kGroundOffM;
     }
   }
   return out;
@@ -193,7 +202,7 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
   // Every tied robot's keyframes as robot i estimates them, against the truth at their stamps,
   // under one rigid alignment: what i's team map is built on.
   TeamFrameError out;
-  std::vector<Eigen::Vector3d> est, ref;
+  std::vector<Eigen::Vector3d> est, ref, up_est, up_ref;
   std::vector<std::size_t> owner;
   for (std::size_t j = 0; j < run.size(); ++j) {
     const std::string& robot = run.mapper(j).robot();
@@ -203,6 +212,8 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
       if (!T) continue;
       est.push_back(kf.T_world_base.translation());
       ref.push_back(T->translation());
+      up_est.push_back(kf.T_world_base.linear().col(2));
+      up_ref.push_back(T->linear().col(2));
       owner.push_back(j);
     }
   }
@@ -210,16 +221,27 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
   if (!a.valid) return out;
   out.T_world_map.linear() = a.R;
   out.T_world_map.translation() = a.t;
-  std::map<std::size_t, std::pair<double, std::size_t>> sums;
+  struct Sums {
+    double e2 = 0, tilt2 = 0, tilt_max = 0;
+    std::size_t n = 0;
+  };
+  std::map<std::size_t, Sums> sums;
   double all = 0;
   for (std::size_t k = 0; k < est.size(); ++k) {
     const double e2 = (a.R * est[k] + a.t - ref[k]).squaredNorm();
+    const double tilt = std::acos(std::clamp((a.R * up_est[k]).normalized().dot(up_ref[k].normalized()), -1.0, 1.0)) * 180.0 / M_PI;
     all += e2;
-    sums[owner[k]].first += e2;
-    ++sums[owner[k]].second;
+    Sums& s = sums[owner[k]];
+    s.e2 += e2;
+    s.tilt2 += tilt * tilt;
+    s.tilt_max = std::max(s.tilt_max, tilt);
+    ++s.n;
   }
   out.rmse_m = std::sqrt(all / static_cast<double>(est.size()));
-  for (const auto& [j, s] : sums) out.by_robot[run.mapper(j).robot()] = std::sqrt(s.first / static_cast<double>(s.second));
+  for (const auto& [j, s] : sums) {
+    out.by_robot[run.mapper(j).robot()] = std::sqrt(s.e2 / static_cast<double>(s.n));
+    out.tilt_deg[run.mapper(j).robot()] = {std::sqrt(s.tilt2 / static_cast<double>(s.n)), s.tilt_max};
+  }
   return out;
 }
 
@@ -247,7 +269,12 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   const std::size_t n = tick.plans.size();
   states_.resize(n);
   std::vector<Eigen::Isometry3d> T_world_map(n);
-  for (std::size_t i = 0; i < n; ++i) T_world_map[i] = WorldFromMap(run, i);
+  TeamFrameError frame0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const TeamFrameError frame = MeasureTeamFrame(run, i);
+    T_world_map[i] = WorldFromMap(run, i, frame);
+    if (i == 0) frame0 = frame;
+  }
   nlohmann::json robots = nlohmann::json::array();
   for (std::size_t i = 0; i < n; ++i) {
     const explore::TickPlan& p = tick.plans[i];
@@ -292,7 +319,24 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"graph_nodes", run.mapper(i).graph().node_count()},
                       {"keyframes", run.mapper(i).keyframe_count()}});
   }
-  const std::string line = nlohmann::json{{"t", tick.t_s}, {"coverage", run.sim().Coverage()}, {"robots", robots}}.dump() + "\n";
+  // The first robot's grid, placed in the world by its current pose (what its labels rest on):
+  // per distance band, the share of free ground read blocked (an obstacle, a step), its ground
+  // height's mean error and share off by more than half a step; and its keyframes' tilt (RMS,
+  // max) per robot of the team as it sees it.
+  nlohmann::json grid0 = nullptr;
+  if (n > 0 && run.mapper(0).grid()) {
+    const Eigen::Isometry3d T_local = run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse();
+    const GridAccuracy acc = MeasureGrid(run.sim(), *run.mapper(0).grid(), T_local);
+    const auto r3 = [](double v) { return std::round(1000 * v) / 1000; };
+    grid0 = nlohmann::json::object();
+    for (std::size_t b = 0; b < acc.ground.size(); ++b) {
+      grid0["free_blocked"].push_back(r3(acc.FreeShare(b, b, {topo::CellLabel::kObstacle, topo::CellLabel::kUntraversable})));
+      grid0["ground_mean_m"].push_back(r3(acc.ground[b].mean_m()));
+      grid0["ground_off"].push_back(r3(acc.ground[b].off_share()));
+    }
+  }
+  const std::string line =
+      nlohmann::json{{"t", tick.t_s}, {"coverage", run.sim().Coverage()}, {"grid0", grid0}, {"tilt0_deg", frame0.tilt_deg}, {"robots", robots}}.dump() + "\n";
   if (std::fputs(line.c_str(), lines_) < 0) return Error{"trace: cannot write " + dir_ + "/ticks.jsonl"};
   const bool picture = png_every_ > 0 && ticks_ % static_cast<std::size_t>(png_every_) == 0;
   ++ticks_;

@@ -1,7 +1,9 @@
 // Looking inside an exploration run: how much of the world a robot's topological graph covers
 // against what the LiDARs saw, and a trace of every tick (`cairn bench explore --trace DIR`):
 //   ticks.jsonl   one line per tick: per robot its state, pose (truth), goal, route, plan, tasks
-//                 and graph size (its world frame moved into the truth frame by its current pose)
+//                 and graph size (its world frame moved into the truth frame by its current pose);
+//                 the first robot's grid by band (free ground read blocked, ground height
+//                 error) and its team's keyframe tilt
 //   tick_NNNNN.png every N ticks: the world, the LiDAR-seen explorable ground tinted, the first
 //                 robot's fused graph, every robot's tasks, goals, plans and tracks so far
 //   grid_NNNNN.png the first robot's traversability grid then, its graph's nodes on it
@@ -59,6 +61,18 @@ struct GridAccuracy {
   double FreeAsStep(std::size_t band) const { return FreeShare(band, band, {topo::CellLabel::kUntraversable}); }
   /// Of the seen free cells in bands first..last, the share with one of `labels`.
   double FreeShare(std::size_t first, std::size_t last, std::initializer_list<topo::CellLabel> labels) const;
+  /// Ground height against the terrain's, on free cells with a ground height (observed or filled),
+  /// per band: cells, sum of (grid - truth) and of its absolute value [m], and cells off by more
+  /// than kGroundOffM (half the step the vehicle climbs: enough to read a step or an obstacle).
+  struct GroundError {
+    std::size_t cells = 0, off = 0;
+    double sum_m = 0, sum_abs_m = 0;
+    double mean_m() const { return cells ? sum_m / static_cast<double>(cells) : 0.0; }
+    double mean_abs_m() const { return cells ? sum_abs_m / static_cast<double>(cells) : 0.0; }
+    double off_share() const { return cells ? static_cast<double>(off) / static_cast<double>(cells) : 0.0; }
+  };
+  static constexpr double kGroundOffM = 0.11;
+  std::array<GroundError, kBandsM.size() + 1> ground{};
 };
 
 GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGrid& grid, const Eigen::Isometry3d& T_world_map);
@@ -78,6 +92,9 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> GraphSegments(const top
 struct TeamFrameError {
   double rmse_m = std::nan("");              ///< NaN: fewer than three keyframes
   std::map<std::string, double> by_robot;    ///< RMSE of each robot's keyframes [m]
+  /// Per robot, the RMS and the largest angle between its keyframes' up axis, aligned, and the
+  /// truth's [deg]: a tilted keyframe lays its far ground high on one side, low on the other.
+  std::map<std::string, std::pair<double, double>> tilt_deg;
   Eigen::Isometry3d T_world_map = Eigen::Isometry3d::Identity();  ///< the alignment: i's map frame in the world
 };
 

@@ -90,13 +90,20 @@ TEST(Exploration, TheTraceWritesItsFilesAndCharts) {
   auto r = RunTrial(s);
   ASSERT_TRUE(r.ok()) << r.error();
   std::ifstream lines(s.trace_dir + "/ticks.jsonl");
-  std::size_t n = 0;
+  std::size_t n = 0, with_grid = 0;
   for (std::string line; std::getline(lines, line);) {
     const auto j = nlohmann::json::parse(line);
     EXPECT_EQ(j.at("robots").size(), 3u);
+    // The first robot's grid per distance band, once it has one; its team's keyframe tilt.
+    if (!j.at("grid0").is_null()) {
+      ++with_grid;
+      for (const char* key : {"free_blocked", "ground_mean_m", "ground_off"}) EXPECT_EQ(j.at("grid0").at(key).size(), GridAccuracy::kBandsM.size() + 1) << key;
+    }
+    EXPECT_TRUE(j.at("tilt0_deg").is_object());
     ++n;
   }
   EXPECT_GE(n, 10u);
+  EXPECT_GE(with_grid, n - 2);
   EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/tick_00005.png"));
   EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/grid_00005.png"));
   EXPECT_TRUE(std::filesystem::exists(s.trace_dir + "/states.svg"));
