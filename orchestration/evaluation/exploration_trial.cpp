@@ -121,6 +121,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"removal_radius_m", r.spec.removal_radius_m},
           {"max_reach_m", r.spec.max_reach_m},
           {"min_task_gain_m3", r.spec.min_task_gain_m3},
+          {"small_task_gain_m3", r.spec.small_task_gain_m3},
           {"peer_explored_unknown_open", r.spec.peer_explored_unknown_open},
           {"max_replans", r.spec.max_replans},
           {"replans", r.replans},
@@ -236,6 +237,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   eo.max_replans = spec.max_replans;
   eo.share_spent = spec.share_spent;
+  eo.small_task_gain_m3 = spec.small_task_gain_m3;
   eo.run_on_m = spec.run_on_m;
   eo.turn_cost_m_per_rad = spec.turn_cost_m_per_rad;
   eo.cut_blocked_edges = spec.cut_blocked_edges;
@@ -349,7 +351,9 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.team_frame = MeasureTeamFrame(run, 0);
     T_world_map = WorldFromMap(run, 0, r.team_frame);
     r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), T_world_map);
-    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, T_world_map);
+    // The grid by the robot's current pose, what its labels rest on: the team frame's alignment
+    // is a fit over every keyframe and can lie a metre off here, putting walls on free ground.
+    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse());
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }

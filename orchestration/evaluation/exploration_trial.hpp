@@ -43,6 +43,7 @@ struct TrialSpec {
   double max_loop_detour_m = explore::ExploreOptions().max_loop_detour_m;  ///< what a loop waypoint may add to the drive (0: any)
   bool ground_lock = true;         ///< new keyframes' ground laid on the map's (topo::GroundOffset)
   double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
+  double small_task_gain_m3 = explore::ExploreOptions().small_task_gain_m3;  ///< tasks seeing less wait while a larger one is there (0: none waits)
   double min_task_gain_m3 = frontier::FrontierConfig().min_gain_m3;     ///< a frontier cluster whose best viewpoint sees less unknown gives no task
   double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   bool peer_explored_unknown_open = frontier::FrontierConfig().peer_explored_unknown_open;  ///< unknown a tied peer saw from near faces a frontier (FrontierConfig)
@@ -101,7 +102,7 @@ struct TrialResult {
   std::vector<std::map<std::string, std::size_t>> states;  ///< per robot, ticks by state (ExplorationStats::states)
   std::vector<std::vector<ExplorationStats::Stretch>> stretches;  ///< per robot, runs of ticks without progress
   GraphCoverage graph;             ///< the first robot's fused graph at the end ...
-  GridAccuracy grid;               ///< ... its traversability grid against the world ...
+  GridAccuracy grid;               ///< ... its traversability grid against the world (placed by its current pose) ...
   topo::FusionStats fusion;        ///< ... what went into it ...
   std::size_t own_vertices = 0;    ///< ... and the vertices of its own subgraph
   TeamFrameError team_frame;       ///< the first robot's estimate of the team's keyframes

@@ -307,6 +307,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"tasks", p.tasks.size()},
                       {"spent_found_unseen_m2", judged},
                       {"unreachable_tasks", p.unreachable_tasks},
+                      {"small_tasks_waiting", p.small_tasks_waiting},
                       {"spent_tasks", spent},
                       {"goal_dropped", p.goal_dropped},
                       {"task_gains", gains},  // per task: [its gain m^3, unseen m^2 within the coverage radius (truth)]
@@ -324,8 +325,8 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   // height's mean error and share off by more than half a step; and its keyframes' tilt (RMS,
   // max) per robot of the team as it sees it.
   nlohmann::json grid0 = nullptr;
+  const Eigen::Isometry3d T_local = n > 0 ? run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse() : Eigen::Isometry3d::Identity();
   if (n > 0 && run.mapper(0).grid()) {
-    const Eigen::Isometry3d T_local = run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse();
     const GridAccuracy acc = MeasureGrid(run.sim(), *run.mapper(0).grid(), T_local);
     const auto r3 = [](double v) { return std::round(1000 * v) / 1000; };
     grid0 = nlohmann::json::object();
@@ -345,7 +346,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   coverage_.emplace_back(tick.t_s, 100 * g.seen_share);
   graph_share_.emplace_back(tick.t_s, 100 * g.graph_share);
   graph_of_seen_.emplace_back(tick.t_s, 100 * g.graph_of_seen);
-  if (const auto& grid = run.mapper(0).grid()) grid_far_read_.emplace_back(tick.t_s, 100 * MeasureGrid(run.sim(), *grid, T_world_map[0]).FreeRead(2, 3));
+  if (const auto& grid = run.mapper(0).grid()) grid_far_read_.emplace_back(tick.t_s, 100 * MeasureGrid(run.sim(), *grid, T_local).FreeRead(2, 3));
   sim::RenderOptions ro;
   ro.metres_per_pixel = std::max(0.1, (run.sim().world().max - run.sim().world().min).maxCoeff() / 1500.0);
   ro.tint = &run.sim().team_seen();

@@ -48,7 +48,10 @@ GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedG
 /// A robot's traversability grid against the world: per band of horizontal distance from the
 /// grid's centre (the robot at its last keyframe) and per truth, the cells of each label. Truth
 /// is the simulator's navigation grid at the cell's centre: flat ground the vehicle may stand on
-/// (`free`) or a cell it cannot (`blocked`: an obstacle, a step or a slope).
+/// (`free`) or a cell it cannot (`blocked`: an obstacle, a step or a slope). Place it by the
+/// robot's current pose (truth times estimate inverse), as its labels rest on that: a team frame's
+/// alignment, a fit over every keyframe, can lie a metre off near the robot and put walls on free
+/// ground.
 struct GridAccuracy {
   static constexpr std::array<double, 4> kBandsM{5, 10, 15, 25};  ///< upper ends of the bands [m]
   /// [band][free=0/blocked=1][label] cell counts; the last band takes what lies beyond.

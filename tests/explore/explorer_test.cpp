@@ -45,10 +45,11 @@ struct OnTheStraight {
     EXPECT_GE(n, 0) << "no graph node near " << p.transpose();
     return n >= 0 ? m.graph().Position(n) : p;
   }
-  TickPlan Plan(double run_on_m) {
+  TickPlan Plan(double run_on_m, double small_task_gain_m3 = 0) {
     ExploreOptions o;
     o.loop_aware = false;
     o.run_on_m = run_on_m;
+    o.small_task_gain_m3 = small_task_gain_m3;
     Explorer explorer(o);
     LocalPlanners planners;
     auto plan = explorer.Tick(team.mapper(0), input, planners);
@@ -84,6 +85,31 @@ TEST(Explorer, ThePlanRunsOnPastTheGoalTowardTheNextTask) {
   EXPECT_LT(closest, 0.5);
   EXPECT_LT((runs.path.back() - s.next).head<2>().norm(), (s.goal - s.next).head<2>().norm() - 3.0);
   EXPECT_NEAR(Length(runs.path), Length(ends.path) + runs.run_on_m, 0.5);
+}
+
+// Small tasks wait while a larger one is there: the near task that sees little is left for the
+// far one that sees much; with no large task reachable on the graph, the small ones come back.
+TEST(Explorer, SmallTasksWaitWhileALargeOneIsReachable) {
+  OnTheStraight s;
+  s.input.own_tasks[0].gain_m3 = 10;  // the near one sees little
+  const TickPlan all = s.Plan(0);
+  ASSERT_EQ(all.route.size(), 2u);
+  EXPECT_LT((all.route.front() - s.goal).norm(), 1e-9);
+  EXPECT_EQ(all.small_tasks_waiting, 0u);
+
+  const TickPlan large = s.Plan(0, 30);
+  ASSERT_EQ(large.route.size(), 1u);
+  EXPECT_LT((large.route.front() - s.next).norm(), 1e-9);
+  EXPECT_EQ(large.small_tasks_waiting, 1u);
+  EXPECT_EQ(large.tasks.size(), 1u);
+
+  // The large task off the graph (no node within reach): the small one is the goal again.
+  s.input.own_tasks[1].position += Eigen::Vector3d(0, 60, 0);
+  s.input.own_tasks[1].node = -1;
+  const TickPlan back = s.Plan(0, 30);
+  ASSERT_FALSE(back.route.empty());
+  EXPECT_LT((back.route.front() - s.goal).norm(), 1e-9);
+  EXPECT_EQ(back.small_tasks_waiting, 0u);
 }
 
 }  // namespace

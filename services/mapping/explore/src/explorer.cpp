@@ -355,6 +355,14 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     taken.push_back(*goal_);
   }
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(taken, t.position, options_.merge_radius_m); });
+  // Small tasks wait while a large one is there (ExploreOptions::small_task_gain_m3); they come
+  // back below when no large one is reachable on the graph.
+  std::vector<TeamTask> small;
+  if (options_.small_task_gain_m3 > 0 && std::any_of(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return t.gain_m3 >= options_.small_task_gain_m3; })) {
+    const auto is_small = [&](const TeamTask& t) { return t.gain_m3 < options_.small_task_gain_m3; };
+    std::copy_if(tasks.begin(), tasks.end(), std::back_inserter(small), is_small);
+    std::erase_if(tasks, is_small);
+  }
   for (const TeamTask& t : tasks) {
     plan.tasks.push_back(t.position);
     plan.task_gains_m3.push_back(t.gain_m3);
@@ -373,7 +381,17 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     ao.headings = headings;
     ao.turn_cost_m_per_rad = options_.turn_cost_m_per_rad;
     auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
+    if (alloc && alloc->problem.tasks.empty() && !small.empty()) {
+      for (const TeamTask& t : small) {
+        plan.tasks.push_back(t.position);
+        plan.task_gains_m3.push_back(t.gain_m3);
+      }
+      tasks.insert(tasks.end(), small.begin(), small.end());
+      small.clear();
+      alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
+    }
     if (!alloc) return Error{alloc.error()};
+    plan.small_tasks_waiting = small.size();
     plan.unreachable_tasks = alloc->unreachable.size();
     if (!alloc->problem.tasks.empty()) {
       mdvrp::Options mo;
@@ -405,12 +423,16 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     if (const int from = graph.NearestConnected(here, snap_m); from >= 0) {
       const std::vector<double> d = graph.Distances(from);
       double best = std::numeric_limits<double>::infinity();
-      for (const TeamTask& t : tasks) {
-        const int n = graph.NearestConnected(t.position, snap_m);
-        if (n >= 0 && d[static_cast<std::size_t>(n)] < best) {
-          best = d[static_cast<std::size_t>(n)];
-          plan.route.assign(1, t.position);
+      // The small tasks that wait only when no large one is reachable.
+      for (const std::vector<TeamTask>* list : {&tasks, &small}) {
+        for (const TeamTask& t : *list) {
+          const int n = graph.NearestConnected(t.position, snap_m);
+          if (n >= 0 && d[static_cast<std::size_t>(n)] < best) {
+            best = d[static_cast<std::size_t>(n)];
+            plan.route.assign(1, t.position);
+          }
         }
+        if (!plan.route.empty()) break;
       }
     }
   }

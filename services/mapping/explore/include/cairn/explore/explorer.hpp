@@ -130,6 +130,13 @@ struct ExploreOptions {
   /// however much of it the others saw.
   bool share_spent = true;
   double spent_ratio = 0.3;
+  /// Small tasks wait: while some task of the team sees at least this much unknown (its gain),
+  /// the tasks that see less are not allocated (the goal the robot holds stays its goal); when
+  /// none does, all are. A sparse LiDAR leaves small pockets of unknown everywhere it drove (between
+  /// its rings, behind a hedge), and the allocation, by travel cost alone, sent the robots from one
+  /// to the next 2-6 m away (suburban-M 101: a new goal every 3 s, 870 m driven for 18 % covered in
+  /// 360 s). 0: every task is allocated as it comes (the paper's allocation).
+  double small_task_gain_m3 = 0;
   double spent_memory_s = 10;             ///< a spent place is repeated at this many ticks (lost messages) [s]
 };
 
@@ -150,6 +157,7 @@ struct TickPlan {
   std::size_t spent_heard = 0;            ///< new spent places the peers told
   std::vector<double> task_gains_m3;      ///< their gains, by the same index
   std::size_t unreachable_tasks = 0;      ///< of those, the ones no robot reaches on the graph
+  std::size_t small_tasks_waiting = 0;    ///< tasks not allocated while larger ones are there (ExploreOptions::small_task_gain_m3)
   std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
   std::vector<Eigen::Vector3d> loop_waypoints;
   std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered
