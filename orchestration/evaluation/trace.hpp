@@ -50,8 +50,8 @@ GraphCoverage MeasureGraphCoverage(const sim::Simulator& sim, const topo::FusedG
 /// is the simulator's navigation grid at the cell's centre: flat ground the vehicle may stand on
 /// (`free`) or a cell it cannot (`blocked`: an obstacle, a step or a slope). Place it by the
 /// robot's current pose (truth times estimate inverse), as its labels rest on that: a team frame's
-/// alignment, a fit over every keyframe, can lie a metre off near the robot and put walls on free
-/// ground.
+/// alignment, a fit over every keyframe, can lie off near the robot (0.1-0.2 m in height on
+/// suburban-M 101) and move the truth under the labels.
 struct GridAccuracy {
   static constexpr std::array<double, 4> kBandsM{5, 10, 15, 25};  ///< upper ends of the bands [m]
   /// [band][free=0/blocked=1][label] cell counts; the last band takes what lies beyond.
