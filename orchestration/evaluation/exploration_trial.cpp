@@ -353,7 +353,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.graph = MeasureGraphCoverage(run.sim(), run.mapper(0).graph(), T_world_map);
     // The grid by the robot's current pose, what its labels rest on: the team frame's alignment
     // is a fit over every keyframe and can lie off here (MeasureGrid).
-    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse());
+    if (const auto& grid = run.mapper(0).grid()) r.grid = MeasureGrid(run.sim(), *grid, WorldFromPose(run, 0));
     r.fusion = run.mapper(0).graph().stats();
     r.own_vertices = run.mapper(0).subgraph().vertex_count();
   }

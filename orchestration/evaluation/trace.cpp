@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -245,11 +246,11 @@ TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i) {
   return out;
 }
 
-Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i, const TeamFrameError& frame) {
-  return std::isnan(frame.rmse_m) ? run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse() : frame.T_world_map;
-}
+Eigen::Isometry3d WorldFromPose(TeamRun& run, std::size_t i) { return run.sim().vehicle(i).T_world_base() * run.mapper(i).CurrentPose().inverse(); }
 
-Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i) { return WorldFromMap(run, i, MeasureTeamFrame(run, i)); }
+Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i, const TeamFrameError& frame) {
+  return std::isnan(frame.rmse_m) ? WorldFromPose(run, i) : frame.T_world_map;
+}
 
 Result<std::unique_ptr<TraceWriter>> TraceWriter::Open(const std::string& dir, int png_every) {
   std::error_code ec;
@@ -325,9 +326,10 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   // height's mean error and share off by more than half a step; and its keyframes' tilt (RMS,
   // max) per robot of the team as it sees it.
   nlohmann::json grid0 = nullptr;
-  const Eigen::Isometry3d T_local = n > 0 ? run.sim().vehicle(0).T_world_base() * run.mapper(0).CurrentPose().inverse() : Eigen::Isometry3d::Identity();
+  std::optional<GridAccuracy> acc0;
   if (n > 0 && run.mapper(0).grid()) {
-    const GridAccuracy acc = MeasureGrid(run.sim(), *run.mapper(0).grid(), T_local);
+    acc0 = MeasureGrid(run.sim(), *run.mapper(0).grid(), WorldFromPose(run, 0));
+    const GridAccuracy& acc = *acc0;
     const auto r3 = [](double v) { return std::round(1000 * v) / 1000; };
     grid0 = nlohmann::json::object();
     for (std::size_t b = 0; b < acc.ground.size(); ++b) {
@@ -346,7 +348,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
   coverage_.emplace_back(tick.t_s, 100 * g.seen_share);
   graph_share_.emplace_back(tick.t_s, 100 * g.graph_share);
   graph_of_seen_.emplace_back(tick.t_s, 100 * g.graph_of_seen);
-  if (const auto& grid = run.mapper(0).grid()) grid_far_read_.emplace_back(tick.t_s, 100 * MeasureGrid(run.sim(), *grid, T_local).FreeRead(2, 3));
+  if (acc0) grid_far_read_.emplace_back(tick.t_s, 100 * acc0->FreeRead(2, 3));
   sim::RenderOptions ro;
   ro.metres_per_pixel = std::max(0.1, (run.sim().world().max - run.sim().world().min).maxCoeff() / 1500.0);
   ro.tint = &run.sim().team_seen();

@@ -103,10 +103,12 @@ struct TeamFrameError {
 
 TeamFrameError MeasureTeamFrame(TeamRun& run, std::size_t i);
 
-/// Where robot i's map frame lies in the world: the team frame's alignment (MeasureTeamFrame, or
-/// `frame` when measured already), before there are three keyframes its true pose now times its
-/// estimate's inverse.
-Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i);
+/// Where robot i's map frame lies in the world by its pose now: its true pose times its estimate's
+/// inverse (what its grid's labels rest on, MeasureGrid).
+Eigen::Isometry3d WorldFromPose(TeamRun& run, std::size_t i);
+
+/// Where robot i's map frame lies in the world: the team frame's alignment `frame`
+/// (MeasureTeamFrame), before there are three keyframes WorldFromPose.
 Eigen::Isometry3d WorldFromMap(TeamRun& run, std::size_t i, const TeamFrameError& frame);
 
 class TraceWriter {

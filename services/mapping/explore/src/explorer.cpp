@@ -358,15 +358,20 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   // Small tasks wait while a large one is there (ExploreOptions::small_task_gain_m3); they come
   // back below when no large one is reachable on the graph.
   std::vector<TeamTask> small;
-  if (options_.small_task_gain_m3 > 0 && std::any_of(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return t.gain_m3 >= options_.small_task_gain_m3; })) {
-    const auto is_small = [&](const TeamTask& t) { return t.gain_m3 < options_.small_task_gain_m3; };
-    std::copy_if(tasks.begin(), tasks.end(), std::back_inserter(small), is_small);
-    std::erase_if(tasks, is_small);
+  if (options_.small_task_gain_m3 > 0) {
+    const auto large_end = std::stable_partition(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return t.gain_m3 >= options_.small_task_gain_m3; });
+    if (large_end != tasks.begin()) {
+      small.assign(large_end, tasks.end());
+      tasks.erase(large_end, tasks.end());
+    }
   }
-  for (const TeamTask& t : tasks) {
-    plan.tasks.push_back(t.position);
-    plan.task_gains_m3.push_back(t.gain_m3);
-  }
+  const auto offer = [&plan](const std::vector<TeamTask>& list) {
+    for (const TeamTask& t : list) {
+      plan.tasks.push_back(t.position);
+      plan.task_gains_m3.push_back(t.gain_m3);
+    }
+  };
+  offer(tasks);
   if (tasks.empty() && !goal_) {
     plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
     return plan;
@@ -382,10 +387,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
     ao.turn_cost_m_per_rad = options_.turn_cost_m_per_rad;
     auto alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
     if (alloc && alloc->problem.tasks.empty() && !small.empty()) {
-      for (const TeamTask& t : small) {
-        plan.tasks.push_back(t.position);
-        plan.task_gains_m3.push_back(t.gain_m3);
-      }
+      offer(small);
       tasks.insert(tasks.end(), small.begin(), small.end());
       small.clear();
       alloc = BuildAllocation(mapper.graph(), positions, tasks, ao);
