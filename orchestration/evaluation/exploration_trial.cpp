@@ -119,6 +119,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"ground_lock", r.spec.ground_lock},
           {"explored_radius_m", r.spec.explored_radius_m},
           {"removal_radius_m", r.spec.removal_radius_m},
+          {"ring_ground_gap_m", r.spec.ring_ground_gap_m},
           {"max_reach_m", r.spec.max_reach_m},
           {"min_task_gain_m3", r.spec.min_task_gain_m3},
           {"small_task_gain_m3", r.spec.small_task_gain_m3},
@@ -222,6 +223,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.ground_lock.enabled = spec.ground_lock;
   mc.explored_radius_m = spec.explored_radius_m;
   mc.subgraph.removal_radius_m = spec.removal_radius_m;
+  mc.ring_ground.max_gap_m = spec.ring_ground_gap_m;
   mc.frontier.max_reach_m = spec.max_reach_m;
   mc.frontier.min_gain_m3 = spec.min_task_gain_m3;
   mc.frontier.peer_explored_unknown_open = spec.peer_explored_unknown_open;

@@ -108,6 +108,27 @@ TEST(VoxelMap, AScanIntegratedAndRemovedLeavesAnEmptyMap) {
   EXPECT_EQ(observed, 0u);
 }
 
+TEST(VoxelMap, HitsWithoutRaysAddOnlyTheirVoxelsAndComeOutAgain) {
+  VoxelMap map;
+  const Eigen::Isometry3d T = SensorAt(1, 2);
+  const std::vector<Eigen::Vector3f> points = {{5.1f, 0.1f, -0.7f}, {5.12f, 0.12f, -0.68f}, {9.1f, 3.1f, -0.7f}, {std::nanf(""), 0, 0}};
+  map.AddHits(points, T);
+  std::size_t observed = 0;
+  map.ForEachObserved({-500, -500, -50}, {500, 500, 50}, [&](const VoxelMap::Key&, const Voxel& v) {
+    ++observed;
+    EXPECT_EQ(v.misses, 0);
+  });
+  EXPECT_EQ(observed, 2u);  // two points share a voxel; no ray, no missed voxel
+  const Voxel* v = map.Find(map.KeyOf(T * Eigen::Vector3d(5.1, 0.1, -0.7)));
+  ASSERT_NE(v, nullptr);
+  EXPECT_EQ(v->hits, 2);
+  EXPECT_NEAR(v->z_sum / v->hits, 0.11, 1e-5);  // the mean of the two heights, 0.1 and 0.12
+  map.AddHits(points, T, -1);
+  observed = 0;
+  map.ForEachObserved({-500, -500, -50}, {500, 500, 50}, [&](const VoxelMap::Key&, const Voxel&) { ++observed; });
+  EXPECT_EQ(observed, 0u);
+}
+
 TEST(VoxelMap, ExclusionsDropAnotherRobotsPoints) {
   sim::World w = Yard();
   w.boxes.push_back({{3, 3, 0.6}, {1, 0.8, 1.2}, 0, sim::Material::kRobot});  // a robot standing there
@@ -147,6 +168,65 @@ TEST(Traversability, LabelsMatchTheWorld) {
   // Under the canopy and on the curb.
   EXPECT_EQ(g.LabelAt({-6, -6}), CellLabel::kTraversable);
   EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
+}
+
+// One scan of open ground from a VLP-16 0.75 m up, with a 0.5 m box 6 m out along +x: the ground
+// laid between its rings lies on the ground, fills the gap between the -5 and -3 degree rings
+// (8.6 and 14.3 m) where nothing stood, and nothing past the box along it (what the box hides
+// stays unseen) or past the -3 degree ring (the next, at 43 m, is too far to bridge). Integrated
+// with the scan, the gap reads traversable in the grid, where the scan alone leaves it unknown.
+TEST(RingGround, TheGapBetweenTwoRingsIsLaidWithGroundWhereNothingStood) {
+  sim::World w;
+  w.name = "field";
+  w.min = {-60, -60};
+  w.max = {60, 60};
+  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 1.0);
+  w.boxes.push_back({{6.5, 0, 0.25}, {1, 2, 0.5}, 0, sim::Material::kCar});
+  const sim::Scene scene(w);
+  Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d::Identity();
+  T_base_sensor.translation() = Eigen::Vector3d(0, 0, 0.75);
+  const std::vector<Eigen::Vector3f> scan = Scan(scene, *sim::LidarPreset("vlp16"), T_base_sensor, 1);
+  const std::vector<Eigen::Vector3f> laid = GroundBetweenRings(scan, T_base_sensor);
+  ASSERT_GT(laid.size(), 5000u);
+  std::size_t in_gap = 0;
+  double abs_z = 0;
+  for (const Eigen::Vector3f& q : laid) {
+    const Eigen::Vector3d p = T_base_sensor * q.cast<double>();
+    const double r = p.head<2>().norm(), bearing = std::atan2(p.y(), p.x());
+    // (Up to the lowest hit on the box's face, a few cm up, the ramp is below any step.)
+    EXPECT_NEAR(p.z(), 0.0, 0.12) << "at " << p.transpose();
+    abs_z += std::abs(p.z()) / static_cast<double>(laid.size());
+    EXPECT_LT(r, 14.5) << "at " << p.transpose();
+    if (std::abs(bearing) < 0.1) {
+      EXPECT_LT(r, 6.0) << "behind the box at " << p.transpose();
+    }
+    in_gap += r > 9 && r < 14;
+  }
+  EXPECT_GT(in_gap, laid.size() / 2);
+  EXPECT_LT(abs_z, 0.02);
+  // In the grid: the annulus 10.5-12.5 m off the box's side.
+  VoxelMap alone, with;
+  alone.Integrate(scan, T_base_sensor);
+  with.Integrate(scan, T_base_sensor);
+  with.AddHits(laid, T_base_sensor);
+  const auto share_traversable = [](const TraversabilityGrid& g) {
+    std::size_t cells = 0, known = 0;
+    for (int y = 0; y < g.ny; ++y) {
+      for (int x = 0; x < g.nx; ++x) {
+        const Eigen::Vector2d c = g.Centre(x, y);
+        if (c.norm() < 10.5 || c.norm() >= 12.5 || c.x() > 0) continue;
+        ++cells;
+        known += g.Label(x, y) == CellLabel::kTraversable;
+      }
+    }
+    return static_cast<double>(known) / static_cast<double>(cells);
+  };
+  EXPECT_LT(share_traversable(ComputeTraversability(alone, {-30, -30}, {30, 30}, 0.0)), 0.2);
+  EXPECT_GT(share_traversable(ComputeTraversability(with, {-30, -30}, {30, 30}, 0.0)), 0.9);
+  RingGroundConfig off;
+  off.max_gap_m = 0;
+  EXPECT_TRUE(GroundBetweenRings(scan, T_base_sensor, off).empty());
+  EXPECT_TRUE(GroundBetweenRings({}, T_base_sensor).empty());
 }
 
 // A scan seen from a pose whose height is off by dz lies dz off the map's ground: the offset

@@ -225,6 +225,58 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
   return g;
 }
 
+std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_base_sensor,
+                                                const RingGroundConfig& config) {
+  std::vector<Eigen::Vector3f> out;
+  if (config.max_gap_m <= 0 || config.azimuth_bins <= 0 || config.step_m <= 0) return out;
+  struct Return {
+    double range, z;        // horizontal range from the sensor, height in the base frame
+    Eigen::Vector3d base;   // the point in the base frame
+  };
+  const Eigen::Vector3d o = T_base_sensor.translation();
+  std::vector<std::vector<Return>> bins(static_cast<std::size_t>(config.azimuth_bins));
+  for (const Eigen::Vector3f& pf : points_sensor) {
+    if (!pf.allFinite()) continue;
+    const Eigen::Vector3d p = T_base_sensor * pf.cast<double>();
+    if (p.z() >= o.z()) continue;  // at or above the horizon: no ground
+    const Eigen::Vector2d d = (p - o).head<2>();
+    const double range = d.norm();
+    if (range <= 0 || range > config.max_range_m) continue;
+    const double az = std::atan2(d.y(), d.x()) + M_PI;
+    const int bin = std::min(config.azimuth_bins - 1, static_cast<int>(az / (2 * M_PI) * config.azimuth_bins));
+    bins[static_cast<std::size_t>(bin)].push_back({range, p.z(), p});
+  }
+  const double tan_slope = std::tan(config.slope_change_deg * M_PI / 180.0);
+  const double tan_max_slope = std::tan(config.max_slope_deg * M_PI / 180.0);
+  const Eigen::Isometry3d T_sensor_base = T_base_sensor.inverse();
+  for (auto& bin : bins) {
+    std::sort(bin.begin(), bin.end(), [](const Return& a, const Return& b) { return a.range < b.range; });
+    const Return* last = nullptr;  // the last ground return
+    double slope = 0;              // of the ground so far (the base stands on it: level at first)
+    for (const Return& r : bin) {
+      if (!last) {
+        if (std::abs(r.z) > config.start_band_m) break;  // something stands nearest: no ground seen past it
+        last = &r;
+        continue;
+      }
+      const double gap = r.range - last->range;
+      // The ground goes on as it went, within noise and a slowly changing slope; a low hit on an
+      // obstacle's face does not (nor a drop).
+      if (std::abs(r.z - last->z - slope * gap) > config.max_dz_m + gap * tan_slope) break;
+      if (gap > config.step_m) slope = std::clamp((r.z - last->z) / gap, -tan_max_slope, tan_max_slope);
+      if (gap > config.step_m && gap <= config.max_gap_m) {
+        const int n = static_cast<int>(std::floor(gap / config.step_m));
+        for (int k = 1; k < n; ++k) {
+          const double t = static_cast<double>(k) / n;
+          out.push_back((T_sensor_base * (last->base + t * (r.base - last->base))).cast<float>());
+        }
+      }
+      last = &r;
+    }
+  }
+  return out;
+}
+
 std::optional<double> GroundOffset(const TraversabilityGrid& grid, const std::vector<Eigen::Vector3f>& points_map, const Eigen::Vector3d& base,
                                    const GroundLockConfig& config) {
   std::vector<double> residuals;

@@ -155,6 +155,17 @@ void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int 
   }
 }
 
+void VoxelMap::AddHits(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight) {
+  for (const Eigen::Vector3f& ps : points_sensor) {
+    if (!ps.allFinite()) continue;
+    const Eigen::Vector3d p = T_map_sensor * ps.cast<double>();
+    Voxel& v = At(KeyOf(p));
+    v.hits = Add(v.hits, weight);
+    v.z_sum += static_cast<float>(weight * p.z());
+    if (v.hits == 0) v.z_sum = 0;
+  }
+}
+
 collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen::Vector3d& max) const {
   const Key lo = KeyOf(min), hi = KeyOf(max);
   const Eigen::Vector3i n = (hi - lo).cwiseMax(0) + Eigen::Vector3i::Ones();

@@ -94,6 +94,7 @@ struct MapperConfig {
   // Map, traversability, topological graph, frontiers.
   topo::VoxelMapConfig map;
   topo::TraversabilityConfig traversability;
+  topo::RingGroundConfig ring_ground;     ///< ground laid between a keyframe's rings where nothing stood between them
   topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;
   topo::FusionConfig fusion;
@@ -230,6 +231,7 @@ class Mapper {
     place_recognition::Descriptor descriptor;
     std::vector<Eigen::Vector3f> cloud;      ///< at cloud_voxel_m, sensor frame
     std::vector<Eigen::Vector3f> map_cloud;  ///< at map_cloud_voxel_m, sensor frame
+    std::vector<Eigen::Vector3f> ring_ground;  ///< ground between map_cloud's rings (topo::GroundBetweenRings), sensor frame
     Eigen::Isometry3d T_world_sensor_integrated = Eigen::Isometry3d::Identity();
     std::vector<topo::Exclusion> exclusions;
   };

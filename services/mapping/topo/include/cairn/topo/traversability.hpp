@@ -3,7 +3,8 @@
 // mean of that voxel's hits) unless rays passed below it (an overhang: a canopy, a bridge deck).
 // A 16-beam LiDAR leaves the ground between its rings unseen beyond a few metres, so a column
 // without observed ground whose body band rays did cross takes the mean of the observed ground
-// within fill_radius_m when that ground agrees within half a step. Then the cell is
+// within fill_radius_m when that ground agrees within half a step (the wider gaps between far
+// rings are laid with ground from the scans themselves: GroundBetweenRings). Then the cell is
 //   unknown       no ground seen,
 //   obstacle      an occupied voxel between ground + max_step_m and ground + robot_height_m
 //                 (a wall, a parked car, a pole; a tree canopy above the robot is not one),
@@ -17,6 +18,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -67,6 +69,31 @@ struct TraversabilityGrid {
 /// reachable from a seed (no seeds: every cell that passes the local tests).
 TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vector2d& min, const Eigen::Vector2d& max, double reference_z,
                                          const TraversabilityConfig& config = {}, const std::vector<Eigen::Vector2d>& seeds = {});
+
+/// Ground between rings, from one scan: a sparse LiDAR's rings lie metres apart on the ground at
+/// range (a VLP-16 0.75 m up: 8.6 and 14.3 m for its -5 and -3 degree rings), and what lies
+/// between two rings in one direction is known all the same when nothing stood between them: the
+/// ray to the far ring passed over the gap low enough to meet anything taller than a step. Per
+/// azimuth bin, the returns below the sensor taken outward by range are ground while each goes on
+/// along the ground before it (its slope changing slowly; the first return within start_band_m
+/// of the base's ground); the first that does not is an obstacle and ends the bin, as it ends what
+/// the LiDAR sees of the ground beyond. Between two ground returns more than step_m and at most max_gap_m apart
+/// the ground is sampled every step_m on the line between them.
+struct RingGroundConfig {
+  int azimuth_bins = 720;        ///< bins over 360 deg
+  double max_gap_m = 8.0;        ///< widest gap bridged [m]; 0: none
+  double step_m = 0.2;           ///< spacing of the ground points laid in a gap [m]
+  double start_band_m = 0.3;     ///< the first ground return lies this near the base's ground [m]
+  double max_dz_m = 0.05;        ///< a ground return lies this near the line of the ground before it ... [m]
+  double slope_change_deg = 3.0; ///< ... plus this change of slope over their distance [deg]
+  double max_slope_deg = 10.0;   ///< the ground's slope followed at most [deg]
+  double max_range_m = 30.0;     ///< returns farther away are not used [m]
+};
+
+/// The ground points laid in the gaps (sensor frame), for `points_sensor` (sensor frame; NaN
+/// points skipped) from a sensor at T_base_sensor over a base standing on the ground.
+std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_base_sensor,
+                                                const RingGroundConfig& config = {});
 
 /// Ground lock: how far a new scan's ground lies below the map's ground around the robot. An
 /// odometry drifting in z (1 cm per metre puts ground seen 20 m apart in two layers a step apart)

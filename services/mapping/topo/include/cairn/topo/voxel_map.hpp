@@ -67,6 +67,9 @@ class VoxelMap {
   /// hit once, as if seen. A LiDAR does not see the few metres around its own base, but the
   /// wheels stand there.
   void AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight = 1);
+  /// Adds (or removes) hits at points (sensor frame; NaN skipped) without their rays: ground known
+  /// where no ray ended (GroundBetweenRings), the rays over it being the scan's own.
+  void AddHits(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight = 1);
 
   Key KeyOf(const Eigen::Vector3d& p) const;
   Eigen::Vector3d Centre(const Key& k) const;
