@@ -28,6 +28,16 @@ sim::World Yard() {
   return w;
 }
 
+// Flat open ground, 2 * half_m across (1 m terrain cells).
+sim::World Field(const char* name, double half_m) {
+  sim::World w;
+  w.name = name;
+  w.min = {-half_m, -half_m};
+  w.max = {half_m, half_m};
+  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 1.0);
+  return w;
+}
+
 // Boxes that block a robot on the ground (the curb and the canopy do not).
 std::vector<sim::Box> Obstacles(const sim::World& w) { return {w.boxes[0], w.boxes[1]}; }
 
@@ -176,11 +186,7 @@ TEST(Traversability, LabelsMatchTheWorld) {
 // stays unseen) or past the -3 degree ring (the next, at 43 m, is too far to bridge). Integrated
 // with the scan, the gap reads traversable in the grid, where the scan alone leaves it unknown.
 TEST(RingGround, TheGapBetweenTwoRingsIsLaidWithGroundWhereNothingStood) {
-  sim::World w;
-  w.name = "field";
-  w.min = {-60, -60};
-  w.max = {60, 60};
-  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 1.0);
+  sim::World w = Field("field", 60);
   w.boxes.push_back({{6.5, 0, 0.25}, {1, 2, 0.5}, 0, sim::Material::kCar});
   const sim::Scene scene(w);
   Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d::Identity();
@@ -234,11 +240,7 @@ TEST(RingGround, TheGapBetweenTwoRingsIsLaidWithGroundWhereNothingStood) {
 // cells), and an offset too large for drift, a scan without ground or a map without ground
 // gives none.
 TEST(GroundLock, TheOffsetLaysTheScansGroundOnTheMaps) {
-  sim::World w;
-  w.name = "slope";
-  w.min = {-30, -30};
-  w.max = {30, 30};
-  w.terrain = sim::FlatTerrain(w.min, w.max, 0.0, 1.0);
+  sim::World w = Field("slope", 30);
   for (int y = 0; y < w.terrain.ny; ++y) {
     for (int x = 0; x < w.terrain.nx; ++x) w.terrain.z[static_cast<std::size_t>(y * w.terrain.nx + x)] = static_cast<float>(0.06 * (w.terrain.origin.x() + x * w.terrain.cell));
   }
