@@ -47,7 +47,7 @@ struct TrialSpec {
   double min_task_gain_m3 = frontier::FrontierConfig().min_gain_m3;     ///< a frontier cluster whose best viewpoint sees less unknown gives no task
   double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   bool peer_explored_unknown_open = frontier::FrontierConfig().peer_explored_unknown_open;  ///< unknown a tied peer saw from near faces a frontier (FrontierConfig)
-  double ring_ground_gap_m = topo::RingGroundConfig().max_gap_m;      ///< the widest gap between a scan's rings laid with ground (0: none)
+  double ring_ground_gap_m = mapper::MapperConfig().ring_ground.max_gap_m;  ///< the widest gap between a scan's rings laid with ground (0: none)
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
