@@ -174,6 +174,11 @@ GridAccuracy MeasureGrid(const sim::Simulator& sim, const topo::TraversabilityGr
       while (band < GridAccuracy::kBandsM.size() && d >= GridAccuracy::kBandsM[band]) ++band;
       const std::size_t truth = nav.State(p.x(), p.y()) == sim::CellState::kFree ? 0 : 1;
       ++out.counts[band][truth][static_cast<std::size_t>(grid.labels[grid.Index(x, y)])];
+      int i = 0, j = 0;
+      if (truth == 0 && nav.CellOf(p.x(), p.y(), i, j) && sim.team_seen()[nav.Index(i, j)]) {
+        ++out.seen_free[band];
+        out.seen_free_unknown[band] += grid.labels[grid.Index(x, y)] == topo::CellLabel::kUnknown;
+      }
       const float z = grid.ground_z[grid.Index(x, y)];
       if (truth != 0 || std::isnan(z)) continue;
       const Eigen::Vector3d q = T_world_map * Eigen::Vector3d(c.x(), c.y(), z);
@@ -322,7 +327,8 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
                       {"keyframes", run.mapper(i).keyframe_count()}});
   }
   // The first robot's grid, placed in the world by its current pose (what its labels rest on):
-  // per distance band, the share of free ground read blocked (an obstacle, a step), its ground
+  // per distance band, the share of free ground read blocked (an obstacle, a step), of the free
+  // ground some LiDAR saw the share it reads unknown, its ground
   // height's mean error and share off by more than half a step; and its keyframes' tilt (RMS,
   // max) per robot of the team as it sees it.
   nlohmann::json grid0 = nullptr;
@@ -334,6 +340,7 @@ Result<void> TraceWriter::Tick(TeamRun& run, const TickSnapshot& tick) {
     grid0 = nlohmann::json::object();
     for (std::size_t b = 0; b < acc.ground.size(); ++b) {
       grid0["free_blocked"].push_back(r3(acc.FreeShare(b, b, {topo::CellLabel::kObstacle, topo::CellLabel::kUntraversable})));
+      grid0["seen_unknown"].push_back(r3(acc.SeenFreeUnknown(b)));
       grid0["ground_mean_m"].push_back(r3(acc.ground[b].mean_m()));
       grid0["ground_off"].push_back(r3(acc.ground[b].off_share()));
     }

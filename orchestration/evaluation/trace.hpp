@@ -62,6 +62,12 @@ struct GridAccuracy {
   double FreeRead(std::size_t first, std::size_t last) const { return FreeShare(first, last, {topo::CellLabel::kTraversable, topo::CellLabel::kUnreachable}); }
   /// Of the seen free cells, the share labelled a step or slope (untraversable).
   double FreeAsStep(std::size_t band) const { return FreeShare(band, band, {topo::CellLabel::kUntraversable}); }
+  /// Free cells some LiDAR saw (the coverage's), per band: all, and those the grid reads unknown.
+  std::array<std::size_t, kBandsM.size() + 1> seen_free{}, seen_free_unknown{};
+  /// Of the free cells some LiDAR saw, the share the grid reads unknown.
+  double SeenFreeUnknown(std::size_t band) const {
+    return seen_free[band] ? static_cast<double>(seen_free_unknown[band]) / static_cast<double>(seen_free[band]) : 0.0;
+  }
   /// Of the seen free cells in bands first..last, the share with one of `labels`.
   double FreeShare(std::size_t first, std::size_t last, std::initializer_list<topo::CellLabel> labels) const;
   /// Ground height against the terrain's, on free cells with a ground height (observed or filled),

@@ -97,7 +97,7 @@ TEST(Exploration, TheTraceWritesItsFilesAndCharts) {
     // The first robot's grid per distance band, once it has one; its team's keyframe tilt.
     if (!j.at("grid0").is_null()) {
       ++with_grid;
-      for (const char* key : {"free_blocked", "ground_mean_m", "ground_off"}) EXPECT_EQ(j.at("grid0").at(key).size(), GridAccuracy::kBandsM.size() + 1) << key;
+      for (const char* key : {"free_blocked", "seen_unknown", "ground_mean_m", "ground_off"}) EXPECT_EQ(j.at("grid0").at(key).size(), GridAccuracy::kBandsM.size() + 1) << key;
     }
     EXPECT_TRUE(j.at("tilt0_deg").is_object());
     ++n;

@@ -72,5 +72,26 @@ TEST(GridAccuracy, SignedErrorsDoNotCancelInTheAbsoluteMean) {
   EXPECT_DOUBLE_EQ(a.ground[3].off_share(), 1.0);
 }
 
+// One scan at the origin sees the flat ground to the coverage radius (10 m); a grid that knows the
+// ground to 7 m reads unknown none of what was seen within 5 m and the part of 5-10 m beyond 7 m.
+TEST(GridAccuracy, SeenGroundTheGridReadsUnknown) {
+  sim::Simulator sim = FlatSim(40);
+  (void)sim.TakeScan(0);
+  auto g = Grid([](double) { return 0.5; });
+  const Eigen::Vector2d centre = g.Centre(g.nx / 2, g.ny / 2);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      if ((g.Centre(x, y) - centre).norm() > 7) g.labels[g.Index(x, y)] = topo::CellLabel::kUnknown;
+    }
+  }
+  const GridAccuracy a = MeasureGrid(sim, g, Eigen::Isometry3d::Identity());
+  EXPECT_GT(a.seen_free[0], 0u);
+  EXPECT_DOUBLE_EQ(a.SeenFreeUnknown(0), 0.0);
+  // (100 - 49) / (100 - 25) of the 5-10 m annulus, as far as the cells resolve it.
+  EXPECT_NEAR(a.SeenFreeUnknown(1), 51.0 / 75.0, 0.06);
+  EXPECT_EQ(a.seen_free[3], 0u);  // beyond the coverage radius nothing counts as seen
+  EXPECT_DOUBLE_EQ(a.SeenFreeUnknown(3), 0.0);
+}
+
 }  // namespace
 }  // namespace cairn::evaluation
