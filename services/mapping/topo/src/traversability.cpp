@@ -246,7 +246,7 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
     const int bin = std::min(config.azimuth_bins - 1, static_cast<int>(az / (2 * M_PI) * config.azimuth_bins));
     bins[static_cast<std::size_t>(bin)].push_back({range, p.z(), p});
   }
-  const double tan_slope = std::tan(config.slope_change_deg * M_PI / 180.0);
+  const double tan_change = std::tan(config.slope_change_deg * M_PI / 180.0);
   const double tan_max_slope = std::tan(config.max_slope_deg * M_PI / 180.0);
   const Eigen::Isometry3d T_sensor_base = T_base_sensor.inverse();
   for (auto& bin : bins) {
@@ -262,10 +262,10 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
       const double gap = r.range - last->range;
       // The ground goes on as it went, within noise and a slowly changing slope; a low hit on an
       // obstacle's face does not (nor a drop).
-      if (std::abs(r.z - last->z - slope * gap) > config.max_dz_m + gap * tan_slope) break;
-      if (gap > config.step_m) slope = std::clamp((r.z - last->z) / gap, -tan_max_slope, tan_max_slope);
-      if (gap > config.step_m && gap <= config.max_gap_m) {
-        const int n = static_cast<int>(std::floor(gap / config.step_m));
+      if (std::abs(r.z - last->z - slope * gap) > config.max_dz_m + gap * tan_change) break;
+      if (gap > config.step_m) {
+        slope = std::clamp((r.z - last->z) / gap, -tan_max_slope, tan_max_slope);
+        const int n = gap <= config.max_gap_m ? static_cast<int>(std::floor(gap / config.step_m)) : 0;
         for (int k = 1; k < n; ++k) {
           const double t = static_cast<double>(k) / n;
           out.push_back((T_sensor_base * (last->base + t * (r.base - last->base))).cast<float>());

@@ -17,6 +17,14 @@ std::uint16_t Add(std::uint16_t count, int delta) {
   return static_cast<std::uint16_t>(std::clamp(static_cast<int>(count) + delta, 0, 65535));
 }
 
+// Adds (or with negative counts removes) hits and their heights' sum to a voxel; a voxel left
+// without hits keeps no height.
+void CountHits(Voxel& v, int hits, float z_sum) {
+  v.hits = Add(v.hits, hits);
+  v.z_sum += z_sum;
+  if (v.hits == 0) v.z_sum = 0;
+}
+
 }  // namespace
 
 VoxelMap::VoxelMap(VoxelMapConfig config) : config_(config) {}
@@ -129,11 +137,7 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
       t_max[a] += t_delta[a];
     }
     Voxel& v = At(end_key);
-    if (group.hits > 0) {
-      v.hits = Add(v.hits, weight * group.hits);
-      v.z_sum += static_cast<float>(weight) * group.z_sum;
-      if (v.hits == 0) v.z_sum = 0;
-    }
+    if (group.hits > 0) CountHits(v, weight * group.hits, static_cast<float>(weight) * group.z_sum);
     if (!group.ray_ends_in_hit) v.misses = Add(v.misses, weight);
   }
   return stats;
@@ -147,10 +151,7 @@ void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int 
     for (int dx = -r; dx <= r; ++dx) {
       const Key k = c + Key(dx, dy, 0);
       if ((Centre(k) - ground).head<2>().norm() > radius_m) continue;
-      Voxel& v = At(k);
-      v.hits = Add(v.hits, weight);
-      v.z_sum += static_cast<float>(weight * ground.z());
-      if (v.hits == 0) v.z_sum = 0;
+      CountHits(At(k), weight, static_cast<float>(weight * ground.z()));
     }
   }
 }
@@ -159,10 +160,7 @@ void VoxelMap::AddHits(const std::vector<Eigen::Vector3f>& points_sensor, const 
   for (const Eigen::Vector3f& ps : points_sensor) {
     if (!ps.allFinite()) continue;
     const Eigen::Vector3d p = T_map_sensor * ps.cast<double>();
-    Voxel& v = At(KeyOf(p));
-    v.hits = Add(v.hits, weight);
-    v.z_sum += static_cast<float>(weight * p.z());
-    if (v.hits == 0) v.z_sum = 0;
+    CountHits(At(KeyOf(p)), weight, static_cast<float>(weight * p.z()));
   }
 }
 

@@ -96,8 +96,9 @@ struct MapperConfig {
   topo::TraversabilityConfig traversability;
   /// Ground laid between a keyframe's rings where nothing stood between them. Off (max_gap_m 0)
   /// by default: on 14 M cases it covered more (+5.4 points at 200 s), but its laid ground makes
-  /// obstacles of free ground (urban-S 1: 70-78 % of the seen flat ground read as ground at 5-25
-  /// m against 91-97 %; docs/exploration.md, "Ground between the rings").
+  /// obstacles of free ground (urban-S 1: 70-78 % of the seen free ground read as ground at 5-25
+  /// m, where Exploration.TheTeamExploresAndTheSameSpecRepeats asks 85 %; docs/exploration.md,
+  /// "Ground between the rings").
   topo::RingGroundConfig ring_ground{.max_gap_m = 0};
   topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;
