@@ -69,9 +69,10 @@ struct Mapped {
   sim::LidarModel lidar = *sim::LidarPreset("vlp16");
   VoxelMap map;
   std::vector<Eigen::Isometry3d> poses;
+  bool lay_ring_ground = false;
 
-  /// Drives through the corners, a keyframe every 2 m.
-  explicit Mapped(const std::vector<Eigen::Vector2d>& corners) {
+  /// Drives through the corners, a keyframe every 2 m (laying ground between each scan's rings).
+  explicit Mapped(const std::vector<Eigen::Vector2d>& corners, bool ring_ground = false) : lay_ring_ground(ring_ground) {
     Stop(corners.front());
     for (std::size_t i = 1; i < corners.size(); ++i) {
       const Eigen::Vector2d a = corners[i - 1], b = corners[i];
@@ -81,7 +82,13 @@ struct Mapped {
   }
   void Stop(const Eigen::Vector2d& s) {
     poses.push_back(SensorAt(s.x(), s.y(), 0.3 * static_cast<double>(poses.size())));
-    map.Integrate(Scan(scene, lidar, poses.back(), poses.size()), poses.back());
+    const std::vector<Eigen::Vector3f> scan = Scan(scene, lidar, poses.back(), poses.size());
+    map.Integrate(scan, poses.back());
+    if (lay_ring_ground) {
+      Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d::Identity();
+      T_base_sensor.translation().z() = poses.back().translation().z();
+      map.AddLaidGround(GroundBetweenRings(scan, T_base_sensor), poses.back());
+    }
     map.AddFootprint({s.x(), s.y(), 0.0}, 0.5);
   }
 };
@@ -118,25 +125,89 @@ TEST(VoxelMap, AScanIntegratedAndRemovedLeavesAnEmptyMap) {
   EXPECT_EQ(observed, 0u);
 }
 
-TEST(VoxelMap, HitsWithoutRaysAddOnlyTheirVoxelsAndComeOutAgain) {
+TEST(VoxelMap, LaidGroundChangesNoVoxelAndComesOutAgain) {
   VoxelMap map;
   const Eigen::Isometry3d T = SensorAt(1, 2);
   const std::vector<Eigen::Vector3f> points = {{5.1f, 0.1f, -0.7f}, {5.12f, 0.12f, -0.68f}, {9.1f, 3.1f, -0.7f}, {std::nanf(""), 0, 0}};
-  map.AddHits(points, T);
+  map.AddLaidGround(points, T);
   std::size_t observed = 0;
-  map.ForEachObserved({-500, -500, -50}, {500, 500, 50}, [&](const VoxelMap::Key&, const Voxel& v) {
-    ++observed;
-    EXPECT_EQ(v.misses, 0);
-  });
-  EXPECT_EQ(observed, 2u);  // two points share a voxel; no ray, no missed voxel
-  const Voxel* v = map.Find(map.KeyOf(T * Eigen::Vector3d(5.1, 0.1, -0.7)));
-  ASSERT_NE(v, nullptr);
-  EXPECT_EQ(v->hits, 2);
-  EXPECT_NEAR(v->z_sum / v->hits, 0.11, 1e-5);  // the mean of the two heights, 0.1 and 0.12
-  map.AddHits(points, T, -1);
-  observed = 0;
   map.ForEachObserved({-500, -500, -50}, {500, 500, 50}, [&](const VoxelMap::Key&, const Voxel&) { ++observed; });
-  EXPECT_EQ(observed, 0u);
+  EXPECT_EQ(observed, 0u);  // no voxel hit, none missed
+  const VoxelMap::Key k = map.KeyOf(T * Eigen::Vector3d(5.1, 0.1, -0.7));
+  EXPECT_NEAR(map.LaidGround(k.x(), k.y()), 0.11, 1e-5);  // two points share a column: the mean of 0.1 and 0.12
+  const VoxelMap::Key far = map.KeyOf(T * Eigen::Vector3d(9.1, 3.1, -0.7));
+  EXPECT_NEAR(map.LaidGround(far.x(), far.y()), 0.1, 1e-5);
+  EXPECT_TRUE(std::isnan(map.LaidGround(k.x() + 3, k.y())));
+  map.AddLaidGround(points, T, -1);
+  EXPECT_TRUE(std::isnan(map.LaidGround(k.x(), k.y())));
+  EXPECT_TRUE(std::isnan(map.LaidGround(far.x(), far.y())));
+}
+
+// Laid ground is a guess the grid takes only where it reads traversable: not over observed ground,
+// not where it would step up from the ground beside it (a ramp laid up a wall's foot), not under
+// an obstacle.
+TEST(Traversability, LaidGroundNeverBlocksACell) {
+  const auto in_frame = [](const Eigen::Isometry3d& T_map_sensor, const std::vector<Eigen::Vector3f>& map_points) {
+    std::vector<Eigen::Vector3f> out;
+    for (const auto& p : map_points) out.push_back((T_map_sensor.inverse() * p.cast<double>()).cast<float>());
+    return out;
+  };
+  VoxelMap map;
+  // Observed ground, x 0-4, y 0-4, seen from above.
+  std::vector<Eigen::Vector3f> ground;
+  for (double x = 0.1; x < 4; x += 0.2) {
+    for (double y = 0.1; y < 4; y += 0.2) ground.push_back(Eigen::Vector3f(x, y, 0.05f));
+  }
+  Eigen::Isometry3d above = Eigen::Isometry3d::Identity();
+  above.translation() = Eigen::Vector3d(2, 2, 3);
+  map.Integrate(in_frame(above, ground), above);
+  // A canopy 0.4-0.6 m up at x 4.5-5, y 5.5-6, seen from a low sensor whose rays to a wall
+  // beyond the grid pass under it.
+  std::vector<Eigen::Vector3f> low_scan;
+  for (double y = 5.52; y < 6; y += 0.05) {
+    for (double z = 0.42; z < 0.6; z += 0.05) low_scan.push_back(Eigen::Vector3f(4.7f, y, z));  // its face
+  }
+  for (double y = 4.5; y < 7; y += 0.02) low_scan.push_back(Eigen::Vector3f(10.5f, y, 0.35f));
+  Eigen::Isometry3d low = Eigen::Isometry3d::Identity();
+  low.translation() = Eigen::Vector3d(2, 5.75, 0.3);
+  map.Integrate(in_frame(low, low_scan), low);
+  // Laid ground: level with the observed ground at x 4-6 (and y 5-7, under the canopy), a
+  // plateau a step up at x 6-8, y 0-4, and a point inside the observed square 0.3 m up.
+  std::vector<Eigen::Vector3f> laid;
+  for (double x = 4.1; x < 8; x += 0.2) {
+    for (double y = 0.1; y < 4; y += 0.2) laid.push_back(Eigen::Vector3f(x, y, x < 6 ? 0.05f : 0.4f));
+  }
+  for (double x = 4.1; x < 6; x += 0.2) {
+    for (double y = 5.1; y < 7; y += 0.2) laid.push_back(Eigen::Vector3f(x, y, 0.05f));
+  }
+  laid.push_back(Eigen::Vector3f(1.1f, 1.1f, 0.35f));
+  map.AddLaidGround(laid, Eigen::Isometry3d::Identity());
+  const TraversabilityGrid g = ComputeTraversability(map, {0, 0}, {8, 7}, 0.0);
+  const auto ground_at = [&](const Eigen::Vector2d& p) { return g.ground_z[g.Index(g.CellOf(p).x(), g.CellOf(p).y())]; };
+  EXPECT_EQ(g.LabelAt({1.1, 1.1}), CellLabel::kTraversable);  // observed ground wins
+  EXPECT_NEAR(ground_at({1.1, 1.1}), 0.05, 0.01);
+  EXPECT_EQ(g.LabelAt({5.1, 0.5}), CellLabel::kTraversable);  // level laid ground beside it
+  EXPECT_NEAR(ground_at({5.1, 0.5}), 0.05, 1e-4);
+  EXPECT_EQ(g.LabelAt({5.5, 6.5}), CellLabel::kTraversable);  // and beside the canopy
+  EXPECT_EQ(g.LabelAt({4.7, 5.7}), CellLabel::kUnknown);      // under it: dropped, not an obstacle
+  EXPECT_EQ(g.LabelAt({5.9, 0.5}), CellLabel::kUnknown);      // both sides of the step: dropped
+  EXPECT_EQ(g.LabelAt({6.1, 0.5}), CellLabel::kUnknown);
+  std::size_t blocked = 0, plateau = 0, plateau_traversable = 0;
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      const CellLabel l = g.Label(x, y);
+      blocked += l == CellLabel::kObstacle || l == CellLabel::kUntraversable;
+      const Eigen::Vector2d c = g.Centre(x, y);
+      if (c.x() > 6.3 && c.x() < 8 && c.y() < 4) ++plateau, plateau_traversable += l == CellLabel::kTraversable;
+    }
+  }
+  EXPECT_EQ(blocked, 0u);
+  EXPECT_EQ(plateau_traversable, plateau);  // flat in itself, it contradicts nothing seen
+  // Without the laid ground, the columns are unknown.
+  map.AddLaidGround(laid, Eigen::Isometry3d::Identity(), -1);
+  const TraversabilityGrid bare = ComputeTraversability(map, {0, 0}, {8, 7}, 0.0);
+  EXPECT_EQ(bare.LabelAt({5.1, 0.5}), CellLabel::kUnknown);
+  EXPECT_EQ(bare.LabelAt({6.5, 0.5}), CellLabel::kUnknown);
 }
 
 TEST(VoxelMap, ExclusionsDropAnotherRobotsPoints) {
@@ -151,33 +222,44 @@ TEST(VoxelMap, ExclusionsDropAnotherRobotsPoints) {
   for (std::uint8_t byte : occ.bits) EXPECT_EQ(byte, 0);
 }
 
+// With and without the ground laid between the rings (whose walk along a bin can climb a wall's
+// low hits met at a grazing angle: the grid drops laid ground that steps up from the floor).
 TEST(Traversability, LabelsMatchTheWorld) {
-  Mapped m({{0, 0}, {-8, 0}, {-10, -8}, {0, -12}});
-  const TraversabilityGrid g = ComputeTraversability(m.map, {-20, -20}, {20, 20}, 0.0);
-  const auto obstacles = Obstacles(m.world);
-  std::size_t checked_free = 0, checked_blocked = 0, wrong = 0;
-  for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) {
-      const CellLabel l = g.Label(x, y);
-      if (l == CellLabel::kUnknown) continue;
-      const Eigen::Vector2d c = g.Centre(x, y);
-      double clearance = 1e9;
-      for (const auto& b : obstacles) clearance = std::min(clearance, DistanceToBox(c, b));
-      if (clearance > 0.45) {  // two cells from any obstacle: must be drivable (curb and canopy included)
-        ++checked_free;
-        wrong += l != CellLabel::kTraversable;
-      } else if (clearance == 0.0 && l != CellLabel::kUntraversable) {
-        ++checked_blocked;
-        wrong += l != CellLabel::kObstacle;
+  std::size_t wrong_without = 0, checked_free_without = 0;
+  for (const bool ring_ground : {false, true}) {
+    SCOPED_TRACE(ring_ground ? "with ring ground" : "without");
+    Mapped m({{0, 0}, {-8, 0}, {-10, -8}, {0, -12}}, ring_ground);
+    const TraversabilityGrid g = ComputeTraversability(m.map, {-20, -20}, {20, 20}, 0.0);
+    const auto obstacles = Obstacles(m.world);
+    std::size_t checked_free = 0, checked_blocked = 0, wrong = 0;
+    for (int y = 0; y < g.ny; ++y) {
+      for (int x = 0; x < g.nx; ++x) {
+        const CellLabel l = g.Label(x, y);
+        if (l == CellLabel::kUnknown) continue;
+        const Eigen::Vector2d c = g.Centre(x, y);
+        double clearance = 1e9;
+        for (const auto& b : obstacles) clearance = std::min(clearance, DistanceToBox(c, b));
+        if (clearance > 0.45) {  // two cells from any obstacle: must be drivable (curb and canopy included)
+          ++checked_free;
+          wrong += l != CellLabel::kTraversable;
+        } else if (clearance == 0.0 && l != CellLabel::kUntraversable) {
+          ++checked_blocked;
+          wrong += l != CellLabel::kObstacle;
+        }
       }
     }
+    EXPECT_GT(checked_free, 5000u);
+    EXPECT_GT(checked_blocked, 30u);
+    EXPECT_LE(wrong, (checked_free + checked_blocked) / 200) << wrong << " wrong of " << checked_free + checked_blocked;
+    // Under the canopy and on the curb.
+    EXPECT_EQ(g.LabelAt({-6, -6}), CellLabel::kTraversable);
+    EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
+    if (ring_ground) {
+      EXPECT_LE(wrong, wrong_without);                          // laid ground labels nothing wrong
+      EXPECT_GT(checked_free, 11 * checked_free_without / 10);  // and more of the free ground is known
+    }
+    wrong_without = wrong, checked_free_without = checked_free;
   }
-  EXPECT_GT(checked_free, 5000u);
-  EXPECT_GT(checked_blocked, 30u);
-  EXPECT_LE(wrong, (checked_free + checked_blocked) / 200) << wrong << " wrong of " << checked_free + checked_blocked;
-  // Under the canopy and on the curb.
-  EXPECT_EQ(g.LabelAt({-6, -6}), CellLabel::kTraversable);
-  EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
 }
 
 // One scan of open ground from a VLP-16 0.75 m up, with a 0.5 m box 6 m out along +x: the ground
@@ -214,7 +296,7 @@ TEST(RingGround, TheGapBetweenTwoRingsIsLaidWithGroundWhereNothingStood) {
   VoxelMap alone, with;
   alone.Integrate(scan, T_base_sensor);
   with.Integrate(scan, T_base_sensor);
-  with.AddHits(laid, T_base_sensor);
+  with.AddLaidGround(laid, T_base_sensor);
   const auto share_traversable = [](const TraversabilityGrid& g) {
     std::size_t cells = 0, known = 0;
     for (int y = 0; y < g.ny; ++y) {

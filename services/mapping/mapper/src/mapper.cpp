@@ -264,7 +264,7 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
 
 void Mapper::Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor, int weight) {
   map_.Integrate(kf.map_cloud, T_world_sensor, weight, kf.exclusions);
-  map_.AddHits(kf.ring_ground, T_world_sensor, weight);
+  map_.AddLaidGround(kf.ring_ground, T_world_sensor, weight);
   const Eigen::Isometry3d T_world_base = T_world_sensor * config_.T_base_sensor.inverse();
   map_.AddFootprint(T_world_base.translation(), config_.subgraph.robot.radius_m + 0.15, weight);
   if (weight > 0) kf.T_world_sensor_integrated = T_world_sensor;

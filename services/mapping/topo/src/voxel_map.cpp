@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cairn::topo {
 namespace {
@@ -156,12 +157,25 @@ void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int 
   }
 }
 
-void VoxelMap::AddHits(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight) {
+void VoxelMap::AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight) {
   for (const Eigen::Vector3f& ps : points_sensor) {
     if (!ps.allFinite()) continue;
     const Eigen::Vector3d p = T_map_sensor * ps.cast<double>();
-    CountHits(At(KeyOf(p)), weight, static_cast<float>(weight * p.z()));
+    const Key k = KeyOf(p);
+    auto& slot = laid_[Eigen::Vector2i(k.x() >> 3, k.y() >> 3)];
+    if (!slot) slot = std::make_unique<LaidBlock>();
+    const std::size_t i = static_cast<std::size_t>((k.y() & 7) * kBlock + (k.x() & 7));
+    slot->count[i] = std::max(0, slot->count[i] + weight);
+    slot->z_sum[i] = slot->count[i] == 0 ? 0.0f : slot->z_sum[i] + static_cast<float>(weight * p.z());
   }
+}
+
+float VoxelMap::LaidGround(int x, int y) const {
+  const auto it = laid_.find(Eigen::Vector2i(x >> 3, y >> 3));
+  if (it == laid_.end()) return std::numeric_limits<float>::quiet_NaN();
+  const std::size_t i = static_cast<std::size_t>((y & 7) * kBlock + (x & 7));
+  const std::int32_t n = it->second->count[i];
+  return n > 0 ? it->second->z_sum[i] / static_cast<float>(n) : std::numeric_limits<float>::quiet_NaN();
 }
 
 collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen::Vector3d& max) const {
@@ -176,6 +190,8 @@ collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen:
   return out;
 }
 
-std::size_t VoxelMap::MemoryBytes() const { return blocks_.size() * (sizeof(Block) + sizeof(Key) + 2 * sizeof(void*)); }
+std::size_t VoxelMap::MemoryBytes() const {
+  return blocks_.size() * (sizeof(Block) + sizeof(Key) + 2 * sizeof(void*)) + laid_.size() * (sizeof(LaidBlock) + sizeof(Eigen::Vector2i) + 2 * sizeof(void*));
+}
 
 }  // namespace cairn::topo

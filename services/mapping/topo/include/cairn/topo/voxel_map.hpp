@@ -67,9 +67,15 @@ class VoxelMap {
   /// hit once, as if seen. A LiDAR does not see the few metres around its own base, but the
   /// wheels stand there.
   void AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight = 1);
-  /// Adds (or removes) hits at points (sensor frame; NaN skipped) without their rays: ground known
-  /// where no ray ended (GroundBetweenRings), the rays over it being the scan's own.
-  void AddHits(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight = 1);
+  /// Adds (or removes) laid ground at points (sensor frame; NaN skipped): ground known where no
+  /// ray ended (GroundBetweenRings), the rays over it being the scan's own. It is kept apart from
+  /// the voxels, per column at the map's resolution (a count and a height sum), and is only a
+  /// guess: the traversability uses it where the column has no observed ground, and only where it
+  /// reads traversable. No voxel changes.
+  void AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight = 1);
+  /// The mean height of the ground laid in column (x, y) (voxel keys), NaN where none.
+  float LaidGround(int x, int y) const;
+  std::size_t laid_block_count() const { return laid_.size(); }
 
   Key KeyOf(const Eigen::Vector3d& p) const;
   Eigen::Vector3d Centre(const Key& k) const;
@@ -126,8 +132,23 @@ class VoxelMap {
   Voxel& At(const Key& k);
   void Miss(const Key& k, int weight);
 
+  /// Laid ground of 8 x 8 columns.
+  struct LaidBlock {
+    std::array<std::int32_t, kBlock * kBlock> count{};
+    std::array<float, kBlock * kBlock> z_sum{};
+  };
+  struct ColumnHash {
+    std::size_t operator()(const Eigen::Vector2i& k) const {
+      return (static_cast<std::size_t>(static_cast<std::uint32_t>(k.x())) * 73856093u) ^ (static_cast<std::size_t>(static_cast<std::uint32_t>(k.y())) * 19349663u);
+    }
+  };
+  struct ColumnEqual {
+    bool operator()(const Eigen::Vector2i& a, const Eigen::Vector2i& b) const { return a == b; }
+  };
+
   VoxelMapConfig config_;
   std::unordered_map<Key, std::unique_ptr<Block>, KeyHash, KeyEqual> blocks_;
+  std::unordered_map<Eigen::Vector2i, std::unique_ptr<LaidBlock>, ColumnHash, ColumnEqual> laid_;
   Block* last_block_ = nullptr;  ///< the block of the last access (rays stay in one block for a while)
   Key last_key_{INT32_MIN, INT32_MIN, INT32_MIN};
 };
