@@ -48,11 +48,10 @@ void OdometrySim::Update(const Eigen::Isometry3d& T_world_prev, const Eigen::Iso
   const double z_true = T_world_now.translation().z() - T_world_start_.translation().z();
   z_ = z_true + z_rate_ * distance_;
 
-  // Roll and pitch are kept true: express the true tilt relative to the true heading.
-  const Eigen::Matrix3d R_start = T_world_start_.linear();
-  const Eigen::Matrix3d R_rel = R_start.transpose() * T_world_now.linear();
-  const double yaw_rel_true = YawOf(R_rel);
-  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(-yaw_rel_true, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_rel;
+  // Roll and pitch are kept true, against gravity: the frame is level, as the positions above are
+  // (horizontal increments, the true height change), not tilted as the start pose stood.
+  const Eigen::Matrix3d R_now = T_world_now.linear();
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(-YawOf(R_now), Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_now;
   T_odom_base_.linear() = Eigen::AngleAxisd(yaw_, Eigen::Vector3d::UnitZ()).toRotationMatrix() * tilt;
   T_odom_base_.translation() = Eigen::Vector3d(x_, y_, z_);
 }

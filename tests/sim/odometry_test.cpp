@@ -100,5 +100,34 @@ TEST(Odometry, NoDriftIsExact) {
   EXPECT_NEAR(d.yaw, 0, 1e-12);
 }
 
+// From a start pitched up a 3 degree slope and rolled 2 degrees, up the slope and over a crest
+// onto the level: without drift the odometry is the true motion in a level frame at the start's
+// position and heading (the map of a robot starting on a slope is not tilted by it).
+TEST(Odometry, TheFrameIsLevelWhereverTheRobotStarts) {
+  const auto pose = [](double x, double y, double z, double yaw, double pitch, double roll) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    T.translation() = Eigen::Vector3d(x, y, z);
+    return T;
+  };
+  const double yaw = 0.7, slope = -3.0 * M_PI / 180.0, roll = 2.0 * M_PI / 180.0;  // nose up: negative pitch about y
+  std::vector<Eigen::Isometry3d> path;
+  for (int k = 0; k <= 200; ++k) {  // 20 m up the slope, then 20 m on the level
+    const double s = 0.2 * k, up = std::min(s, 20.0);
+    const bool level = s > 20.0;
+    path.push_back(pose(3 + s * std::cos(yaw), -2 + s * std::sin(yaw), 1.5 + up * std::tan(-slope), yaw, level ? 0.0 : slope, level ? 0.0 : roll));
+  }
+  OdometrySim o(DriftParams::None(), 1, 0);
+  const Eigen::Isometry3d T_world_level_start = pose(3, -2, 1.5, yaw, 0, 0);
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    o.Update(path[k - 1], path[k], 0.2);
+    const Eigen::Isometry3d expected = T_world_level_start.inverse() * path[k];
+    EXPECT_LT((o.T_odom_base().translation() - expected.translation()).norm(), 1e-6) << "step " << k;
+    EXPECT_LT(Eigen::AngleAxisd(o.T_odom_base().linear().transpose() * expected.linear()).angle(), 1e-9) << "step " << k;
+  }
+}
+
 }  // namespace
 }  // namespace cairn::sim

@@ -1,8 +1,9 @@
 // Odometry like a LiDAR-inertial front end's: the true motion with a constant distance-scale
 // error, a yaw-rate bias doing a random walk, white noise on position and heading, and a z drift
 // proportional to distance. Roll and pitch stay true (gravity makes them observable). The odometry
-// frame is the robot's start pose. Default magnitudes give about 1-2 % of distance travelled,
-// what the paper's standalone Fast-LIO2 shows.
+// frame is level, at the robot's start position and heading (a LiDAR-inertial front end aligns its
+// frame with gravity; a robot starting on a slope does not tilt its map by the slope). Default
+// magnitudes give about 1-2 % of distance travelled, what the paper's standalone Fast-LIO2 shows.
 //
 // Per metre ds travelled forward and dpsi turned in time dt (body frame increments):
 //   ds_odom   = (1 + s) ds + n_p,            s ~ N(0, scale_sigma^2) once,  n_p ~ N(0, xy_noise^2 |ds|)
@@ -40,7 +41,7 @@ class OdometrySim {
   /// Integrates the true motion from T_world_prev to T_world_now over dt.
   void Update(const Eigen::Isometry3d& T_world_prev, const Eigen::Isometry3d& T_world_now, double dt);
 
-  /// Pose of the base in the odometry frame (identity at the start).
+  /// Pose of the base in the odometry frame (at the start: its roll and pitch only).
   const Eigen::Isometry3d& T_odom_base() const { return T_odom_base_; }
   /// Covariance of T_odom_base, ROS order (x, y, z, rot x, rot y, rot z), 6x6.
   Eigen::Matrix<double, 6, 6> Covariance() const;
