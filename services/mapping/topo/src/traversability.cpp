@@ -107,8 +107,10 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
     }
   }
   // Laid ground (VoxelMap::AddLaidGround) stands in where no ground was observed, inside the band.
+  // Where it reads blocked (laid up a wall's foot, under something standing), it stays blocked: a
+  // column dropped back to unknown is a hole in seen ground, a frontier no scan clears (dropping
+  // such columns gave no gain on 14 M cases, keeping them 8 points: docs/exploration.md).
   const double band_lo = reference_z - config.band_below_m, band_hi = reference_z + config.band_above_m;
-  std::vector<char> laid(cells, 0);
   for (int y = 0; y < g.ny; ++y) {
     for (int x = 0; x < g.nx; ++x) {
       float& ground = g.ground_z[g.Index(x, y)];
@@ -116,7 +118,6 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
       const float z = map.LaidGround(lo.x() + x, lo.y() + y);
       if (std::isnan(z) || z < band_lo || z > band_hi) continue;
       ground = z;
-      laid[g.Index(x, y)] = 1;
     }
   }
   std::vector<char> blocked(cells, 0);
@@ -163,17 +164,6 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
     }
   };
   label();
-  // Laid ground is a guess: where it reads anything but traversable (a step to the observed ground
-  // beside it, an obstacle standing on it) it is dropped, and the column is unknown as before.
-  bool dropped = false;
-  for (std::size_t i = 0; i < cells; ++i) {
-    if (!laid[i] || g.labels[i] == CellLabel::kTraversable) continue;
-    g.ground_z[i] = std::numeric_limits<float>::quiet_NaN();
-    g.labels[i] = CellLabel::kUnknown;
-    blocked[i] = 0;
-    dropped = true;
-  }
-  if (dropped) label();
   // Ground between the rings a sparse LiDAR leaves on the ground: where rays crossed the body's
   // height band and the observed traversable ground around (within fill_radius_m) agrees within
   // half a step, its mean stands in (integral images of count, sum and sum of

@@ -5,9 +5,8 @@
 // without observed ground whose body band rays did cross takes the mean of the observed ground
 // within fill_radius_m when that ground agrees within half a step. The wider gaps between far
 // rings are laid with ground from the scans themselves (GroundBetweenRings, kept in the map apart
-// from its voxels: VoxelMap::AddLaidGround); laid ground stands in for a column without observed
-// ground, and is dropped again where it would read anything but traversable: a guess never
-// blocks a cell. Then the cell is
+// from its voxels: VoxelMap::AddLaidGround); laid ground stands in only for a column without
+// observed ground, and is labelled as observed ground would be. Then the cell is
 //   unknown       no ground seen,
 //   obstacle      an occupied voxel between ground + max_step_m and ground + robot_height_m
 //                 (a wall, a parked car, a pole; a tree canopy above the robot is not one),

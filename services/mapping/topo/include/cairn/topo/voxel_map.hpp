@@ -69,9 +69,8 @@ class VoxelMap {
   void AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight = 1);
   /// Adds (or removes) laid ground at points (sensor frame; NaN skipped): ground known where no
   /// ray ended (GroundBetweenRings), the rays over it being the scan's own. It is kept apart from
-  /// the voxels, per column at the map's resolution (a count and a height sum), and is only a
-  /// guess: the traversability uses it where the column has no observed ground, and only where it
-  /// reads traversable. No voxel changes.
+  /// the voxels, per column at the map's resolution (a count and a height sum): the
+  /// traversability uses it only where the column has no observed ground. No voxel changes.
   void AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight = 1);
   /// The mean height of the ground laid in column (x, y) (voxel keys), NaN where none.
   float LaidGround(int x, int y) const;
