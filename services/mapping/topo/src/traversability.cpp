@@ -109,7 +109,7 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
   // Laid ground (VoxelMap::AddLaidGround) stands in where no ground was observed, inside the band.
   // Where it reads blocked (laid up a wall's foot, under something standing), it stays blocked: a
   // column dropped back to unknown is a hole in seen ground, a frontier no scan clears (dropping
-  // such columns gave no gain on 14 M cases, keeping them 8 points: docs/exploration.md).
+  // them: -0.2 points of coverage over 14 M cases at 200 s, keeping them: +6.6; docs/exploration.md).
   const double band_lo = reference_z - config.band_below_m, band_hi = reference_z + config.band_above_m;
   for (int y = 0; y < g.ny; ++y) {
     for (int x = 0; x < g.nx; ++x) {
