@@ -248,7 +248,6 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
       kf.exclusions.push_back({T->translation() - Eigen::Vector3d(0, 0, 0.2), config_.peer_exclusion_radius_m, 2.0});
     }
   }
-  kf.ring_ground = topo::GroundBetweenRings(kf.map_cloud, config_.T_base_sensor, config_.ring_ground);  // from what a replay has too
   own_.push_back(std::move(kf));
   OwnKeyframe& k = own_.back();
   Integrate(k, *Estimate(self_, id) * config_.T_base_sensor, +1);
@@ -264,7 +263,10 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
 
 void Mapper::Integrate(OwnKeyframe& kf, const Eigen::Isometry3d& T_world_sensor, int weight) {
   map_.Integrate(kf.map_cloud, T_world_sensor, weight, kf.exclusions);
-  map_.AddLaidGround(kf.ring_ground, T_world_sensor, weight);
+  // Laid ground is derived from the stored cloud each time (0.9-2.6 ms for a full VLP-16 scan,
+  // against 5-9 ms for its rays; kept, it would be 0.25-0.45 MB a keyframe), so a replay and a
+  // re-placed keyframe lay the same.
+  map_.AddLaidGround(topo::GroundBetweenRings(kf.map_cloud, config_.T_base_sensor, config_.ring_ground), T_world_sensor, weight);
   const Eigen::Isometry3d T_world_base = T_world_sensor * config_.T_base_sensor.inverse();
   map_.AddFootprint(T_world_base.translation(), config_.subgraph.robot.radius_m + 0.15, weight);
   if (weight > 0) kf.T_world_sensor_integrated = T_world_sensor;

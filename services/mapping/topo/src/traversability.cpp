@@ -96,28 +96,23 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
     }
   });
   // Observed ground: the lowest occupied voxel that rays did not pass under (an overhang such
-  // as a canopy has free voxels below it).
-  for (int y = 0; y < g.ny; ++y) {
-    for (int x = 0; x < g.nx; ++x) {
-      for (int z = 0; z < nz; ++z) {
-        if (state[at(x, y, z)] != VoxelState::kOccupied) continue;
-        if (z == 0 || state[at(x, y, z - 1)] != VoxelState::kFree) g.ground_z[g.Index(x, y)] = z_of[at(x, y, z)];
-        break;
-      }
-    }
-  }
-  // Laid ground (VoxelMap::AddLaidGround) stands in where no ground was observed, inside the band.
-  // Where it reads blocked (laid up a wall's foot, under something standing), it stays blocked: a
-  // column dropped back to unknown is a hole in seen ground, a frontier no scan clears (dropping
-  // them: -0.2 points of coverage over 14 M cases at 200 s, keeping them: +6.6; docs/exploration.md).
+  // as a canopy has free voxels below it). Laid ground (VoxelMap::AddLaidGround) stands in where
+  // none was observed, inside the band. Where it reads blocked (laid up a wall's foot, under
+  // something standing), it stays blocked: a column dropped back to unknown is a hole in seen
+  // ground, a frontier no scan clears (dropping them: -0.2 points of coverage over 14 M cases at
+  // 200 s, keeping them: +6.6; docs/exploration.md).
   const double band_lo = reference_z - config.band_below_m, band_hi = reference_z + config.band_above_m;
   for (int y = 0; y < g.ny; ++y) {
     for (int x = 0; x < g.nx; ++x) {
       float& ground = g.ground_z[g.Index(x, y)];
+      for (int z = 0; z < nz; ++z) {
+        if (state[at(x, y, z)] != VoxelState::kOccupied) continue;
+        if (z == 0 || state[at(x, y, z - 1)] != VoxelState::kFree) ground = z_of[at(x, y, z)];
+        break;
+      }
       if (!std::isnan(ground)) continue;
-      const float z = map.LaidGround(lo.x() + x, lo.y() + y);
-      if (std::isnan(z) || z < band_lo || z > band_hi) continue;
-      ground = z;
+      const float laid = map.LaidGround(lo.x() + x, lo.y() + y);
+      if (!std::isnan(laid) && laid >= band_lo && laid <= band_hi) ground = laid;
     }
   }
   std::vector<char> blocked(cells, 0);

@@ -95,10 +95,10 @@ struct MapperConfig {
   topo::VoxelMapConfig map;
   topo::TraversabilityConfig traversability;
   /// Ground laid between a keyframe's rings where nothing stood between them. Off (max_gap_m 0)
-  /// by default: on 14 M cases it covered more (+5.4 points at 200 s), but its laid ground makes
-  /// obstacles of free ground (urban-S 1: 70-78 % of the seen free ground read as ground at 5-25
-  /// m, where Exploration.TheTeamExploresAndTheSameSpecRepeats asks 85 %; docs/exploration.md,
-  /// "Ground between the rings").
+  /// by default: on 14 M cases it covered more (+6.6 points at 200 s), but the walk lays ground up
+  /// walls and low faces, and in the run of Exploration.TheTeamExploresAndTheSameSpecRepeats the
+  /// grid reads 0.68-0.90 of the seen free ground as ground by band, where the test asks 0.85
+  /// (docs/exploration.md, "Ground between the rings").
   topo::RingGroundConfig ring_ground{.max_gap_m = 0};
   topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;
@@ -236,7 +236,6 @@ class Mapper {
     place_recognition::Descriptor descriptor;
     std::vector<Eigen::Vector3f> cloud;      ///< at cloud_voxel_m, sensor frame
     std::vector<Eigen::Vector3f> map_cloud;  ///< at map_cloud_voxel_m, sensor frame
-    std::vector<Eigen::Vector3f> ring_ground;  ///< ground between map_cloud's rings (topo::GroundBetweenRings), sensor frame
     Eigen::Isometry3d T_world_sensor_integrated = Eigen::Isometry3d::Identity();
     std::vector<topo::Exclusion> exclusions;
   };
