@@ -226,8 +226,9 @@ TEST(VoxelMap, ExclusionsDropAnotherRobotsPoints) {
   for (std::uint8_t byte : occ.bits) EXPECT_EQ(byte, 0);
 }
 
-// With and without the ground laid between the rings (whose walk along a bin can climb a wall's
-// low hits met at a grazing angle: 4 cells of 24416 read wrong with it here, none without).
+// With and without the ground laid between the rings (none of the cells reads wrong either way;
+// before the walk told a face's foot from ground and took no step for a slope, 4 of 24416 read
+// wrong with it, at the end of the wall).
 TEST(Traversability, LabelsMatchTheWorld) {
   std::size_t checked_free_without = 0;
   for (const bool ring_ground : {false, true}) {
@@ -316,6 +317,48 @@ TEST(RingGround, TheGapBetweenTwoRingsIsLaidWithGroundWhereNothingStood) {
   off.max_gap_m = 0;
   EXPECT_TRUE(GroundBetweenRings(scan, T_base_sensor, off).empty());
   EXPECT_TRUE(GroundBetweenRings({}, T_base_sensor).empty());
+}
+
+// What the walk along a bin must not take for ground to bridge to. A wall 20 m out: the -1 degree
+// ring meets it 0.4 m up, 5.7 m past the last ground ring, and only the +1 degree ring's hit above
+// it at the same range tells its face from a rise of the ground (laid up to it, the ground ramped
+// to 0.4 m). A slab 0.15 m high from x = 10 m on (a sidewalk past its curb): the ring on the slab
+// is a step above the ring before it, and a line between them would lay a ramp over the road and
+// the curb; the step ends the walk. Every laid point lies on the road within the walk's tolerance
+// (a face lower than the rings' spacing there is one return, as ground is: the -3 degree ring
+// meets the curb's face 3-7 cm up where the slab's edge lies 13-15 m out, and the ground is laid
+// up to it), 1 cm on average; the ground before the wall is laid, and nothing on the slab.
+TEST(RingGround, AFarFaceOrAStepIsNoGroundToBridgeTo) {
+  Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d::Identity();
+  T_base_sensor.translation() = Eigen::Vector3d(0, 0, 0.75);
+  const auto lidar = *sim::LidarPreset("vlp16");
+  for (const bool slab : {false, true}) {
+    SCOPED_TRACE(slab ? "slab" : "wall");
+    sim::World w = Field("field", 60);
+    if (slab) {
+      w.boxes.push_back({{20, 0, 0.075}, {20, 40, 0.15}, 0, sim::Material::kSidewalk});
+    } else {
+      w.boxes.push_back({{20.2, 0, 1.5}, {0.4, 20, 3}, 0, sim::Material::kBuilding});
+    }
+    const sim::Scene scene(w);
+    const std::vector<Eigen::Vector3f> laid = GroundBetweenRings(Scan(scene, lidar, T_base_sensor, 1), T_base_sensor);
+    ASSERT_GT(laid.size(), 3000u);
+    std::size_t before_wall = 0, on_slab = 0;
+    double abs_z = 0;
+    for (const Eigen::Vector3f& q : laid) {
+      const Eigen::Vector3d p = T_base_sensor * q.cast<double>();
+      EXPECT_NEAR(p.z(), 0.0, 0.08) << "at " << p.transpose();
+      abs_z += std::abs(p.z()) / static_cast<double>(laid.size());
+      before_wall += p.x() > 9 && std::abs(p.y()) < 0.3 * p.x();
+      on_slab += p.x() > 10 && std::abs(p.y()) < 20;
+    }
+    EXPECT_LT(abs_z, 0.01);
+    if (slab) {
+      EXPECT_EQ(on_slab, 0u);
+    } else {
+      EXPECT_GT(before_wall, 100u);
+    }
+  }
 }
 
 // A scan seen from a pose whose height is off by dz lies dz off the map's ground: the offset

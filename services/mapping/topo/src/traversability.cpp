@@ -247,7 +247,7 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
   for (const Eigen::Vector3f& pf : points_sensor) {
     if (!pf.allFinite()) continue;
     const Eigen::Vector3d p = T_base_sensor * pf.cast<double>();
-    if (p.z() >= o.z()) continue;  // at or above the horizon: no ground
+    if (p.z() >= o.z() + 2.0) continue;  // far above the horizon: neither ground nor the face over a far return
     const Eigen::Vector2d d = (p - o).head<2>();
     const double range = d.norm();
     if (range <= 0 || range > config.max_range_m) continue;
@@ -262,7 +262,9 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
     std::sort(bin.begin(), bin.end(), [](const Return& a, const Return& b) { return a.range < b.range; });
     const Return* last = nullptr;  // the last ground return
     double slope = 0;              // of the ground so far (the base stands on it: level at first)
-    for (const Return& r : bin) {
+    for (std::size_t i = 0; i < bin.size(); ++i) {
+      const Return& r = bin[i];
+      if (r.z >= o.z()) continue;  // at or above the horizon: no ground
       if (!last) {
         if (std::abs(r.z) > config.start_band_m) break;  // something stands nearest: no ground seen past it
         last = &r;
@@ -273,6 +275,10 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
       // obstacle's face does not (nor a drop).
       if (std::abs(r.z - last->z - slope * gap) > config.max_dz_m + gap * tan_change) break;
       if (gap > config.step_m) {
+        // A return higher up at about the same range: r is the foot of a face.
+        bool face = false;
+        for (std::size_t j = i + 1; j < bin.size() && bin[j].range - r.range <= config.face_window_m && !face; ++j) face = bin[j].z - r.z > config.face_rise_m;
+        if (face) break;
         slope = std::clamp((r.z - last->z) / gap, -tan_max_slope, tan_max_slope);
         const int n = gap <= config.max_gap_m ? static_cast<int>(std::floor(gap / config.step_m)) : 0;
         for (int k = 1; k < n; ++k) {

@@ -77,19 +77,29 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
 /// between two rings in one direction is known all the same when nothing stood between them: the
 /// ray to the far ring passed over the gap low enough to meet anything taller than a step. Per
 /// azimuth bin, the returns below the sensor taken outward by range are ground while each goes on
-/// along the ground before it (its slope changing slowly; the first return within start_band_m
-/// of the base's ground); the first that does not is an obstacle and ends the bin, as it ends what
-/// the LiDAR sees of the ground beyond. Between two ground returns more than step_m and at most max_gap_m apart
-/// the ground is sampled every step_m on the line between them.
+/// along the ground before it (within max_dz_m of its line plus a slope change of
+/// slope_change_deg over the gap; the first return within start_band_m of the base's ground);
+/// the first that does not is an obstacle or a step and ends the bin, as it ends what the LiDAR
+/// sees of the ground beyond. A far return with another one face_rise_m higher within
+/// face_window_m beyond it (up to 2 m over the sensor) is the foot of a face, not ground, and
+/// ends the bin too: a wall 20 m out meets the -1 degree ring 0.4 m up, a rise the ground could
+/// make over 6 m, and only the ring above tells them apart. Between two ground returns more than
+/// step_m and at most max_gap_m apart the ground is sampled every step_m on the line between them.
+/// The tolerances are tight because the grid's step test is (half the vehicle's step, 4 cm in the
+/// bench): with 5 cm and 3 degrees the walk laid ramps over curbs and up to the low faces of far
+/// things, 2.5-3.3 % of the laid points more than 10 cm off the ground on the M worlds, and the grid
+/// read free ground as steps around them (docs/exploration.md, "Ground between the rings").
 struct RingGroundConfig {
   int azimuth_bins = 720;        ///< bins over 360 deg
   double max_gap_m = 8.0;        ///< widest gap bridged [m]; 0: none
   double step_m = 0.2;           ///< spacing of the ground points laid in a gap [m]
   double start_band_m = 0.3;     ///< the first ground return lies this near the base's ground [m]
-  double max_dz_m = 0.05;        ///< a ground return lies this near the line of the ground before it ... [m]
-  double slope_change_deg = 3.0; ///< ... plus this change of slope over their distance [deg]
+  double max_dz_m = 0.03;        ///< a ground return lies this near the line of the ground before it ... [m]
+  double slope_change_deg = 0.5; ///< ... plus this change of slope over their distance [deg]
   double max_slope_deg = 10.0;   ///< the ground's slope followed at most [deg]
   double max_range_m = 30.0;     ///< returns farther away are not used [m]
+  double face_window_m = 1.0;    ///< a far return with one above it within this range ... [m]
+  double face_rise_m = 0.1;      ///< ... higher by this is the foot of a face, not ground [m]
 };
 
 /// The ground points laid in the gaps (sensor frame), for `points_sensor` (sensor frame; NaN
