@@ -1,4 +1,4 @@
-// cairn bench recall | paper | explore | scale: the paper's evaluations and ours on the simulator.
+// cairn bench recall | paper | explore | scale | ring-ground: the paper's evaluations and ours on the simulator.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -8,6 +8,7 @@
 #include "evaluation/recall.hpp"
 #include "exploration_trial.hpp"
 #include "paper.hpp"
+#include "ring_ground.hpp"
 #include "scale.hpp"
 
 namespace cairn::cli {
@@ -107,6 +108,28 @@ void AddBenchCommands(CLI::App& app, Context&) {
     auto r = evaluation::RunScale(so);
     if (!r) throw Failure(r.error(), 2);
     std::printf("%s\nfiles in %s\n", r->markdown.c_str(), so.out_dir.c_str());
+  });
+
+  static evaluation::RingGroundOptions rg;
+  static std::string rg_size = "M";
+  rg.config.max_gap_m = 8.0;
+  auto* rgc = bench->add_subcommand("ring-ground", "how far the ground laid between a scan's rings lies from the world's ground, per world type");
+  rgc->add_option("--world", rg.worlds, "urban, campus, industrial, suburban, open (repeatable; default all)")->check(CLI::IsMember(evaluation::ScaleWorlds()));
+  rgc->add_option("--size", rg_size, "S, M, L")->capture_default_str()->check(CLI::IsMember({"S", "M", "L"}));
+  rgc->add_option("--world-seed", rg.world_seed, "world generator seed")->capture_default_str();
+  rgc->add_option("--scans", rg.scans, "places per world")->capture_default_str()->check(CLI::Range(1, 100000));
+  rgc->add_option("--seed", rg.seed, "the places and the LiDAR noise")->capture_default_str();
+  rgc->add_option("--ring-ground-gap", rg.config.max_gap_m, "the widest gap laid with ground [m]")->capture_default_str()->check(CLI::Range(0.1, 20.0));
+  rgc->add_option("--max-dz", rg.config.max_dz_m, "a ground return lies this near the line of the ground before it [m]")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  rgc->add_option("--slope-change", rg.config.slope_change_deg, "... plus this change of slope over the gap [deg]")->capture_default_str()->check(CLI::Range(0.0, 30.0));
+  rgc->add_option("--face-window", rg.config.face_window_m, "a far return with one 0.1 m higher within this beyond it is a face's foot (0: none) [m]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
+  rgc->callback([] {
+    rg.size = rg_size[0];
+    auto r = evaluation::RunRingGround(rg);
+    if (!r) throw Failure(r.error(), 2);
+    std::printf("%s", r->markdown.c_str());
   });
 
   static evaluation::TrialSpec t;

@@ -42,7 +42,7 @@ target_link_libraries(cairn_evaluation PUBLIC cairn::proto PRIVATE cairn::sim ca
 cairn_warnings(cairn_evaluation)
 
 # A scripted team mapping run (mapping tests, cairn-bench-mapping).
-add_library(cairn_team_run evaluation/team_run.cpp evaluation/exploration_trial.cpp evaluation/trace.cpp evaluation/table.cpp evaluation/paper.cpp evaluation/scale.cpp)
+add_library(cairn_team_run evaluation/team_run.cpp evaluation/exploration_trial.cpp evaluation/trace.cpp evaluation/table.cpp evaluation/paper.cpp evaluation/scale.cpp evaluation/ring_ground.cpp)
 add_library(cairn::team_run ALIAS cairn_team_run)
 target_include_directories(cairn_team_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/evaluation)
 target_link_libraries(cairn_team_run PUBLIC cairn::mapper cairn::explore cairn::sim cairn::metrics cairn::radio_model cairn::geometry nlohmann_json::nlohmann_json PRIVATE cairn_mapping_convert cairn::report)

@@ -5,3 +5,4 @@ cairn_test(recall_test SOURCES recall_test.cpp DEPS cairn::evaluation LABELS orc
 cairn_test(metrics_test SOURCES metrics_test.cpp DEPS cairn::metrics LABELS orchestration)
 cairn_test(exploration_test SOURCES exploration_test.cpp DEPS cairn::team_run LABELS orchestration TIMEOUT 300)
 cairn_test(grid_accuracy_test SOURCES grid_accuracy_test.cpp DEPS cairn::team_run LABELS orchestration)
+cairn_test(ring_ground_test SOURCES ring_ground_test.cpp DEPS cairn::team_run LABELS orchestration)
