@@ -7,7 +7,7 @@ namespace {
 
 // The bench of the ground laid between rings: on S worlds of two types the laid points lie on
 // the ground (the default walk), a looser walk (5 cm and 3 degrees, no face test: the walk before
-// cc4aec9) lays more of them off it, and bad options are refused by name.
+// 413bd52) lays more of them off it, and bad options are refused by name.
 TEST(RingGroundBench, TheDefaultWalkLaysGroundOnTheGroundAndALooserOneOffIt) {
   RingGroundOptions o;
   o.worlds = {"industrial", "suburban"};

@@ -95,7 +95,7 @@ struct MapperConfig {
   topo::VoxelMapConfig map;
   topo::TraversabilityConfig traversability;
   /// Ground laid between a keyframe's rings where nothing stood between them. Off (max_gap_m 0)
-  /// by default: on 14 M cases it covers more (+6.6 points at 200 s, the walk of cc4aec9), but in
+  /// by default: on 14 M cases it covers more (+6.6 points at 200 s, the walk of 413bd52), but in
   /// the run of Exploration.TheTeamExploresAndTheSameSpecRepeats the grid reads 0.849 of the seen
   /// free ground beyond 25 m as ground (the test asks 0.85), and in some runs a robot spends
   /// 20-50 % of its ticks blocked or without progress, where none does without it; on urban-S 1
