@@ -112,7 +112,6 @@ void AddBenchCommands(CLI::App& app, Context&) {
 
   static evaluation::RingGroundOptions rg;
   static std::string rg_size = "M";
-  rg.config.max_gap_m = 8.0;
   auto* rgc = bench->add_subcommand("ring-ground", "how far the ground laid between a scan's rings lies from the world's ground, per world type");
   rgc->add_option("--world", rg.worlds, "urban, campus, industrial, suburban, open (repeatable; default all)")->check(CLI::IsMember(evaluation::ScaleWorlds()));
   rgc->add_option("--size", rg_size, "S, M, L")->capture_default_str()->check(CLI::IsMember({"S", "M", "L"}));

@@ -1,14 +1,15 @@
 #include "ring_ground.hpp"
 
 #include <cmath>
-#include <cstdio>
 
+#include "cairn/mapper/mapper.hpp"
 #include "cairn/registration/cloud.hpp"
 #include "cairn/sim/lidar.hpp"
 #include "cairn/sim/navgrid.hpp"
 #include "cairn/sim/rng.hpp"
 #include "cairn/sim/scene.hpp"
 #include "cairn/sim/worldgen.hpp"
+#include "table.hpp"
 
 namespace cairn::evaluation {
 
@@ -17,11 +18,11 @@ Result<RingGroundReport> RunRingGround(const RingGroundOptions& options) {
   if (options.scans < 1) return Error{"ring ground: scans must be at least 1, got " + std::to_string(options.scans)};
   const auto lidar = sim::LidarPreset("vlp16");
   if (!lidar) return Error{"ring ground: no vlp16 preset"};
-  constexpr double kSensorHeightM = 0.75;
-  Eigen::Isometry3d T_base_sensor = Eigen::Isometry3d::Identity();
-  T_base_sensor.translation().z() = kSensorHeightM;
+  // The sensor and the keyframe cloud as the mapper has them.
+  const mapper::MapperConfig mapper_config;
+  const Eigen::Isometry3d& T_base_sensor = mapper_config.T_base_sensor;
   RingGroundReport report;
-  report.markdown = "| world | scans | laid points | mean distance from the ground [cm] | > 5 cm off | > 10 cm off | in an obstacle's cell |\n|---|---|---|---|---|---|---|\n";
+  Table table{{"world", "scans", "laid points", "mean distance from the ground [cm]", "> 5 cm off [%]", "> 10 cm off [%]", "in an obstacle's cell [%]"}, {}};
   for (const std::string& name : options.worlds) {
     auto world = sim::MakeWorld({name, options.size, options.world_seed, ""});
     if (!world) return Error{"ring ground: " + world.error()};
@@ -30,21 +31,24 @@ Result<RingGroundReport> RunRingGround(const RingGroundOptions& options) {
     RingGroundRow row{name};
     double sum_abs = 0;
     std::size_t off5 = 0, off10 = 0, in_obstacle = 0;
-    std::uint64_t name_hash = 1469598103934665603ull;  // FNV-1a: the same places on every machine
-    for (const char c : name) name_hash = (name_hash ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-    const std::uint64_t stream = sim::Hash(options.seed, name_hash);
+    const std::uint64_t stream = sim::Hash(options.seed, sim::HashName(name));
     for (std::uint64_t draw = 0; row.scans < options.scans && draw < 1000u * static_cast<std::uint64_t>(options.scans); ++draw) {
       const double x = world->min.x() + sim::Uniform01(sim::Hash(stream, draw, 0)) * (world->max.x() - world->min.x());
       const double y = world->min.y() + sim::Uniform01(sim::Hash(stream, draw, 1)) * (world->max.y() - world->min.y());
       if (!nav.Explorable(x, y)) continue;
       ++row.scans;
+      // A level sensor at the mapper's mount height over the drivable surface, heading random.
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
       T.linear() = Eigen::AngleAxisd(2 * M_PI * sim::Uniform01(sim::Hash(stream, draw, 2)), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      T.translation() = Eigen::Vector3d(x, y, nav.Ground(x, y) + kSensorHeightM);
-      // As the mapper lays it: from the keyframe's cloud, its finite points at 0.1 m.
+      T.translation() = Eigen::Vector3d(x, y, nav.Ground(x, y) + T_base_sensor.translation().z());
+      // As the mapper lays it: from the keyframe's cloud (its finite points in range, at the map
+      // cloud's voxel).
       const sim::Scan scan = sim::CastScan(scene, *lidar, T, -1, sim::Hash(stream, draw, 3), true);
       std::vector<Eigen::Vector3f> cloud;
-      for (const Eigen::Vector3d& p : registration::VoxelDownsample(registration::Sanitize(scan.xyz, 0.5, 80.0).points, 0.1)) cloud.push_back(p.cast<float>());
+      for (const Eigen::Vector3d& p :
+           registration::VoxelDownsample(registration::Sanitize(scan.xyz, mapper_config.min_range_m, mapper_config.max_range_m).points, mapper_config.map_cloud_voxel_m)) {
+        cloud.push_back(p.cast<float>());
+      }
       for (const Eigen::Vector3f& q : topo::GroundBetweenRings(cloud, T_base_sensor, options.config)) {
         const Eigen::Vector3d p = T * q.cast<double>();
         if (!nav.Inside(p.x(), p.y())) continue;
@@ -63,13 +67,11 @@ Result<RingGroundReport> RunRingGround(const RingGroundOptions& options) {
       row.off_10cm = static_cast<double>(off10) / n;
       row.in_obstacle = static_cast<double>(in_obstacle) / n;
     }
-    char line[256];
-    std::snprintf(line, sizeof line, "| %s-%c %llu | %d | %zu | %.2f | %.2f %% | %.2f %% | %.3f %% |\n", name.c_str(), options.size,
-                  static_cast<unsigned long long>(options.world_seed), row.scans, row.laid, 100 * row.mean_abs_m, 100 * row.off_5cm, 100 * row.off_10cm,
-                  100 * row.in_obstacle);
-    report.markdown += line;
+    table.rows.push_back({name + "-" + options.size + " " + std::to_string(options.world_seed), std::to_string(row.scans), std::to_string(row.laid),
+                          F(100 * row.mean_abs_m), F(100 * row.off_5cm), F(100 * row.off_10cm), F(100 * row.in_obstacle, 3)});
     report.rows.push_back(row);
   }
+  report.markdown = table.Markdown();
   return report;
 }
 

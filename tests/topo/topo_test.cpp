@@ -259,7 +259,9 @@ TEST(Traversability, LabelsMatchTheWorld) {
     // Under the canopy and on the curb.
     EXPECT_EQ(g.LabelAt({-6, -6}), CellLabel::kTraversable);
     EXPECT_EQ(g.LabelAt({0, -8}), CellLabel::kTraversable);
-    if (ring_ground) EXPECT_GT(checked_free, 11 * checked_free_without / 10);  // more of the free ground is known
+    if (ring_ground) {
+      EXPECT_GT(checked_free, 11 * checked_free_without / 10);  // more of the free ground is known
+    }
     checked_free_without = checked_free;
   }
 }

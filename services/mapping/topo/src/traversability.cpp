@@ -243,11 +243,13 @@ std::vector<Eigen::Vector3f> GroundBetweenRings(const std::vector<Eigen::Vector3
     Eigen::Vector3d base;   // the point in the base frame
   };
   const Eigen::Vector3d o = T_base_sensor.translation();
+  // Returns above the horizon are kept up to this high, for the face test alone [m].
+  constexpr double kFaceAboveSensorM = 2.0;
   std::vector<std::vector<Return>> bins(static_cast<std::size_t>(config.azimuth_bins));
   for (const Eigen::Vector3f& pf : points_sensor) {
     if (!pf.allFinite()) continue;
     const Eigen::Vector3d p = T_base_sensor * pf.cast<double>();
-    if (p.z() >= o.z() + 2.0) continue;  // far above the horizon: neither ground nor the face over a far return
+    if (p.z() >= o.z() + kFaceAboveSensorM) continue;  // neither ground nor the face over a far return
     const Eigen::Vector2d d = (p - o).head<2>();
     const double range = d.norm();
     if (range <= 0 || range > config.max_range_m) continue;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 
 namespace cairn::sim {
 
@@ -19,6 +20,14 @@ constexpr std::uint64_t Hash(std::uint64_t a, std::uint64_t b) { return Mix64(a 
 constexpr std::uint64_t Hash(std::uint64_t a, std::uint64_t b, std::uint64_t c) { return Hash(Hash(a, b), c); }
 constexpr std::uint64_t Hash(std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t d) {
   return Hash(Hash(a, b, c), d);
+}
+
+/// FNV-1a of a name (a world, a robot): a stream that is the same on every machine, where
+/// std::hash need not be.
+constexpr std::uint64_t HashName(std::string_view name) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const char c : name) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
 }
 
 /// Uniform in [0, 1) from 53 bits of h.

@@ -97,9 +97,9 @@ struct MapperConfig {
   /// Ground laid between a keyframe's rings where nothing stood between them. Off (max_gap_m 0)
   /// by default: on 14 M cases it covers more (+6.6 points at 200 s, the walk of 413bd52), but in
   /// the run of Exploration.TheTeamExploresAndTheSameSpecRepeats the grid reads 0.849 of the seen
-  /// free ground beyond 25 m as ground (the test asks 0.85), and in some runs a robot spends
-  /// 20-50 % of its ticks blocked or without progress, where none does without it; on urban-S 1
-  /// and 5 it covers 9.6-15.1 points less (docs/exploration.md, "Ground between the rings").
+  /// free ground beyond 25 m as ground (the test asks 0.85), and more runs have a robot blocked or
+  /// without progress on over 5 % of its ticks (7 of 19 M runs, worst 50 %; without it 4 of 18,
+  /// worst 10 %); on urban-S 1 and 5 it covers 9.6-15.1 points less (docs/exploration.md, "Ground between the rings").
   topo::RingGroundConfig ring_ground{.max_gap_m = 0};
   topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;

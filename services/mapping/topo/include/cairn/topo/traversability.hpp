@@ -87,8 +87,9 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
 /// step_m and at most max_gap_m apart the ground is sampled every step_m on the line between them.
 /// The tolerances are tight because the grid's step test is (half the vehicle's step, 4 cm in the
 /// bench): with 5 cm and 3 degrees the walk laid ramps over curbs and up to the low faces of far
-/// things, 2.5-3.3 % of the laid points more than 10 cm off the ground on the M worlds, and the grid
-/// read free ground as steps around them (docs/exploration.md, "Ground between the rings").
+/// things, 0.9-8.0 % of the laid points more than 10 cm off the ground on the M worlds (now
+/// 0.0-1.2 %, `cairn bench ring-ground`), and the grid read free ground as steps around them
+/// (docs/exploration.md, "Ground between the rings").
 struct RingGroundConfig {
   int azimuth_bins = 720;        ///< bins over 360 deg
   double max_gap_m = 8.0;        ///< widest gap bridged [m]; 0: none
