@@ -153,6 +153,10 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--cut-blocked", t.cut_blocked_edges, "a way the local plan finds blocked where the robot stands cuts the graph edges the map blocks on it, and the goal's task stays (0: the goal is given up as visited)")->capture_default_str();
   ex->add_option("--turn-cost", t.turn_cost_m_per_rad, "metres of driving a radian of turn toward a first task costs in the allocation (0: free)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--max-replans", t.max_replans, "blocked goals re-allocated within a tick (0: none, the robot waits for the next tick)")->capture_default_str()->check(CLI::Range(0, 100));
+  ex->add_option("--blocked-ban", t.blocked_ban_s, "seconds a goal whose way was blocked is banned for the robot, its task kept for the team (0: visited for good)")->capture_default_str()->check(CLI::Range(0.0, 86400.0));
+  ex->add_option("--backout", t.backout_m, "metres a robot blocked where it stands (after its replans) or stuck backs out along its own track before it plans again (0: none)")->capture_default_str()->check(CLI::Range(0.0, 50.0));
+  ex->add_option("--plan-margin", t.plan_margin_m, "metres added to the vehicle's radius in the robots' graph and plans (the simulated vehicle keeps a cell diagonal, 0.14 m, more than its radius clear)")->capture_default_str()->check(CLI::Range(0.0, 2.0));
+  ex->add_option("--stuck-window", t.stuck_window_s, "seconds of paths sent without 0.5 m of progress after which the robot gives its goal up as blocked (0: no monitor)")->capture_default_str()->check(CLI::Range(0.0, 3600.0));
   ex->add_option("--plot", t.plot, "write the world with the robots' tracks to this PNG");
   ex->add_option("--trace", t.trace_dir, "write the run's trace here: ticks.jsonl, a picture every --trace-every ticks, states.svg, graph.svg");
   ex->add_option("--trace-every", t.trace_every, "ticks between the trace's pictures (0: none)")->capture_default_str()->check(CLI::Range(0, 100000));

@@ -125,6 +125,10 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"small_task_gain_m3", r.spec.small_task_gain_m3},
           {"peer_explored_unknown_open", r.spec.peer_explored_unknown_open},
           {"max_replans", r.spec.max_replans},
+          {"blocked_ban_s", r.spec.blocked_ban_s},
+          {"stuck_window_s", r.spec.stuck_window_s},
+          {"plan_margin_m", r.spec.plan_margin_m},
+          {"backout_m", r.spec.backout_m},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
           {"run_on_m", r.spec.run_on_m},
@@ -216,7 +220,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   }
   mapper::MapperConfig mc;
   const sim::NavParams nav;
-  mapper::SetVehicleLimits(mc, nav.max_step_m, nav.max_slope_deg, nav.radius_m, nav.height_m);
+  mapper::SetVehicleLimits(mc, nav.max_step_m, nav.max_slope_deg, nav.radius_m + spec.plan_margin_m, nav.height_m);
   mc.descriptor = spec.localization == "ours-scpp" ? "sc++" : "sga";
   mc.dense_baseline = spec.localization == "dense";
   mc.loop_closure = spec.localization != "odom";
@@ -238,6 +242,9 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.selector.min_utility = spec.min_loop_utility;
   eo.max_loop_detour_m = spec.max_loop_detour_m;
   eo.max_replans = spec.max_replans;
+  eo.blocked_ban_s = spec.blocked_ban_s;
+  eo.stuck_window_s = spec.stuck_window_s;
+  eo.backout_m = spec.backout_m;
   eo.share_spent = spec.share_spent;
   eo.small_task_gain_m3 = spec.small_task_gain_m3;
   eo.run_on_m = spec.run_on_m;

@@ -50,6 +50,10 @@ struct TrialSpec {
   double ring_ground_gap_m = mapper::MapperConfig().ring_ground.max_gap_m;  ///< the widest gap between a scan's rings laid with ground (0: none)
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
+  double blocked_ban_s = explore::ExploreOptions().blocked_ban_s;    ///< a blocked goal banned for the robot this long (0: visited for good)
+  double stuck_window_s = explore::ExploreOptions().stuck_window_s;  ///< the robot's progress monitor's window (0: none)
+  double backout_m = explore::ExploreOptions().backout_m;  ///< a blocked or stuck robot backs out this far along its track (0: none)
+  double plan_margin_m = 0;        ///< added to the vehicle's radius in the robots' map, graph and plans [m]
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
   double run_on_m = explore::ExploreOptions().run_on_m;      ///< the local plan goes on past the goal this far (0: ends there)
   double turn_cost_m_per_rad = explore::ExploreOptions().turn_cost_m_per_rad;  ///< turning toward a first task, in metres per radian (0: free)

@@ -172,6 +172,30 @@ TEST(Allocation, TheWayBackFromAnIslandCutsOutTheDeadEndTheRobotDroveIntoAndOutO
   EXPECT_GE(path.back().x(), 10.0);
 }
 
+// Backing out of a tight place: the robot's own track walked back, the dead end it drove into and
+// out of cut out, until the path is as long as asked; a track too short gives none.
+TEST(Allocation, BackingOutFollowsTheTrackBackAsFarAsAskedAndNoFarther) {
+  std::vector<Eigen::Vector3d> track;
+  for (double x = 0; x <= 10; x += 0.5) track.emplace_back(x, 0, 0);
+  for (double y = -1; y >= -4; y -= 1) track.emplace_back(10, y, 0);  // into a dead end ...
+  for (double y = -3; y <= -1; y += 1) track.emplace_back(10.2, y, 0);  // ... and out again
+  const Eigen::Vector3d here(10.3, -0.8, 0);
+  const auto path = BackOutPath(track, here, 3.0);
+  ASSERT_GE(path.size(), 3u);
+  EXPECT_EQ(path.front(), here);
+  double length = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    EXPECT_GE((path[i] - path[i - 1]).head<2>().norm(), 1.0) << "at " << path[i].transpose();
+    EXPECT_GE(path[i].y(), -1.0 - 1e-9) << "back into the dead end at " << path[i].transpose();
+    length += (path[i] - path[i - 1]).norm();
+  }
+  EXPECT_GE(length, 3.0);
+  EXPECT_LT(length, 3.0 + 1.5) << "no farther than the next keyframe past the length asked";
+  EXPECT_LT(path.back().x(), 8.0);
+  EXPECT_TRUE(BackOutPath(track, here, 40.0).empty()) << "the track is shorter than that";
+  EXPECT_TRUE(BackOutPath({}, here, 3.0).empty());
+}
+
 TEST(Allocation, TheEdgesABlockedStretchCrossesAreNamedAndCutTheNextPathGoesAround) {
   const Lattice l;
   topo::FusedGraph g = l.Fused();

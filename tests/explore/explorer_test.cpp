@@ -112,5 +112,96 @@ TEST(Explorer, SmallTasksWaitWhileALargeOneIsReachable) {
   EXPECT_EQ(back.small_tasks_waiting, 0u);
 }
 
+// The robot's own progress monitor: a robot that sends a path at every tick and gets nowhere
+// (here it never moves) gives its goal up after the window and takes the next task in the same
+// tick; a banned goal's task stays in what it tells the team, and comes back to it when the ban
+// ends. With every task banned it says so (not "no task left", which ends a mission).
+TEST(Explorer, ARobotThatGetsNowhereGivesItsGoalUpForAWhileAndTakesTheNextTask) {
+  OnTheStraight s;
+  ExploreOptions o;
+  o.loop_aware = false;
+  o.stuck_window_s = 5;
+  o.blocked_ban_s = 20;
+  Explorer explorer(o);
+  LocalPlanners planners;
+  const double t0 = s.input.now_s;
+  const auto tick = [&](double t) {
+    s.input.now_s = t0 + t;
+    auto plan = explorer.Tick(s.team.mapper(0), s.input, planners);
+    EXPECT_TRUE(plan.ok()) << plan.error();
+    return plan.ok() ? *plan : TickPlan{};
+  };
+  const auto at = [](const std::optional<Eigen::Vector3d>& g, const Eigen::Vector3d& p) { return g && (*g - p).norm() < 1e-9; };
+  for (int t = 0; t < 5; ++t) {
+    const TickPlan plan = tick(t);
+    ASSERT_GE(plan.path.size(), 2u) << "t=" << t;
+    EXPECT_TRUE(plan.goal_dropped.empty()) << "t=" << t << ": " << plan.goal_dropped;
+    EXPECT_TRUE(at(explorer.goal(), s.goal)) << "t=" << t;
+  }
+  TickPlan plan = tick(5);  // 5 s of paths, no progress
+  EXPECT_EQ(plan.goal_dropped, "no progress");
+  ASSERT_GE(plan.path.size(), 2u) << "the next task in the same tick";
+  EXPECT_TRUE(at(explorer.goal(), s.next));
+  EXPECT_EQ(plan.banned_tasks, 1u);
+  EXPECT_EQ(explorer.Unvisited(s.input.own_tasks).size(), 2u) << "a banned goal's task is still the team's";
+  for (int t = 6; t < 10; ++t) EXPECT_GE(tick(t).path.size(), 2u) << "t=" << t;
+  plan = tick(10);  // the next one 5 s without progress too
+  EXPECT_EQ(plan.goal_dropped, "no progress");
+  EXPECT_LT(plan.path.size(), 2u);
+  EXPECT_EQ(plan.idle_reason, "every task left is blocked for now");
+  EXPECT_FALSE(explorer.goal());
+  plan = tick(25);  // the first ban has ended
+  ASSERT_GE(plan.path.size(), 2u) << plan.idle_reason;
+  EXPECT_TRUE(at(explorer.goal(), s.goal));
+  EXPECT_EQ(plan.banned_tasks, 1u);
+
+  // Without a ban a goal given up is visited for good, for the team too.
+  o.blocked_ban_s = 0;
+  Explorer once(o);
+  s.input.now_s = t0;
+  for (int t = 0; t <= 5; ++t) {
+    s.input.now_s = t0 + t;
+    ASSERT_TRUE(once.Tick(s.team.mapper(0), s.input, planners).ok());
+  }
+  EXPECT_TRUE(at(once.goal(), s.next));
+  EXPECT_EQ(once.Unvisited(s.input.own_tasks).size(), 1u);
+}
+
+// With backing out, the robot that got nowhere drives back along its own track (it came from
+// the west) instead of planning again from the same place; its goal is banned as before.
+TEST(Explorer, ARobotThatGetsNowhereBacksOutAlongItsOwnTrack) {
+  OnTheStraight s;
+  ExploreOptions o;
+  o.loop_aware = false;
+  o.stuck_window_s = 5;
+  o.blocked_ban_s = 20;
+  o.backout_m = 3;
+  Explorer explorer(o);
+  LocalPlanners planners;
+  const double t0 = s.input.now_s;
+  for (int t = 0; t < 5; ++t) {
+    s.input.now_s = t0 + t;
+    const auto plan = explorer.Tick(s.team.mapper(0), s.input, planners);
+    ASSERT_TRUE(plan.ok()) << plan.error();
+    EXPECT_FALSE(plan->backtrack) << "t=" << t;
+  }
+  s.input.now_s = t0 + 5;
+  const auto plan = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(plan.ok()) << plan.error();
+  EXPECT_EQ(plan->goal_dropped, "no progress");
+  EXPECT_TRUE(plan->backtrack);
+  EXPECT_TRUE(plan->backed_out);
+  ASSERT_GE(plan->path.size(), 2u);
+  const Eigen::Vector3d here = s.team.mapper(0).CurrentPose().translation();
+  EXPECT_LT(plan->path.back().x(), here.x() - 2.5) << "back west, the way it came";
+  EXPECT_FALSE(explorer.goal());
+  // The next tick plans again, without the banned goal.
+  s.input.now_s = t0 + 6;
+  const auto next = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(next.ok()) << next.error();
+  EXPECT_FALSE(next->backtrack);
+  EXPECT_EQ(next->banned_tasks, 1u);
+}
+
 }  // namespace
 }  // namespace cairn::explore

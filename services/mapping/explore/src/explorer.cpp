@@ -77,15 +77,14 @@ std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::
 
 }  // namespace
 
-std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
-                                           const Eigen::Vector3d& here, double snap_m, double max_m) {
-  // Connected components of the graph; those a task snaps to.
-  const std::vector<int> component = graph.Components();
-  const int components = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
-  std::vector<bool> with_task(static_cast<std::size_t>(components), false);
-  for (const TeamTask& t : tasks) {
-    if (const int n = graph.NearestConnected(t.position, snap_m); n >= 0) with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] = true;
-  }
+namespace {
+
+// The robot's own track walked back from the keyframe nearest `here`, through keyframes at least
+// 1 m apart, its loops cut out, until `done(keyframe, length so far)` (then `reached`) or about
+// max_m of path.
+std::vector<Eigen::Vector3d> WalkBack(const std::vector<Eigen::Vector3d>& track, const Eigen::Vector3d& here, double max_m,
+                                      const std::function<bool(const Eigen::Vector3d&, double)>& done, bool& reached) {
+  reached = false;
   if (track.empty()) return {};
   std::size_t nearest = 0;
   for (std::size_t i = 1; i < track.size(); ++i) {
@@ -113,8 +112,49 @@ std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const 
     }
     length += (p - path.back()).norm();
     path.push_back(p);
-    const int n = graph.NearestConnected(p, snap_m);
-    if (n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length > 1.0) return path;
+    if (done(p, length)) {
+      reached = true;
+      return path;
+    }
+  }
+  return path;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
+                                           const Eigen::Vector3d& here, double snap_m, double max_m) {
+  // Connected components of the graph; those a task snaps to.
+  const std::vector<int> component = graph.Components();
+  const int components = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
+  std::vector<bool> with_task(static_cast<std::size_t>(components), false);
+  for (const TeamTask& t : tasks) {
+    if (const int n = graph.NearestConnected(t.position, snap_m); n >= 0) with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] = true;
+  }
+  bool reached = false;
+  auto path = WalkBack(
+      track, here, max_m,
+      [&](const Eigen::Vector3d& p, double length) {
+        const int n = graph.NearestConnected(p, snap_m);
+        return n >= 0 && with_task[static_cast<std::size_t>(component[static_cast<std::size_t>(n)])] && length > 1.0;
+      },
+      reached);
+  return reached ? path : std::vector<Eigen::Vector3d>{};
+}
+
+std::vector<Eigen::Vector3d> BackOutPath(const std::vector<Eigen::Vector3d>& track, const Eigen::Vector3d& here, double min_m) {
+  // Walked on past min_m, so that a dead end the robot drove into and out of within that stretch
+  // is cut out (backing out into it leads nowhere), then cut at min_m.
+  constexpr double kLookM = 10.0;
+  bool reached = false;
+  std::vector<Eigen::Vector3d> path = WalkBack(track, here, min_m + kLookM, [](const Eigen::Vector3d&, double) { return false; }, reached);
+  double length = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    length += (path[i] - path[i - 1]).norm();
+    if (length >= min_m) {
+      path.resize(i + 1);
+      return path;
+    }
   }
   return {};
 }
@@ -215,9 +255,46 @@ std::vector<frontier::Viewpoint> Explorer::Unvisited(std::vector<frontier::Viewp
   return tasks;
 }
 
+void Explorer::GiveUpBlocked(double now_s, const Eigen::Vector3d& goal) {
+  if (options_.blocked_ban_s > 0) banned_.emplace_back(now_s + options_.blocked_ban_s, goal);
+  else visited_.push_back(goal);
+}
+
+bool Explorer::Stuck(double now_s, const Eigen::Vector3d& here) const {
+  if (options_.stuck_window_s <= 0 || moving_.empty()) return false;
+  const auto& [since_s, at] = moving_.front();
+  return since_s <= now_s - options_.stuck_window_s + 1e-6 && (here - at).head<2>().norm() < options_.stuck_min_m;
+}
+
 Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& input, Planners& planners) {
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;
   std::string dropped;  // the goal held at the tick's start: how it went (a replan starts without one)
+  std::erase_if(banned_, [&](const auto& b) { return b.first <= input.now_s; });
+  const Eigen::Vector3d here = mapper.keyframe_count() > 0 ? Eigen::Vector3d(mapper.CurrentPose().translation()) : Eigen::Vector3d::Zero();
+  // A robot that drove its paths for the window and did not get anywhere (turning on the spot,
+  // nudging at an obstacle its map does not show as one) gives the goal up as blocked.
+  std::vector<Eigen::Vector3d> track;  // ours, for backing out
+  if (options_.backout_m > 0) {
+    for (const auto& k : mapper.KeyframePoses(mapper.robot())) track.push_back(k.T_world_base.translation());
+  }
+  const auto back_out = [&](TickPlan& plan) {
+    auto path = BackOutPath(track, here, options_.backout_m);
+    if (path.size() < 2) return false;
+    plan.path = std::move(path);
+    plan.backtrack = true;
+    plan.backed_out = true;
+    plan.idle_reason.clear();
+    return true;
+  };
+  if (goal_ && Stuck(input.now_s, here)) {
+    GiveUpBlocked(input.now_s, *goal_);
+    goal_.reset();
+    moving_.clear();
+    TickPlan plan;
+    plan.goal_dropped = "no progress";
+    if (options_.backout_m > 0 && back_out(plan)) return plan;
+    dropped = plan.goal_dropped;
+  }
   for (int replans = 0;; ++replans) {
     auto plan = TickOnce(mapper, input, planners);
     if (!plan) return plan;
@@ -227,6 +304,13 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     if (dropped.empty()) dropped = plan->goal_dropped;
     // Blocked edges are cut by the caller: a replan before that would meet them again.
     if (plan->idle_reason != kBlocked || !plan->blocked_edges.empty() || replans >= options_.max_replans) {
+      if (plan->idle_reason == kBlocked && plan->blocked_edges.empty() && options_.backout_m > 0) back_out(*plan);
+      if (plan->path.size() >= 2 && !plan->backtrack && options_.stuck_window_s > 0) {
+        moving_.emplace_back(input.now_s, here);
+        while (moving_.size() > 1 && moving_[1].first <= input.now_s - options_.stuck_window_s + 1e-6) moving_.pop_front();
+      } else {
+        moving_.clear();
+      }
       plan->replans = static_cast<std::size_t>(replans);
       plan->goal_dropped = dropped;
       plan->allocate_ms = allocate_ms;
@@ -331,6 +415,13 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   std::erase_if(tasks, [&](const TeamTask& t) { return Near(visited_, t.position, options_.visited_radius_m); });
   tasks = MergeTasks(std::move(tasks), options_.merge_radius_m);
   plan.team_tasks = tasks.size();
+  // Goals this robot gave up as blocked lately are not its to allocate (the others still may).
+  if (!banned_.empty()) {
+    std::vector<Eigen::Vector3d> banned;
+    for (const auto& b : banned_) banned.push_back(b.second);
+    plan.banned_tasks = static_cast<std::size_t>(
+        std::erase_if(tasks, [&](const TeamTask& t) { return Near(banned, t.position, options_.visited_radius_m); }));
+  }
   // Our goal stays while a task is still there (a peer may have seen its frontier go); then it
   // is our depot, and its task is not allocated again.
   if (goal_ && !std::any_of(tasks.begin(), tasks.end(), [&](const TeamTask& t) { return (t.position - *goal_).head<2>().norm() < options_.merge_radius_m; })) {
@@ -373,7 +464,9 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   };
   offer(tasks);
   if (tasks.empty() && !goal_) {
-    plan.idle_reason = plan.team_tasks == 0 ? "no task left" : "the others take every task";
+    plan.idle_reason = plan.team_tasks == 0                   ? "no task left"
+                       : plan.banned_tasks == plan.team_tasks ? "every task left is blocked for now"
+                                                              : "the others take every task";
     return plan;
   }
   // 2. Allocation (of what is not taken; our goal comes first).
@@ -633,7 +726,11 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
       const refiner::BlockedSegment& cut = refined->blocked.front();
       plan.blocked_reason = cut.reason;
       if (options_.cut_blocked_edges) plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, segment_free, snap_m);
-      if (plan.blocked_edges.empty()) visited_.push_back(*goal_);
+      if (plan.blocked_edges.empty()) {
+        // A goal inside an obstacle stays one; a way blocked may open (or be another robot's).
+        if (cut.reason.rfind("the waypoint is inside", 0) == 0) visited_.push_back(*goal_);
+        else GiveUpBlocked(input.now_s, *goal_);
+      }
       drop("blocked");
       plan.path.clear();
       plan.idle_reason = kBlocked;

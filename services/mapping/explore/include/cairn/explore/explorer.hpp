@@ -26,6 +26,7 @@
 // report between anchors, at the cost of one pass over the keyframes.
 #pragma once
 
+#include <deque>
 #include <functional>
 #include <map>
 #include <optional>
@@ -122,6 +123,21 @@ struct ExploreOptions {
   /// Off: at 3 it helped on two small worlds and cost on both M worlds tried (docs/exploration.md),
   /// since each replan also marks one more goal visited for good.
   int max_replans = 0;
+  /// A goal whose way was blocked is banned for this robot for this long [s] instead of visited
+  /// for good: its task stays in what the robot tells the team (a peer may reach it another way)
+  /// and comes back to this robot's allocation when the ban ends. 0: visited for good (and gone
+  /// from what the robot tells the team). A goal inside an obstacle is visited for good either way.
+  double blocked_ban_s = 0;
+  /// The robot's own progress monitor: a robot that sent a path at every tick of the last
+  /// stuck_window_s and stands less than stuck_min_m from where it stood at the window's start
+  /// (its estimate) gives its goal up as blocked (banned as above, or visited for good) and plans
+  /// again within the tick. 0: no monitor.
+  double stuck_window_s = 0;
+  double stuck_min_m = 0.5;
+  /// Backing out: a robot whose way is blocked where it stands after its replans, or that the
+  /// progress monitor finds stuck, drives back this far along its own track (which it drove, so
+  /// the vehicle can) before it plans again [m]. 0: it plans again from where it stands.
+  double backout_m = 0;
   /// Spent places shared: a robot tells the team the goals it reached and the peers' tasks it
   /// finds spent in its own horizon (the viewpoint on ground it has seen, at least sensor range
   /// inside its grid, and the unknown volume left in sight from there below spent_ratio of the
@@ -158,6 +174,7 @@ struct TickPlan {
   std::vector<double> task_gains_m3;      ///< their gains, by the same index
   std::size_t unreachable_tasks = 0;      ///< of those, the ones no robot reaches on the graph
   std::size_t small_tasks_waiting = 0;    ///< tasks not allocated while larger ones are there (ExploreOptions::small_task_gain_m3)
+  std::size_t banned_tasks = 0;           ///< tasks not allocated to this robot while their way is banned as blocked (ExploreOptions::blocked_ban_s)
   std::vector<Eigen::Vector3d> route;     ///< our route's tasks in order
   std::vector<Eigen::Vector3d> loop_waypoints;
   std::size_t loops_in_region = 0;        ///< peer keyframes the selector considered
@@ -169,6 +186,7 @@ struct TickPlan {
   std::string blocked_reason;  ///< the local plan's, when the way was blocked where the robot stands
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
+  bool backed_out = false;                ///< ... or back out of a place where it was blocked or stuck (ExploreOptions::backout_m)
   double run_on_m = 0;                    ///< how far the path goes on past the goal toward the next task [m]
   std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
   std::string goal_dropped;               ///< why the goal held at the tick's start went: "reached", "its task went", ...
@@ -206,6 +224,13 @@ class Explorer {
   std::optional<Eigen::Vector3d> goal_;
   std::vector<Eigen::Vector3d> visited_;  ///< goals reached, given up, and places the team found spent
   std::vector<std::pair<double, Eigen::Vector3d>> spent_;  ///< (tick time, place) this robot found spent
+  std::vector<std::pair<double, Eigen::Vector3d>> banned_;  ///< (until, place): goals given up as blocked, for a while
+  std::deque<std::pair<double, Eigen::Vector3d>> moving_;   ///< (tick time, place) at the ticks that sent a path, the last stuck_window_s
+  /// A goal given up as blocked: banned for a while (blocked_ban_s), else visited for good.
+  void GiveUpBlocked(double now_s, const Eigen::Vector3d& goal);
+  /// Whether the robot, at `here` now, sent a path at every tick of the last stuck_window_s and
+  /// stands less than stuck_min_m from where it stood at the window's start.
+  bool Stuck(double now_s, const Eigen::Vector3d& here) const;
   /// Records a place found spent here: visited for us and told to the team.
   void MarkSpent(double now_s, const Eigen::Vector3d& p);
 };
@@ -217,6 +242,11 @@ class Explorer {
 /// within 1 m of where the path passed) is cut out. Empty when there is none.
 std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const std::vector<Eigen::Vector3d>& track, const std::vector<TeamTask>& tasks,
                                            const Eigen::Vector3d& here, double snap_m, double max_m);
+
+/// A way out of a tight place: back along the robot's own track (keyframe positions, oldest
+/// first) from the keyframe nearest `here`, as BacktrackPath walks it, until the path is min_m
+/// long. Empty when the track is shorter.
+std::vector<Eigen::Vector3d> BackOutPath(const std::vector<Eigen::Vector3d>& track, const Eigen::Vector3d& here, double min_m);
 
 /// The graph edges on a stretch the local plan found blocked: along the graph's shortest path
 /// between the nodes nearest `from` and `to` (within snap_m), those `free` refuses (the straight
