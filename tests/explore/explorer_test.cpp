@@ -112,16 +112,23 @@ TEST(Explorer, SmallTasksWaitWhileALargeOneIsReachable) {
   EXPECT_EQ(back.small_tasks_waiting, 0u);
 }
 
+// A 5 s progress monitor, goals given up banned for 20 s, backing out this far (0: none).
+ExploreOptions Monitored(double backout_m) {
+  ExploreOptions o;
+  o.loop_aware = false;
+  o.stuck_window_s = 5;
+  o.blocked_ban_s = 20;
+  o.backout_m = backout_m;
+  return o;
+}
+
 // The robot's own progress monitor: a robot that sends a path at every tick and gets nowhere
 // (here it never moves) gives its goal up after the window and takes the next task in the same
 // tick; a banned goal's task stays in what it tells the team, and comes back to it when the ban
 // ends. With every task banned it says so (not "no task left", which ends a mission).
 TEST(Explorer, ARobotThatGetsNowhereGivesItsGoalUpForAWhileAndTakesTheNextTask) {
   OnTheStraight s;
-  ExploreOptions o;
-  o.loop_aware = false;
-  o.stuck_window_s = 5;
-  o.blocked_ban_s = 20;
+  ExploreOptions o = Monitored(0);
   Explorer explorer(o);
   LocalPlanners planners;
   const double t0 = s.input.now_s;
@@ -171,12 +178,7 @@ TEST(Explorer, ARobotThatGetsNowhereGivesItsGoalUpForAWhileAndTakesTheNextTask) 
 // the west) instead of planning again from the same place; its goal is banned as before.
 TEST(Explorer, ARobotThatGetsNowhereBacksOutAlongItsOwnTrack) {
   OnTheStraight s;
-  ExploreOptions o;
-  o.loop_aware = false;
-  o.stuck_window_s = 5;
-  o.blocked_ban_s = 20;
-  o.backout_m = 3;
-  Explorer explorer(o);
+  Explorer explorer(Monitored(3));
   LocalPlanners planners;
   const double t0 = s.input.now_s;
   for (int t = 0; t < 5; ++t) {
