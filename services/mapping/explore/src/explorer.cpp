@@ -66,14 +66,13 @@ std::vector<Eigen::Vector3d> InsideSegment(const std::vector<Eigen::Vector3d>& p
   return out;
 }
 
-// The robot's own keyframes from the one nearest to `here` back in time, until one whose graph
-// node lies in a component that holds a task (at most max_m of track; points join the graph within
-// snap_m); empty when there is none, else `here` and at least one keyframe.
-std::vector<Eigen::Vector3d> Backtrack(const mapper::Mapper& mapper, const std::vector<TeamTask>& tasks, const Eigen::Vector3d& here, double snap_m, double max_m) {
+// The robot's own keyframe positions, oldest first.
+std::vector<Eigen::Vector3d> OwnTrack(const mapper::Mapper& mapper) {
   std::vector<Eigen::Vector3d> track;
   for (const auto& k : mapper.KeyframePoses(mapper.robot())) track.push_back(k.T_world_base.translation());
-  return BacktrackPath(mapper.graph(), track, tasks, here, snap_m, max_m);
+  return track;
 }
+
 
 }  // namespace
 
@@ -271,14 +270,10 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
   std::string dropped;  // the goal held at the tick's start: how it went (a replan starts without one)
   std::erase_if(banned_, [&](const auto& b) { return b.first <= input.now_s; });
   const Eigen::Vector3d here = mapper.keyframe_count() > 0 ? Eigen::Vector3d(mapper.CurrentPose().translation()) : Eigen::Vector3d::Zero();
-  // A robot that drove its paths for the window and did not get anywhere (turning on the spot,
-  // nudging at an obstacle its map does not show as one) gives the goal up as blocked.
-  std::vector<Eigen::Vector3d> track;  // ours, for backing out
-  if (options_.backout_m > 0) {
-    for (const auto& k : mapper.KeyframePoses(mapper.robot())) track.push_back(k.T_world_base.translation());
-  }
+  // Back along our own track, when asked for (the track is read only then).
   const auto back_out = [&](TickPlan& plan) {
-    auto path = BackOutPath(track, here, options_.backout_m);
+    if (options_.backout_m <= 0) return false;
+    auto path = BackOutPath(OwnTrack(mapper), here, options_.backout_m);
     if (path.size() < 2) return false;
     plan.path = std::move(path);
     plan.backtrack = true;
@@ -286,13 +281,15 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     plan.idle_reason.clear();
     return true;
   };
+  // A robot that drove its paths for the window and did not get anywhere (turning on the spot,
+  // nudging at an obstacle its map does not show as one) gives the goal up as blocked.
   if (goal_ && Stuck(input.now_s, here)) {
     GiveUpBlocked(input.now_s, *goal_);
     goal_.reset();
     moving_.clear();
     TickPlan plan;
     plan.goal_dropped = "no progress";
-    if (options_.backout_m > 0 && back_out(plan)) return plan;
+    if (back_out(plan)) return plan;
     dropped = plan.goal_dropped;
   }
   for (int replans = 0;; ++replans) {
@@ -304,7 +301,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     if (dropped.empty()) dropped = plan->goal_dropped;
     // Blocked edges are cut by the caller: a replan before that would meet them again.
     if (plan->idle_reason != kBlocked || !plan->blocked_edges.empty() || replans >= options_.max_replans) {
-      if (plan->idle_reason == kBlocked && plan->blocked_edges.empty() && options_.backout_m > 0) back_out(*plan);
+      if (plan->idle_reason == kBlocked && plan->blocked_edges.empty()) back_out(*plan);
       if (plan->path.size() >= 2 && !plan->backtrack && options_.stuck_window_s > 0) {
         moving_.emplace_back(input.now_s, here);
         while (moving_.size() > 1 && moving_[1].first <= input.now_s - options_.stuck_window_s + 1e-6) moving_.pop_front();
@@ -534,7 +531,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   if (plan.route.empty() && !tasks.empty()) {
     // On an island of the graph (what the map shows now cut its edges, a robot passing by among
     // them): back along the robot's own track, which it drove, to where the graph leads to a task.
-    if (auto back = Backtrack(mapper, tasks, here, snap_m, options_.backtrack_m); !back.empty()) {
+    if (auto back = BacktrackPath(graph, OwnTrack(mapper), tasks, here, snap_m, options_.backtrack_m); !back.empty()) {
       plan.path = std::move(back);
       plan.backtrack = true;
       return plan;
@@ -728,7 +725,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
       if (options_.cut_blocked_edges) plan.blocked_edges = BlockedEdges(graph, cut.from, cut.to, segment_free, snap_m);
       if (plan.blocked_edges.empty()) {
         // A goal inside an obstacle stays one; a way blocked may open (or be another robot's).
-        if (cut.reason.rfind("the waypoint is inside", 0) == 0) visited_.push_back(*goal_);
+        if (cut.reason == refiner::kWaypointInObstacle) visited_.push_back(*goal_);
         else GiveUpBlocked(input.now_s, *goal_);
       }
       drop("blocked");

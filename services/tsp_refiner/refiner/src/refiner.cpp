@@ -303,7 +303,7 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
       if (!checker.Free(a)) {
         reason = "the start of the segment is inside an obstacle or outside the occupancy grid";
       } else if (j == clean.size()) {
-        reason = "the waypoint is inside an obstacle or outside the occupancy grid";
+        reason = kWaypointInObstacle;
       } else {
         // A ground robot: the detour stays within the heights of its two ends.
         Eigen::Vector3d dlo = lo - Eigen::Vector3d::Constant(0.5), dhi = hi + Eigen::Vector3d::Constant(0.5);

@@ -228,8 +228,10 @@ class Explorer {
   std::deque<std::pair<double, Eigen::Vector3d>> moving_;   ///< (tick time, place) at the ticks that sent a path, the last stuck_window_s
   /// A goal given up as blocked: banned for a while (blocked_ban_s), else visited for good.
   void GiveUpBlocked(double now_s, const Eigen::Vector3d& goal);
-  /// Whether the robot, at `here` now, sent a path at every tick of the last stuck_window_s and
-  /// stands less than stuck_min_m from where it stood at the window's start.
+  /// Whether the robot, at `here` now, sent a path at every tick since the window's start and
+  /// stands less than stuck_min_m from where it stood there. The window is trimmed when a tick is
+  /// added, so its start is the latest path tick at least stuck_window_s before the previous
+  /// tick: stuck_window_s at the first firing, one tick more after that (6 s at 5 s and 1 s ticks).
   bool Stuck(double now_s, const Eigen::Vector3d& here) const;
   /// Records a place found spent here: visited for us and told to the team.
   void MarkSpent(double now_s, const Eigen::Vector3d& p);

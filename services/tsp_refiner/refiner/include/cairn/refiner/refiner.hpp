@@ -63,6 +63,10 @@ struct Waypoint {
   int vertex = -1;              ///< the graph vertex it was projected to
 };
 
+/// BlockedSegment::reason where the leg's end itself is not free (no way to it can be): callers
+/// that treat such a waypoint as unreachable for good compare against this.
+inline constexpr const char* kWaypointInObstacle = "the waypoint is inside an obstacle or outside the occupancy grid";
+
 struct BlockedSegment {
   Eigen::Vector3d from, to;
   std::string reason;
