@@ -2,11 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <tuple>
 
 #include "cairn/sim/lidar.hpp"
 #include "cairn/sim/scene.hpp"
 #include "cairn/sim/world.hpp"
+#include "cairn/topo/block_table.hpp"
 #include "cairn/topo/fused_graph.hpp"
+#include "cairn/topo/graph_distances.hpp"
 #include "cairn/topo/subgraph.hpp"
 #include "cairn/topo/traversability.hpp"
 #include "cairn/topo/voxel_map.hpp"
@@ -604,6 +608,69 @@ TEST(FusedGraph, ComponentsAreTheSetsDijkstraReaches) {
   std::vector<int> of(6);
   for (std::uint32_t v = 0; v < 6; ++v) of[v] = small.Components()[static_cast<std::size_t>(small.NodeOf("h", v))];
   EXPECT_EQ(of, (std::vector<int>{0, 0, 0, 1, 1, 2}));
+}
+
+// The snapshot's one-to-many costs are Dijkstra's over the whole graph, to the last bit, however
+// early a query stops; targets that are no node, or a start that is none, cost infinity.
+TEST(GraphDistances, TheCostsToTheTargetsAreDijkstrasExactly) {
+  const FusedGraph fused = YardGraph();
+  const GraphDistances distances(fused);
+  std::vector<int> targets;
+  for (int to = 0; to < fused.node_capacity(); to += 23) targets.push_back(to);
+  const std::vector<int> few = {targets[1], targets[1], -1, fused.node_capacity() + 5};
+  int finite = 0;
+  for (int from = 0; from < fused.node_capacity(); from += 41) {
+    const std::vector<double> all = fused.Distances(from);
+    const std::vector<double> got = distances.From(from, targets);
+    ASSERT_EQ(got.size(), targets.size());
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      EXPECT_EQ(got[i], all[static_cast<std::size_t>(targets[i])]) << from << " -> " << targets[i];
+      finite += std::isfinite(got[i]) ? 1 : 0;
+    }
+    const std::vector<double> some = distances.From(from, few);
+    EXPECT_EQ(some[0], all[static_cast<std::size_t>(targets[1])]);
+    EXPECT_EQ(some[1], some[0]);
+    EXPECT_TRUE(std::isinf(some[2]) && std::isinf(some[3]));
+  }
+  EXPECT_GT(finite, 100);
+  EXPECT_TRUE(std::isinf(distances.From(-1, targets).front()));
+  // Two chains by hand: no way across, the costs along a chain summed.
+  SubgraphDelta hand;
+  hand.seq = 1;
+  for (std::uint32_t v = 0; v < 5; ++v) hand.vertices.push_back({v, 0, Eigen::Vector3d(10.0 * v, 0, 0)});
+  hand.edges = {{0, 1, 10}, {1, 2, 10}, {3, 4, 10}};
+  FusedGraph small;
+  small.Offer("h", hand, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const std::vector<int> ends = {small.NodeOf("h", 2), small.NodeOf("h", 4)};
+  const std::vector<double> from0 = GraphDistances(small).From(small.NodeOf("h", 0), ends);
+  EXPECT_DOUBLE_EQ(from0[0], small.Distances(small.NodeOf("h", 0))[static_cast<std::size_t>(ends[0])]);
+  EXPECT_GT(from0[0], 0.0);
+  EXPECT_TRUE(std::isinf(from0[1]));
+}
+
+// The block table against an ordered map on coordinates that collide under its mask and cross
+// the sign: every block found where it was added and nowhere else, at a fixed address.
+TEST(BlockTable, FindsWhatWasAddedAndNothingElseAsItGrows) {
+  struct Cell {
+    int value = 0;
+  };
+  BlockTable<3, Cell> table;
+  std::map<std::tuple<int, int, int>, Cell*> reference;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3i c((i * 37) % 101 - 50, (i * 11) % 13 - 6, i % 7 == 0 ? -(i / 7) : i / 3);
+    Cell& cell = table.FindOrAdd(c);
+    auto [it, fresh] = reference.try_emplace({c.x(), c.y(), c.z()}, &cell);
+    if (fresh) cell.value = i;
+    EXPECT_EQ(it->second, &cell);
+  }
+  EXPECT_EQ(table.size(), reference.size());
+  for (const auto& [key, cell] : reference) {
+    const auto& [x, y, z] = key;
+    EXPECT_EQ(table.Find(Eigen::Vector3i{x, y, z}), cell);
+  }
+  EXPECT_EQ(table.Find(Eigen::Vector3i(1000, 1000, 1000)), nullptr);
+  const BlockTable<2, Cell> plane;
+  EXPECT_EQ(plane.Find(Eigen::Vector2i(0, 0)), nullptr);
 }
 
 // Two robots map overlapping ground; fusing both leaves one node per place, and deltas apply in

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "cairn/topo/graph_distances.hpp"
+
 namespace cairn::explore {
 namespace {
 
@@ -35,16 +37,17 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
     if (n < 0) a.off_graph.push_back(k);
     a.robot_nodes.push_back(n);
   }
-  // Distances from every robot (none from one off the graph); a task reached by none is left out.
+  // Costs from every robot (none from one off the graph) to the robots and to every task's node;
+  // a task reached by none is left out.
+  const topo::GraphDistances distances(graph);
+  std::vector<int> candidates = a.robot_nodes;
+  for (const TeamTask& task : tasks) candidates.push_back(task.position.allFinite() ? graph.NearestConnected(task.position, options.snap_m) : -1);
   std::vector<std::vector<double>> from_robot;
-  for (int n : a.robot_nodes) {
-    from_robot.push_back(n >= 0 ? graph.Distances(n) : std::vector<double>(static_cast<std::size_t>(graph.node_capacity()), std::numeric_limits<double>::infinity()));
-  }
+  for (const int n : a.robot_nodes) from_robot.push_back(distances.From(n, candidates));
+  const std::size_t R = robots.size();
   for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const int n = tasks[t].position.allFinite() ? graph.NearestConnected(tasks[t].position, options.snap_m) : -1;
-    const bool reached = n >= 0 && std::any_of(from_robot.begin(), from_robot.end(), [&](const std::vector<double>& d) {
-                           return std::isfinite(d[static_cast<std::size_t>(n)]);
-                         });
+    const int n = candidates[R + t];
+    const bool reached = n >= 0 && std::any_of(from_robot.begin(), from_robot.end(), [&](const std::vector<double>& d) { return std::isfinite(d[R + t]); });
     if (!reached) {
       a.unreachable.push_back(t);
       continue;
@@ -52,16 +55,21 @@ Result<Allocation> BuildAllocation(const topo::FusedGraph& graph, const std::vec
     a.task_nodes.push_back(n);
     a.task_index.push_back(t);
   }
-  const std::size_t R = robots.size(), T = a.task_nodes.size(), N = R + T;
+  const std::size_t T = a.task_nodes.size(), N = R + T;
   std::vector<int> nodes = a.robot_nodes;
   nodes.insert(nodes.end(), a.task_nodes.begin(), a.task_nodes.end());
   // A robot that cannot reach a task pays a cost no route takes (1e6 m: still finite for the solver).
   constexpr double kNoWay = 1e6;
   std::vector<double> costs(N * N, 0.0);
   for (std::size_t i = 0; i < N; ++i) {
-    const std::vector<double> d = i < R ? from_robot[i] : graph.Distances(nodes[i]);
+    std::vector<double> d;
+    if (i < R) {
+      for (std::size_t j = 0; j < N; ++j) d.push_back(from_robot[i][j < R ? j : R + a.task_index[j - R]]);
+    } else {
+      d = distances.From(nodes[i], nodes);
+    }
     for (std::size_t j = 0; j < N; ++j) {
-      const double c = i == j ? 0.0 : nodes[j] >= 0 ? d[static_cast<std::size_t>(nodes[j])] : std::numeric_limits<double>::infinity();
+      const double c = i == j ? 0.0 : d[j];
       costs[i * N + j] = std::isfinite(c) ? c : kNoWay;
     }
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <unordered_map>
 
 namespace cairn::frontier {
 
@@ -148,6 +149,14 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
       out.clusters.push_back(std::move(f));
     }
   }
+  // A node's gain, once per call: the shell samples of a cluster, and clusters near each other,
+  // mostly project onto the same few nodes.
+  std::unordered_map<int, double> gain_of_node;
+  const auto gain_at = [&](int node) {
+    const auto [it, fresh] = gain_of_node.try_emplace(node, 0.0);
+    if (fresh) it->second = VisibleUnknownVolume(grid, graph.Position(node).head<2>(), config, &open);
+    return it->second;
+  };
   for (std::size_t k = 0; k < out.clusters.size(); ++k) {
     const Frontier& f = out.clusters[k];
     Viewpoint best;
@@ -159,7 +168,7 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
       const int node = graph.Nearest({p.x(), p.y(), grid.ground_z[grid.Index(c.x(), c.y())]}, config.max_projection_m);
       if (node < 0) continue;
       const Eigen::Vector3d& q = graph.Position(node);
-      const double gain = VisibleUnknownVolume(grid, q.head<2>(), config, &open);
+      const double gain = gain_at(node);
       if (gain > best.gain_m3 || (gain == best.gain_m3 && best.node >= 0 && node < best.node)) {
         const Eigen::Vector2d to = f.centroid.head<2>() - q.head<2>();
         best = {q, std::atan2(to.y(), to.x()), gain, node, static_cast<int>(k)};
@@ -181,7 +190,7 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
       if (nearest >= 0) {
         const Eigen::Vector3d& q = graph.Position(nearest);
         const Eigen::Vector2d to = c - q.head<2>();
-        best = {q, std::atan2(to.y(), to.x()), VisibleUnknownVolume(grid, q.head<2>(), config, &open), nearest, static_cast<int>(k)};
+        best = {q, std::atan2(to.y(), to.x()), gain_at(nearest), nearest, static_cast<int>(k)};
         if (best.gain_m3 >= config.min_gain_m3) ++out.reached_back;
       }
     }

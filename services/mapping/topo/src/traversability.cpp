@@ -6,11 +6,6 @@
 
 namespace cairn::topo {
 
-Eigen::Vector2i TraversabilityGrid::CellOf(const Eigen::Vector2d& p) const {
-  const Eigen::Vector2d q = (p - origin) / resolution_m;
-  return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y()))};
-}
-
 Eigen::Vector2d TraversabilityGrid::Centre(int x, int y) const { return origin + (Eigen::Vector2d(x, y) + Eigen::Vector2d::Constant(0.5)) * resolution_m; }
 
 CellLabel TraversabilityGrid::LabelAt(const Eigen::Vector2d& p) const {

@@ -2,16 +2,51 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <utility>
+#include <vector>
 
 namespace cairn::topo {
 namespace {
 
 struct EndVoxel {
-  Eigen::Vector3d end;  ///< where the ray of this group ends (its first point)
+  Eigen::Vector3d end = Eigen::Vector3d::Zero();  ///< where the ray of this group ends (its first point)
   int hits = 0;         ///< points that ended here with a return
   float z_sum = 0;
   bool ray_ends_in_hit = false;
+};
+
+// A scan's points grouped by end voxel, the groups in the order of their first points: an
+// open-addressing table of group indices sized for every point to have its own.
+class EndGroups {
+ public:
+  explicit EndGroups(std::size_t points) {
+    std::size_t n = 64;
+    while (n < 2 * points) n *= 2;
+    slots_.assign(n, -1);
+    mask_ = n - 1;
+    groups_.reserve(points / 4 + 16);
+  }
+  /// The group of key k; `fresh` says whether it was made now.
+  EndVoxel& Get(const VoxelMap::Key& k, bool& fresh) {
+    std::size_t i = CoordHash<3>(k) & mask_;
+    for (; slots_[i] >= 0; i = (i + 1) & mask_) {
+      if (groups_[static_cast<std::size_t>(slots_[i])].first == k) {
+        fresh = false;
+        return groups_[static_cast<std::size_t>(slots_[i])].second;
+      }
+    }
+    slots_[i] = static_cast<std::int32_t>(groups_.size());
+    fresh = true;
+    return groups_.emplace_back(k, EndVoxel{}).second;
+  }
+  const std::vector<std::pair<VoxelMap::Key, EndVoxel>>& groups() const { return groups_; }
+
+ private:
+  std::vector<std::int32_t> slots_;
+  std::size_t mask_ = 0;
+  std::vector<std::pair<VoxelMap::Key, EndVoxel>> groups_;
 };
 
 std::uint16_t Add(std::uint16_t count, int delta) {
@@ -37,21 +72,15 @@ VoxelMap::Key VoxelMap::KeyOf(const Eigen::Vector3d& p) const {
 
 Eigen::Vector3d VoxelMap::Centre(const Key& k) const { return (k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * config_.resolution_m; }
 
-Voxel& VoxelMap::At(const Key& k) {
-  const Key b(k.x() >> 3, k.y() >> 3, k.z() >> 3);
-  if (last_block_ == nullptr || b != last_key_) {
-    auto& slot = blocks_[b];
-    if (!slot) slot = std::make_unique<Block>();
-    last_block_ = slot.get();
-    last_key_ = b;
-  }
-  return last_block_->voxels[Offset(k)];
+void VoxelMap::SwitchBlock(const Key& b) {
+  last_block_ = &blocks_.FindOrAdd(b);
+  last_key_ = b;
 }
 
 const Voxel* VoxelMap::Find(const Key& k) const {
-  const auto it = blocks_.find(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3));
-  if (it == blocks_.end()) return nullptr;
-  const Voxel& v = it->second->voxels[Offset(k)];
+  const Block* block = blocks_.Find(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3));
+  if (block == nullptr) return nullptr;
+  const Voxel& v = block->voxels[Offset(k)];
   return (v.hits == 0 && v.misses == 0) ? nullptr : &v;
 }
 
@@ -70,8 +99,7 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
                                      const std::vector<Exclusion>& exclusions) {
   IntegrationStats stats;
   const Eigen::Vector3d o = T_map_sensor.translation();
-  std::unordered_map<Key, EndVoxel, KeyHash, KeyEqual> ends;
-  ends.reserve(points_sensor.size() / 4 + 16);
+  EndGroups ends(points_sensor.size());
   for (const Eigen::Vector3f& ps : points_sensor) {
     if (!ps.allFinite()) continue;
     ++stats.points;
@@ -89,20 +117,21 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
     }
     const bool hit = d <= config_.max_ray_m;
     const Eigen::Vector3d end = hit ? p : Eigen::Vector3d(o + (p - o) * (config_.max_ray_m / d));
-    auto [it, fresh] = ends.try_emplace(KeyOf(end));
+    bool fresh = false;
+    EndVoxel& group = ends.Get(KeyOf(end), fresh);
     if (fresh) {
-      it->second.end = end;
-      it->second.ray_ends_in_hit = hit;
+      group.end = end;
+      group.ray_ends_in_hit = hit;
     }
     if (hit) {
-      ++it->second.hits;
-      it->second.z_sum += static_cast<float>(p.z());
+      ++group.hits;
+      group.z_sum += static_cast<float>(p.z());
     }
   }
   // Rays: every voxel from the sensor's up to (not including) the end voxel is missed.
   const double res = config_.resolution_m;
   const Key start = KeyOf(o);
-  for (const auto& [end_key, group] : ends) {
+  for (const auto& [end_key, group] : ends.groups()) {
     ++stats.rays;
     const Eigen::Vector3d dir = group.end - o;
     Key k = start;
@@ -126,10 +155,12 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
     // A ray that comes down onto the ground runs inside the ground's voxel layer for metres
     // before it ends (a -3 deg beam from 0.8 m: the last 4 m in a 0.2 m layer); counting those
     // as misses would erode the ground that other beams hit, so a descending ray that ends in a
-    // hit does not miss voxels at or below its end's layer.
+    // hit does not miss voxels at or below its end's layer (nor any after the first: it only
+    // descends).
     const bool guard = group.ray_ends_in_hit && dir.z() < 0;
     for (int n = 0; n < max_steps && k != end_key; ++n) {
-      if (!guard || k.z() > end_key.z()) Miss(k, weight);
+      if (guard && k.z() <= end_key.z()) break;
+      Miss(k, weight);
       int a = 0;
       if (t_max[1] < t_max[a]) a = 1;
       if (t_max[2] < t_max[a]) a = 2;
@@ -162,20 +193,19 @@ void VoxelMap::AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, 
     if (!ps.allFinite()) continue;
     const Eigen::Vector3d p = T_map_sensor * ps.cast<double>();
     const Key k = KeyOf(p);
-    auto& slot = laid_[Eigen::Vector2i(k.x() >> 3, k.y() >> 3)];
-    if (!slot) slot = std::make_unique<LaidBlock>();
+    LaidBlock& block = laid_.FindOrAdd(Eigen::Vector2i(k.x() >> 3, k.y() >> 3));
     const std::size_t i = static_cast<std::size_t>((k.y() & 7) * kBlock + (k.x() & 7));
-    slot->count[i] = std::max(0, slot->count[i] + weight);
-    slot->z_sum[i] = slot->count[i] == 0 ? 0.0f : slot->z_sum[i] + static_cast<float>(weight * p.z());
+    block.count[i] = std::max(0, block.count[i] + weight);
+    block.z_sum[i] = block.count[i] == 0 ? 0.0f : block.z_sum[i] + static_cast<float>(weight * p.z());
   }
 }
 
 float VoxelMap::LaidGround(int x, int y) const {
-  const auto it = laid_.find(Eigen::Vector2i(x >> 3, y >> 3));
-  if (it == laid_.end()) return std::numeric_limits<float>::quiet_NaN();
+  const LaidBlock* block = laid_.Find(Eigen::Vector2i(x >> 3, y >> 3));
+  if (block == nullptr) return std::numeric_limits<float>::quiet_NaN();
   const std::size_t i = static_cast<std::size_t>((y & 7) * kBlock + (x & 7));
-  const std::int32_t n = it->second->count[i];
-  return n > 0 ? it->second->z_sum[i] / static_cast<float>(n) : std::numeric_limits<float>::quiet_NaN();
+  const std::int32_t n = block->count[i];
+  return n > 0 ? block->z_sum[i] / static_cast<float>(n) : std::numeric_limits<float>::quiet_NaN();
 }
 
 collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen::Vector3d& max) const {
@@ -191,7 +221,7 @@ collision::Occupancy VoxelMap::Occupied(const Eigen::Vector3d& min, const Eigen:
 }
 
 std::size_t VoxelMap::MemoryBytes() const {
-  return blocks_.size() * (sizeof(Block) + sizeof(Key) + 2 * sizeof(void*)) + laid_.size() * (sizeof(LaidBlock) + sizeof(Eigen::Vector2i) + 2 * sizeof(void*));
+  return blocks_.MemoryBytes() + laid_.MemoryBytes();
 }
 
 }  // namespace cairn::topo

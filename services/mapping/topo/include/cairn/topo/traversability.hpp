@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -50,7 +51,10 @@ struct TraversabilityGrid {
   bool Inside(int x, int y) const { return x >= 0 && y >= 0 && x < nx && y < ny; }
   std::size_t Index(int x, int y) const { return static_cast<std::size_t>(y) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x); }
   CellLabel Label(int x, int y) const { return Inside(x, y) ? labels[Index(x, y)] : CellLabel::kUnknown; }
-  Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const;
+  Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const {
+    const Eigen::Vector2d q = (p - origin) / resolution_m;
+    return {static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y()))};
+  }
   Eigen::Vector2d Centre(int x, int y) const;
   /// The label at a point (unknown outside the grid).
   CellLabel LabelAt(const Eigen::Vector2d& p) const;

@@ -18,10 +18,10 @@
 #include <array>
 #include <cstdint>
 #include <memory>
-#include <unordered_map>
 #include <vector>
 
 #include "cairn/collision/collision.hpp"
+#include "cairn/topo/block_table.hpp"
 
 namespace cairn::topo {
 
@@ -88,10 +88,10 @@ class VoxelMap {
     for (int bz = lo.z() >> 3; bz <= hi.z() >> 3; ++bz) {
       for (int by = lo.y() >> 3; by <= hi.y() >> 3; ++by) {
         for (int bx = lo.x() >> 3; bx <= hi.x() >> 3; ++bx) {
-          const auto it = blocks_.find(Key(bx, by, bz));
-          if (it == blocks_.end()) continue;
+          const Block* block = blocks_.Find(Key(bx, by, bz));
+          if (block == nullptr) continue;
           for (int i = 0; i < kBlock * kBlock * kBlock; ++i) {
-            const Voxel& v = it->second->voxels[static_cast<std::size_t>(i)];
+            const Voxel& v = block->voxels[static_cast<std::size_t>(i)];
             if (v.hits == 0 && v.misses == 0) continue;
             const Key k(bx * kBlock + i % kBlock, by * kBlock + (i / kBlock) % kBlock, bz * kBlock + i / (kBlock * kBlock));
             if ((k.array() < lo.array()).any() || (k.array() > hi.array()).any()) continue;
@@ -116,19 +116,16 @@ class VoxelMap {
   struct Block {
     std::array<Voxel, kBlock * kBlock * kBlock> voxels{};
   };
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return (static_cast<std::size_t>(static_cast<std::uint32_t>(k.x())) * 73856093u) ^
-             (static_cast<std::size_t>(static_cast<std::uint32_t>(k.y())) * 19349663u) ^
-             (static_cast<std::size_t>(static_cast<std::uint32_t>(k.z())) * 83492791u);
-    }
-  };
-  struct KeyEqual {
-    bool operator()(const Key& a, const Key& b) const { return a == b; }
-  };
   /// Index of voxel k within its block.
   static std::size_t Offset(const Key& k) { return static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7)); }
-  Voxel& At(const Key& k);
+  /// The voxel at k, its block made when missing (a ray stays in one block for several steps:
+  /// the last block is kept at hand).
+  Voxel& At(const Key& k) {
+    const Key b(k.x() >> 3, k.y() >> 3, k.z() >> 3);
+    if (last_block_ == nullptr || b != last_key_) SwitchBlock(b);
+    return last_block_->voxels[Offset(k)];
+  }
+  void SwitchBlock(const Key& b);
   void Miss(const Key& k, int weight);
 
   /// Laid ground of 8 x 8 columns.
@@ -136,18 +133,10 @@ class VoxelMap {
     std::array<std::int32_t, kBlock * kBlock> count{};
     std::array<float, kBlock * kBlock> z_sum{};
   };
-  struct ColumnHash {
-    std::size_t operator()(const Eigen::Vector2i& k) const {
-      return (static_cast<std::size_t>(static_cast<std::uint32_t>(k.x())) * 73856093u) ^ (static_cast<std::size_t>(static_cast<std::uint32_t>(k.y())) * 19349663u);
-    }
-  };
-  struct ColumnEqual {
-    bool operator()(const Eigen::Vector2i& a, const Eigen::Vector2i& b) const { return a == b; }
-  };
 
   VoxelMapConfig config_;
-  std::unordered_map<Key, std::unique_ptr<Block>, KeyHash, KeyEqual> blocks_;
-  std::unordered_map<Eigen::Vector2i, std::unique_ptr<LaidBlock>, ColumnHash, ColumnEqual> laid_;
+  BlockTable<3, Block> blocks_;
+  BlockTable<2, LaidBlock> laid_;
   Block* last_block_ = nullptr;  ///< the block of the last access (rays stay in one block for a while)
   Key last_key_{INT32_MIN, INT32_MIN, INT32_MIN};
 };
