@@ -22,3 +22,8 @@ cairn_warnings(cairn-bench-planning)
 add_executable(cairn-bench-mapping mapping_bench.cpp)
 target_link_libraries(cairn-bench-mapping PRIVATE cairn::team_run cairn::report cairn::mesh CLI11::CLI11 nlohmann_json::nlohmann_json)
 cairn_warnings(cairn-bench-mapping)
+
+find_package(benchmark CONFIG REQUIRED)
+add_executable(cairn-bench-map map_bench.cpp)
+target_link_libraries(cairn-bench-map PRIVATE cairn::topo cairn::registration cairn::sim benchmark::benchmark)
+cairn_warnings(cairn-bench-map)

@@ -72,9 +72,12 @@ VoxelMap::Key VoxelMap::KeyOf(const Eigen::Vector3d& p) const {
 
 Eigen::Vector3d VoxelMap::Centre(const Key& k) const { return (k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * config_.resolution_m; }
 
-void VoxelMap::SwitchBlock(const Key& b) {
-  last_block_ = &blocks_.FindOrAdd(b);
-  last_key_ = b;
+VoxelMap::Block& VoxelMap::BlockAt(const Key& b) {
+  if (last_block_ == nullptr || b != last_key_) {
+    last_block_ = &blocks_.FindOrAdd(b);
+    last_key_ = b;
+  }
+  return *last_block_;
 }
 
 const Voxel* VoxelMap::Find(const Key& k) const {
@@ -158,15 +161,44 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
     // hit does not miss voxels at or below its end's layer (nor any after the first: it only
     // descends).
     const bool guard = group.ray_ends_in_hit && dir.z() < 0;
-    for (int n = 0; n < max_steps && k != end_key; ++n) {
-      if (guard && k.z() <= end_key.z()) break;
-      Miss(k, weight);
-      int a = 0;
-      if (t_max[1] < t_max[a]) a = 1;
-      if (t_max[2] < t_max[a]) a = 2;
-      if (t_max[a] > 1.0) break;  // rounding: the end voxel is reached
-      k[a] += step[a];
-      t_max[a] += t_delta[a];
+    // The walk on scalars (the axis chosen without indexing, so that nothing goes through
+    // memory); k's block is looked up only where a voxel is written, k's index in it kept.
+    int kx = k.x(), ky = k.y(), kz = k.z();
+    const int ex = end_key.x(), ey = end_key.y(), ez = end_key.z();
+    double tx = t_max.x(), ty = t_max.y(), tz = t_max.z();
+    int bx = kx >> 3, by = ky >> 3, bz = kz >> 3;
+    Block* block = nullptr;
+    int index = static_cast<int>(Offset(k));
+    const auto advance = [&](int& kc, int s, int& bc, int stride) {
+      kc += s;
+      if ((kc & (kBlock - 1)) == (s > 0 ? 0 : kBlock - 1)) {  // into the next block
+        bc += s;
+        block = nullptr;
+        index = ((kz & (kBlock - 1)) * kBlock + (ky & (kBlock - 1))) * kBlock + (kx & (kBlock - 1));
+      } else {
+        index += s * stride;
+      }
+    };
+    for (int n = 0; n < max_steps && (kx != ex || ky != ey || kz != ez); ++n) {
+      if (guard && kz <= ez) break;
+      if (block == nullptr) block = &BlockAt(Key(bx, by, bz));
+      Voxel& v = block->voxels[static_cast<std::size_t>(index)];
+      v.misses = Add(v.misses, weight);
+      // The axis whose boundary comes first; ties to x, then y. A boundary past the end means
+      // rounding: the end voxel is reached.
+      if (ty < tx ? tz < ty : tz < tx) {
+        if (tz > 1.0) break;
+        tz += t_delta.z();
+        advance(kz, step.z(), bz, kBlock * kBlock);
+      } else if (ty < tx) {
+        if (ty > 1.0) break;
+        ty += t_delta.y();
+        advance(ky, step.y(), by, kBlock);
+      } else {
+        if (tx > 1.0) break;
+        tx += t_delta.x();
+        advance(kx, step.x(), bx, 1);
+      }
     }
     Voxel& v = At(end_key);
     if (group.hits > 0) CountHits(v, weight * group.hits, static_cast<float>(weight) * group.z_sum);

@@ -120,12 +120,9 @@ class VoxelMap {
   static std::size_t Offset(const Key& k) { return static_cast<std::size_t>(((k.z() & 7) * kBlock + (k.y() & 7)) * kBlock + (k.x() & 7)); }
   /// The voxel at k, its block made when missing (a ray stays in one block for several steps:
   /// the last block is kept at hand).
-  Voxel& At(const Key& k) {
-    const Key b(k.x() >> 3, k.y() >> 3, k.z() >> 3);
-    if (last_block_ == nullptr || b != last_key_) SwitchBlock(b);
-    return last_block_->voxels[Offset(k)];
-  }
-  void SwitchBlock(const Key& b);
+  Voxel& At(const Key& k) { return BlockAt(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3)).voxels[Offset(k)]; }
+  /// The block at block coordinates b, made when missing.
+  Block& BlockAt(const Key& b);
   void Miss(const Key& k, int weight);
 
   /// Laid ground of 8 x 8 columns.
