@@ -5,6 +5,9 @@
 #include <random>
 #include <set>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include "cairn/place_recognition/scan.hpp"
 #include "cairn/wire/cdr.hpp"
 #include "cairn/wire/sample.hpp"
@@ -12,6 +15,15 @@
 
 namespace cairn::evaluation {
 namespace {
+
+// f(0) ... f(n - 1) on the cores there are (TBB), in no particular order: each f(k) must touch
+// only what is k's.
+template <class F>
+void EachAtOnce(std::size_t n, F&& f) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) f(k);
+  });
+}
 
 // A core message as the mapping service sends it: to team.idl (quantized, compressed), its CDR
 // size, and back, as the receiving service would see it.
@@ -156,9 +168,11 @@ void TeamRun::MarkRefusals() {
 void TeamRun::ExplorationTick() {
   // V_task to the team, as the service sends it (TaskViewpoints, every robot at once).
   std::vector<std::vector<frontier::Viewpoint>> own(mappers_.size());
+  EachAtOnce(mappers_.size(), [&](std::size_t i) {
+    if (mappers_[i]->keyframe_count() > 0) own[i] = mappers_[i]->UpdateTasks();
+  });
   for (std::size_t i = 0; i < mappers_.size(); ++i) {
     if (mappers_[i]->keyframe_count() == 0) continue;
-    own[i] = mappers_[i]->UpdateTasks();
     wire::Owned<cairn_team_TaskViewpoints> w;
     mapping_service::ToWire(mappers_[i]->robot(), explorers_[i].Unvisited(own[i]), explorers_[i].goal(), mappers_[i]->graph(), *w, explorers_[i].Spent());
     (void)wire::SetString(w->header.source, mappers_[i]->robot());
@@ -183,12 +197,16 @@ void TeamRun::ExplorationTick() {
   bool busy = false;
   TickSnapshot snapshot;
   snapshot.t_s = sim_.time_s();
-  for (std::size_t i = 0; i < mappers_.size(); ++i) {
+  std::vector<Result<explore::TickPlan>> plans(mappers_.size(), Error{"no tick"});
+  EachAtOnce(mappers_.size(), [&](std::size_t i) {
     explore::TickInput in;
     in.now_s = sim_.time_s();
     in.own_tasks = own[i];
     in.peers = peers_[i];
-    auto plan = explorers_[i].Tick(*mappers_[i], in, planners_);
+    plans[i] = explorers_[i].Tick(*mappers_[i], in, planners_);
+  });
+  for (std::size_t i = 0; i < mappers_.size(); ++i) {
+    auto& plan = plans[i];
     const sim::VehicleState& vehicle = sim_.vehicle(i).state();
     const std::string state = progress_[i].Judge(sim_.time_s(), {vehicle.x, vehicle.y}, TickState(plan, vehicle));
     ++stats_.states[i][state];
@@ -267,11 +285,36 @@ Result<void> TeamRun::Deliver(std::size_t from, std::size_t to, const char* chan
   return Ok();
 }
 
+Result<void> TeamRun::DeliverToPeers(std::size_t from, const std::vector<std::pair<const char*, mapper::Outgoing>>& messages) {
+  if (messages.empty()) return Ok();
+  // Each peer takes the messages in the order they were sent, the peers at once (a peer's
+  // Handle touches only that peer; the test hook `deliver` may not be safe to call at once). On
+  // a refusal, the first in sending order is reported.
+  std::vector<std::pair<std::size_t, Result<void>>> refused(mappers_.size(), {messages.size(), Ok()});
+  const auto to_peer = [&](std::size_t j) {
+    if (j == from) return;
+    for (std::size_t k = 0; k < messages.size(); ++k) {
+      if (auto ok = Deliver(from, j, messages[k].first, messages[k].second); !ok) {
+        refused[j] = {k, std::move(ok)};
+        return;
+      }
+    }
+  };
+  if (deliver) {
+    for (std::size_t j = 0; j < mappers_.size(); ++j) to_peer(j);
+  } else {
+    EachAtOnce(mappers_.size(), to_peer);
+  }
+  const auto first = std::min_element(refused.begin(), refused.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return first->first < messages.size() ? std::move(first->second) : Ok();
+}
+
 Result<void> TeamRun::Exchange() {
   const auto now_ns = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));
   for (bool any = true; any;) {
     any = false;
     for (std::size_t i = 0; i < mappers_.size(); ++i) {
+      std::vector<std::pair<const char*, mapper::Outgoing>> direct;  // without a radio: to every peer at once, below
       for (auto& m : mappers_[i]->TakeOutbox()) {
         any = true;
         Sent sent = ThroughTheWire(m, mappers_[i]->robot());
@@ -282,16 +325,14 @@ Result<void> TeamRun::Exchange() {
         const std::string to = Destination(m);
         c.delivered_bytes += sent.wire->first * (to.empty() ? mappers_.size() - 1 : 1);
         if (!radio_) {
-          for (std::size_t j = 0; j < mappers_.size(); ++j) {
-            if (j == i) continue;
-            if (auto ok = Deliver(i, j, sent.channel, sent.wire->second); !ok) return ok;
-          }
+          direct.emplace_back(sent.channel, std::move(sent.wire->second));
           continue;
         }
         const std::uint64_t id = ++next_message_;
         const int copies = radio_->Offer({id, mappers_[i]->robot(), to, sent.channel, sent.wire->first}, now_ns);
         if (copies > 0) in_flight_.emplace(id, InFlight{i, sent.channel, std::move(sent.wire->second), copies});
       }
+      if (auto ok = DeliverToPeers(i, direct); !ok) return ok;
     }
     if (!radio_) continue;
     for (std::size_t i = 0; i < mappers_.size(); ++i) {
@@ -342,6 +383,15 @@ Result<void> TeamRun::Run(double seconds) {
     }
     sim_.Step(dt);
     if (exploring) MarkRefusals();
+    // The robots' scans, then their mappers at once (each mapper is its own: the outcome is
+    // the same in any order), then what they made, in robot order.
+    struct Keyframing {
+      std::size_t robot = 0;
+      Eigen::Isometry3d T_odom = Eigen::Isometry3d::Identity();
+      place_recognition::OrganizedScan scan;
+      Result<bool> made = false;
+    };
+    std::vector<Keyframing> keyframing;
     for (std::size_t i = 0; i < mappers_.size(); ++i) {
       tracks_[i].push_back({sim_.time_s(), sim_.vehicle(i).T_world_base().translation()});
       const Eigen::Isometry3d T_odom = sim_.odometry(i).T_odom_base();
@@ -350,13 +400,20 @@ Result<void> TeamRun::Run(double seconds) {
       if (mappers_[i]->keyframe_count() > 0 && d.translation().norm() < kf_dist_m_ && Eigen::AngleAxisd(d.linear()).angle() < kf_yaw_deg_ * M_PI / 180 && !still_long) {
         continue;  // no keyframe: a scan would change nothing
       }
-      const auto stamp = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));
-      const auto made = mappers_[i]->AddScan(stamp, place_recognition::ToOrganizedScan(sim_.TakeScan(i)), T_odom);
-      if (!made) return Error{mappers_[i]->robot() + ": " + made.error()};
-      if (*made) {
-        last_kf_odom_[i] = T_odom;
+      keyframing.push_back({i, T_odom, place_recognition::ToOrganizedScan(sim_.TakeScan(i)), false});
+    }
+    const auto stamp = static_cast<std::int64_t>(std::llround(sim_.time_s() * 1e9));
+    EachAtOnce(keyframing.size(), [&](std::size_t k) {
+      Keyframing& f = keyframing[k];
+      f.made = mappers_[f.robot]->AddScan(stamp, std::move(f.scan), f.T_odom);
+    });
+    for (const Keyframing& f : keyframing) {
+      const std::size_t i = f.robot;
+      if (!f.made) return Error{mappers_[i]->robot() + ": " + f.made.error()};
+      if (*f.made) {
+        last_kf_odom_[i] = f.T_odom;
         truth_[i].push_back({sim_.time_s(), sim_.vehicle(i).T_world_base()});
-        odometry_[i].push_back({sim_.time_s(), T_odom});
+        odometry_[i].push_back({sim_.time_s(), f.T_odom});
       }
     }
     if (auto ok = Exchange(); !ok) return ok;

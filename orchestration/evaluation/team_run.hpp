@@ -144,6 +144,8 @@ class TeamRun {
  private:
   Result<void> Exchange();
   Result<void> Deliver(std::size_t from, std::size_t to, const char* channel, const mapper::Outgoing& message);
+  /// Messages of one robot (channel, message) to every other robot.
+  Result<void> DeliverToPeers(std::size_t from, const std::vector<std::pair<const char*, mapper::Outgoing>>& messages);
   void ExplorationTick();
   void MarkRefusals();
 

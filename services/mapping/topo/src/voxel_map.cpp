@@ -72,11 +72,9 @@ VoxelMap::Key VoxelMap::KeyOf(const Eigen::Vector3d& p) const {
 
 Eigen::Vector3d VoxelMap::Centre(const Key& k) const { return (k.cast<double>() + Eigen::Vector3d::Constant(0.5)) * config_.resolution_m; }
 
-VoxelMap::Block& VoxelMap::BlockAt(const Key& b) {
-  if (last_block_ == nullptr || b != last_key_) {
-    last_block_ = &blocks_.FindOrAdd(b);
-    last_key_ = b;
-  }
+VoxelMap::Block& VoxelMap::SwitchBlock(const Key& b) {
+  last_block_ = &blocks_.FindOrAdd(b);
+  last_key_ = b;
   return *last_block_;
 }
 

@@ -122,7 +122,8 @@ class VoxelMap {
   /// the last block is kept at hand).
   Voxel& At(const Key& k) { return BlockAt(Key(k.x() >> 3, k.y() >> 3, k.z() >> 3)).voxels[Offset(k)]; }
   /// The block at block coordinates b, made when missing.
-  Block& BlockAt(const Key& b);
+  Block& BlockAt(const Key& b) { return last_block_ != nullptr && b == last_key_ ? *last_block_ : SwitchBlock(b); }
+  Block& SwitchBlock(const Key& b);
   void Miss(const Key& k, int weight);
 
   /// Laid ground of 8 x 8 columns.
