@@ -558,6 +558,17 @@ FusedGraph YardGraph() {
   return fused;
 }
 
+// Robot h's vertices 0-5, 10 m apart on a line, with edges 0-1, 1-2 and 3-4 (5 stands alone).
+FusedGraph ChainsByHand() {
+  SubgraphDelta hand;
+  hand.seq = 1;
+  for (std::uint32_t v = 0; v < 6; ++v) hand.vertices.push_back({v, 0, Eigen::Vector3d(10.0 * v, 0, 0)});
+  hand.edges = {{0, 1, 10}, {1, 2, 10}, {3, 4, 10}};
+  FusedGraph graph;
+  graph.Offer("h", hand, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  return graph;
+}
+
 // A* against Dijkstra on every pair of a sample, and the path's edges add up to its cost.
 TEST(FusedGraph, AStarMatchesDijkstra) {
   const FusedGraph fused = YardGraph();
@@ -599,12 +610,7 @@ TEST(FusedGraph, ComponentsAreTheSetsDijkstraReaches) {
     }
   }
   // Two chains and a lone vertex, by hand: three components, numbered in node order.
-  SubgraphDelta hand;
-  hand.seq = 1;
-  for (std::uint32_t v = 0; v < 6; ++v) hand.vertices.push_back({v, 0, Eigen::Vector3d(10.0 * v, 0, 0)});
-  hand.edges = {{0, 1, 10}, {1, 2, 10}, {3, 4, 10}};
-  FusedGraph small;
-  small.Offer("h", hand, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const FusedGraph small = ChainsByHand();
   std::vector<int> of(6);
   for (std::uint32_t v = 0; v < 6; ++v) of[v] = small.Components()[static_cast<std::size_t>(small.NodeOf("h", v))];
   EXPECT_EQ(of, (std::vector<int>{0, 0, 0, 1, 1, 2}));
@@ -635,12 +641,7 @@ TEST(GraphDistances, TheCostsToTheTargetsAreDijkstrasExactly) {
   EXPECT_GT(finite, 100);
   EXPECT_TRUE(std::isinf(distances.From(-1, targets).front()));
   // Two chains by hand: no way across, the costs along a chain summed.
-  SubgraphDelta hand;
-  hand.seq = 1;
-  for (std::uint32_t v = 0; v < 5; ++v) hand.vertices.push_back({v, 0, Eigen::Vector3d(10.0 * v, 0, 0)});
-  hand.edges = {{0, 1, 10}, {1, 2, 10}, {3, 4, 10}};
-  FusedGraph small;
-  small.Offer("h", hand, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const FusedGraph small = ChainsByHand();
   const std::vector<int> ends = {small.NodeOf("h", 2), small.NodeOf("h", 4)};
   const std::vector<double> from0 = GraphDistances(small).From(small.NodeOf("h", 0), ends);
   EXPECT_DOUBLE_EQ(from0[0], small.Distances(small.NodeOf("h", 0))[static_cast<std::size_t>(ends[0])]);
