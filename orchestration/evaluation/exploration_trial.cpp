@@ -34,6 +34,15 @@ const std::vector<std::string>& LocalizationVariants() {
 
 namespace {
 
+// The q-quantile of the values by nearest rank (0 for none).
+double Quantile(std::vector<float> values, double q) {
+  if (values.empty()) return 0;
+  const auto n = static_cast<double>(values.size());
+  const auto k = static_cast<std::size_t>(std::clamp(std::ceil(q * n) - 1, 0.0, n - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
 // Loop edges some robot's pose graph keeps (not rejected by its last solve) whose relative pose
 // is more than max_error_m off the ground truth between the two keyframes; each loop once.
 std::size_t WrongLoops(TeamRun& run, double max_error_m) {
@@ -129,6 +138,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"stuck_window_s", r.spec.stuck_window_s},
           {"plan_margin_m", r.spec.plan_margin_m},
           {"backout_m", r.spec.backout_m},
+          {"keep_plan_m", r.spec.keep_plan_m},
+          {"plans_kept", r.plans_kept},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
           {"run_on_m", r.spec.run_on_m},
@@ -164,6 +175,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"radio_delay_max_s", r.radio_delay_max_s},
           {"radio_dropped", r.radio_dropped},
           {"keyframe_ms_mean", r.keyframe_ms_mean},
+          {"keyframe_ms_p50", r.keyframe_ms_p50},
+          {"keyframe_ms_p99", r.keyframe_ms_p99},
           {"allocate_ms", r.allocate_ms},
           {"select_ms", r.select_ms},
           {"refine_ms", r.refine_ms},
@@ -245,6 +258,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.blocked_ban_s = spec.blocked_ban_s;
   eo.stuck_window_s = spec.stuck_window_s;
   eo.backout_m = spec.backout_m;
+  eo.keep_plan_m = spec.keep_plan_m;
   eo.share_spent = spec.share_spent;
   eo.small_task_gain_m3 = spec.small_task_gain_m3;
   eo.run_on_m = spec.run_on_m;
@@ -292,6 +306,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.exploration_s = ExplorationTime(run.coverage(), spec.coverage_goal);
   r.coverage = run.sim().Coverage();
   r.coverage_curve = run.coverage();
+  std::vector<float> keyframe_ms;
   for (std::size_t i = 0; i < run.size(); ++i) {
     r.robots.push_back(run.mapper(i).robot());
     r.distance_m.push_back(PathLength(run.tracks()[i]));
@@ -310,7 +325,10 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     for (const auto& [gate, n] : s.refused) r.loops_refused[gate] += n;
     r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;
     r.solve_ms_last = std::max(r.solve_ms_last, s.last_solve_ms);
+    keyframe_ms.insert(keyframe_ms.end(), s.keyframe_ms.begin(), s.keyframe_ms.end());
   }
+  r.keyframe_ms_p50 = Quantile(keyframe_ms, 0.5);
+  r.keyframe_ms_p99 = Quantile(keyframe_ms, 0.99);
   r.loops_wrong = WrongLoops(run, 0.5);
   for (double d : r.distance_m) r.total_distance_m += d;
   r.overlap_m = OverlapDistance(run.tracks()).total_m;
@@ -342,6 +360,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.refusals = x.refusals;
   r.shared_goals = x.shared_goals;
   r.replans = x.replans;
+  r.plans_kept = x.kept;
   r.spent_found = x.spent_found;
   r.spent_heard = x.spent_heard;
   r.goal_drops = x.goal_drops;

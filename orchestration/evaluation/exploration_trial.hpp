@@ -53,6 +53,7 @@ struct TrialSpec {
   double blocked_ban_s = explore::ExploreOptions().blocked_ban_s;    ///< a blocked goal banned for the robot this long (0: visited for good)
   double stuck_window_s = explore::ExploreOptions().stuck_window_s;  ///< the robot's progress monitor's window (0: none)
   double backout_m = explore::ExploreOptions().backout_m;  ///< a blocked or stuck robot backs out this far along its track (0: none)
+  double keep_plan_m = explore::ExploreOptions().keep_plan_m;  ///< the last plan to the same goal stays unless a new one is this much shorter (0: never kept)
   double plan_margin_m = 0;        ///< added to the vehicle's radius in the robots' map, graph and plans [m]
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team
   double run_on_m = explore::ExploreOptions().run_on_m;      ///< the local plan goes on past the goal this far (0: ends there)
@@ -90,12 +91,14 @@ struct TrialResult {
   double radio_delay_mean_s = 0, radio_delay_max_s = 0;  ///< sending to arrival, queueing for bandwidth included (0: ideal radio)
   std::size_t radio_dropped = 0;                         ///< copies lost, out of range or over a link's queue
   double keyframe_ms_mean = 0, solve_ms_last = 0;
+  double keyframe_ms_p50 = 0, keyframe_ms_p99 = 0;  ///< over every robot's keyframes (wall time)
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< per planning tick, mean
   std::size_t plans = 0, loop_waypoints = 0;
   std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason
   std::size_t planning_errors = 0, refusals = 0;
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
+  std::size_t plans_kept = 0;    ///< ticks whose plan was the last tick's, kept (keep_plan_m)
   std::size_t spent_found = 0, spent_heard = 0;  ///< spent places found and heard (summed over robots)
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why
   std::map<std::string, std::size_t> blocked_by;  ///< ways found blocked where the robot stood, by what the local plan says

@@ -242,6 +242,7 @@ void TeamRun::ExplorationTick() {
     busy = true;
     ++stats_.plans;
     stats_.refined += plan->refined ? 1 : 0;
+    stats_.kept += plan->kept ? 1 : 0;
     stats_.loop_waypoints += plan->loop_waypoints.size();
     plans_[i] = explore::InOdometryFrame(*mappers_[i], plan->path);
     plan_ids_[i] = ++path_id_;

@@ -205,5 +205,69 @@ TEST(Explorer, ARobotThatGetsNowhereBacksOutAlongItsOwnTrack) {
   EXPECT_EQ(next->banned_tasks, 1u);
 }
 
+// The rest of a path from a place beside it: the place, then the vertices after the nearest
+// point of the path; nothing from a place far off it.
+TEST(RestOfPath, StartsHereAndGoesOnFromTheNearestSegment) {
+  const std::vector<Eigen::Vector3d> path = {{0, 0, 0}, {10, 0, 0}, {10, 10, 0}};
+  using V = std::vector<Eigen::Vector3d>;
+  EXPECT_EQ(RestOfPath(path, {5, 0.5, 0}, 1.0), (V{{5, 0.5, 0}, {10, 0, 0}, {10, 10, 0}}));
+  EXPECT_EQ(RestOfPath(path, {10.5, 5, 0}, 1.0), (V{{10.5, 5, 0}, {10, 10, 0}}));
+  EXPECT_EQ(RestOfPath(path, {-0.5, 0, 0}, 1.0), (V{{-0.5, 0, 0}, {10, 0, 0}, {10, 10, 0}}));
+  EXPECT_TRUE(RestOfPath(path, {5, 5, 0}, 1.0).empty());
+  EXPECT_TRUE(RestOfPath({{0, 0, 0}}, {0, 0, 0}, 1.0).empty());
+}
+
+// While the goal stays and the robot gets on, the last tick's plan stays the plan (its rest
+// from here, free in the map): a refiner that answers another way each tick would turn the
+// vehicle back and forth. A robot that did not get on, or a new goal, takes a new plan; without
+// the option every tick's plan is new.
+TEST(Explorer, ThePlanToTheSameGoalIsKeptWhileItIsFree) {
+  OnTheStraight s;
+  ExploreOptions o;
+  o.loop_aware = false;
+  o.keep_plan_m = 2;
+  Explorer explorer(o);
+  LocalPlanners planners;
+  const double t0 = s.input.now_s;
+  auto first = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(first.ok()) << first.error();
+  ASSERT_GE(first->path.size(), 2u);
+  EXPECT_FALSE(first->kept);
+  // The robot drives 1.5 m on toward the goal (east, in the world as in its map).
+  const Eigen::Vector3d start = s.team.mapper(0).CurrentPose().translation();
+  const sim::VehicleState& vehicle = s.team.sim().vehicle(0).state();
+  s.team.legs[0] = {{{vehicle.x, vehicle.y}, {vehicle.x + 1.5, vehicle.y}}};
+  ASSERT_TRUE(s.team.Run(4).ok());
+  const Eigen::Vector3d here = s.team.mapper(0).CurrentPose().translation();
+  ASSERT_GT((here - start).head<2>().norm(), 0.5);
+  s.input.now_s = t0 + 4;
+  auto second = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(second.ok()) << second.error();
+  EXPECT_TRUE(second->kept);
+  EXPECT_EQ(second->path, RestOfPath(first->path, here, 1.0));
+  // Standing where it stood: a new plan.
+  s.input.now_s = t0 + 5;
+  auto standing = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(standing.ok()) << standing.error();
+  EXPECT_FALSE(standing->kept);
+  // The goal's task goes: the next goal, a new plan.
+  s.input.own_tasks.erase(s.input.own_tasks.begin());
+  s.input.now_s = t0 + 6;
+  auto third = explorer.Tick(s.team.mapper(0), s.input, planners);
+  ASSERT_TRUE(third.ok()) << third.error();
+  ASSERT_TRUE(explorer.goal());
+  EXPECT_LT((*explorer.goal() - s.next).norm(), 1e-9);
+  EXPECT_FALSE(third->kept);
+  // Off: never kept.
+  o.keep_plan_m = 0;
+  Explorer fresh(o);
+  for (int t = 7; t < 9; ++t) {
+    s.input.now_s = t0 + t;
+    auto plan = fresh.Tick(s.team.mapper(0), s.input, planners);
+    ASSERT_TRUE(plan.ok()) << plan.error();
+    EXPECT_FALSE(plan->kept);
+  }
+}
+
 }  // namespace
 }  // namespace cairn::explore

@@ -12,6 +12,13 @@ namespace {
 
 using Steady = std::chrono::steady_clock;
 
+// A path's length in x-y [m].
+double PathLength(const std::vector<Eigen::Vector3d>& path) {
+  double length = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) length += (path[i + 1] - path[i]).head<2>().norm();
+  return length;
+}
+
 constexpr const char* kBlocked = "the way to the goal is blocked";
 
 double Ms(Steady::time_point since) { return std::chrono::duration<double, std::milli>(Steady::now() - since).count(); }
@@ -158,6 +165,22 @@ std::vector<Eigen::Vector3d> BackOutPath(const std::vector<Eigen::Vector3d>& tra
   return {};
 }
 
+std::vector<Eigen::Vector3d> RestOfPath(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& here, double max_off_m) {
+  if (path.size() < 2) return {};
+  std::size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d a = path[i].head<2>(), ab = path[i + 1].head<2>() - a;
+    const double t = ab.squaredNorm() > 1e-12 ? std::clamp((here.head<2>() - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double d = (a + t * ab - here.head<2>()).norm();
+    if (d < best_d) best_d = d, best = i;
+  }
+  if (best_d > max_off_m) return {};
+  std::vector<Eigen::Vector3d> rest = {here};
+  rest.insert(rest.end(), path.begin() + static_cast<std::ptrdiff_t>(best + 1), path.end());
+  return rest;
+}
+
 std::vector<std::pair<int, int>> BlockedEdges(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                               const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& free, double snap_m) {
   const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
@@ -287,6 +310,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
     GiveUpBlocked(input.now_s, *goal_);
     goal_.reset();
     moving_.clear();
+    last_plan_.clear();
     TickPlan plan;
     plan.goal_dropped = "no progress";
     if (back_out(plan)) return plan;
@@ -308,6 +332,7 @@ Result<TickPlan> Explorer::Tick(const mapper::Mapper& mapper, const TickInput& i
       } else {
         moving_.clear();
       }
+      if (!plan->refined || plan->backtrack || plan->path.size() < 2) last_plan_.clear();  // nothing to keep
       plan->replans = static_cast<std::size_t>(replans);
       plan->goal_dropped = dropped;
       plan->allocate_ms = allocate_ms;
@@ -731,7 +756,23 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
       drop("blocked");
       plan.path.clear();
       plan.idle_reason = kBlocked;
+      return plan;
     }
+    // The last tick's plan to this goal, while the robot gets on along it, it is free, and the new
+    // one is not much shorter. A robot that did not get on since (a plan its vehicle cannot
+    // drive, a corner it cannot turn) takes the new plan, whatever way it goes.
+    if (options_.keep_plan_m > 0 && !last_plan_.empty() && goal_ && (last_plan_goal_ - *goal_).head<2>().norm() < 0.5 &&
+        (here - last_plan_.front()).head<2>().norm() >= options_.keep_plan_progress_m) {
+      std::vector<Eigen::Vector3d> rest = RestOfPath(last_plan_, here, 1.0);
+      bool free = rest.size() >= 2 && PathLength(rest) < PathLength(plan.path) + options_.keep_plan_m;
+      for (std::size_t i = 0; free && i + 1 < rest.size(); ++i) free = segment_free(rest[i], rest[i + 1]);
+      if (free) {
+        plan.path = std::move(rest);
+        plan.kept = true;
+      }
+    }
+    last_plan_ = plan.path;
+    if (goal_) last_plan_goal_ = *goal_;
     return plan;
   }
   // The refiner could not help (no local vertex, a cut at the start): the global path's segment.

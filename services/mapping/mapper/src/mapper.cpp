@@ -221,6 +221,7 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   stats_.keyframe_ms_total += ms;
   stats_.keyframe_ms_max = std::max(stats_.keyframe_ms_max, ms);
+  stats_.keyframe_ms.push_back(static_cast<float>(ms));
   return true;
 }
 

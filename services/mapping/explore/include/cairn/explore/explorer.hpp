@@ -138,6 +138,15 @@ struct ExploreOptions {
   /// progress monitor finds stuck, drives back this far along its own track (which it drove, so
   /// the vehicle can) before it plans again [m]. 0: it plans again from where it stands.
   double backout_m = 0;
+  /// Plans kept: while the goal stays and the robot got on at least keep_plan_progress_m since
+  /// the last tick, the last tick's local plan (its rest from where the robot is) stays the plan
+  /// as long as it is free in the map and the new plan is not keep_plan_m shorter [m]. The
+  /// refiner's answer may flip between two ways round a corner as the robot moves (urban-M 104: a
+  /// straight 2-point path and a 17-point one, tick after tick), and the vehicle turns back and
+  /// forth between them. Without the progress condition a plan the vehicle cannot drive is kept
+  /// for good (campus-M 104: a robot stood 104 s). 0: every tick's plan replaces the last.
+  double keep_plan_m = 0;
+  double keep_plan_progress_m = 0.3;
   /// Spent places shared: a robot tells the team the goals it reached and the peers' tasks it
   /// finds spent in its own horizon (the viewpoint on ground it has seen, at least sensor range
   /// inside its grid, and the unknown volume left in sight from there below spent_ratio of the
@@ -187,6 +196,7 @@ struct TickPlan {
   bool refined = false;                   ///< false: the graph path (the refiner failed)
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
   bool backed_out = false;                ///< ... or back out of a place where it was blocked or stuck (ExploreOptions::backout_m)
+  bool kept = false;                      ///< the last tick's plan, its rest from here (ExploreOptions::keep_plan_m)
   double run_on_m = 0;                    ///< how far the path goes on past the goal toward the next task [m]
   std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
   std::string goal_dropped;               ///< why the goal held at the tick's start went: "reached", "its task went", ...
@@ -226,6 +236,8 @@ class Explorer {
   std::vector<std::pair<double, Eigen::Vector3d>> spent_;  ///< (tick time, place) this robot found spent
   std::vector<std::pair<double, Eigen::Vector3d>> banned_;  ///< (until, place): goals given up as blocked, for a while
   std::deque<std::pair<double, Eigen::Vector3d>> moving_;   ///< (tick time, place) at the ticks that sent a path, the last stuck_window_s
+  std::vector<Eigen::Vector3d> last_plan_;  ///< the last tick's refined plan (empty: none to keep) ...
+  Eigen::Vector3d last_plan_goal_ = Eigen::Vector3d::Zero();  ///< ... and the goal it was for
   /// A goal given up as blocked: banned for a while (blocked_ban_s), else visited for good.
   void GiveUpBlocked(double now_s, const Eigen::Vector3d& goal);
   /// Whether the robot, at `here` now, sent a path at every tick since the window's start and
@@ -249,6 +261,11 @@ std::vector<Eigen::Vector3d> BacktrackPath(const topo::FusedGraph& graph, const 
 /// first) from the keyframe nearest `here`, as BacktrackPath walks it, until the path is min_m
 /// long. Empty when the track is shorter.
 std::vector<Eigen::Vector3d> BackOutPath(const std::vector<Eigen::Vector3d>& track, const Eigen::Vector3d& here, double min_m);
+
+/// The rest of `path` from `here`: `here`, then the path's vertices after the point of the path
+/// nearest `here` (in x-y). Empty when the path is shorter than a segment or passes farther than
+/// max_off_m from `here`.
+std::vector<Eigen::Vector3d> RestOfPath(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& here, double max_off_m);
 
 /// The graph edges on a stretch the local plan found blocked: along the graph's shortest path
 /// between the nodes nearest `from` and `to` (within snap_m), those `free` refuses (the straight

@@ -142,6 +142,7 @@ struct MapperStats {
   bool last_solve_converged = true;
   double keyframe_ms_total = 0;                 ///< wall time spent making keyframes
   double keyframe_ms_max = 0;
+  std::vector<float> keyframe_ms;               ///< each keyframe's wall time, in order [ms]
 };
 
 class Mapper {
