@@ -80,7 +80,6 @@ std::vector<Eigen::Vector3d> OwnTrack(const mapper::Mapper& mapper) {
   return track;
 }
 
-
 }  // namespace
 
 namespace {

@@ -91,11 +91,6 @@ VoxelState VoxelMap::State(const Key& k) const {
   return IsOccupied(*v) ? VoxelState::kOccupied : VoxelState::kFree;
 }
 
-void VoxelMap::Miss(const Key& k, int weight) {
-  Voxel& v = At(k);
-  v.misses = Add(v.misses, weight);
-}
-
 IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight,
                                      const std::vector<Exclusion>& exclusions) {
   IntegrationStats stats;
@@ -172,7 +167,7 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
       if ((kc & (kBlock - 1)) == (s > 0 ? 0 : kBlock - 1)) {  // into the next block
         bc += s;
         block = nullptr;
-        index = ((kz & (kBlock - 1)) * kBlock + (ky & (kBlock - 1))) * kBlock + (kx & (kBlock - 1));
+        index = static_cast<int>(Offset(Key(kx, ky, kz)));
       } else {
         index += s * stride;
       }

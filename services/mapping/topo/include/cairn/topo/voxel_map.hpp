@@ -124,7 +124,6 @@ class VoxelMap {
   /// The block at block coordinates b, made when missing.
   Block& BlockAt(const Key& b) { return last_block_ != nullptr && b == last_key_ ? *last_block_ : SwitchBlock(b); }
   Block& SwitchBlock(const Key& b);
-  void Miss(const Key& k, int weight);
 
   /// Laid ground of 8 x 8 columns.
   struct LaidBlock {
