@@ -74,7 +74,7 @@ void BenchGicp(const std::string& data, int repeats, nlohmann::json& out) {
     registration::GicpOptions o;
     o.voxel_m = voxel;
     o.coarse_voxel_m = 0;  // one pass, like PCL's
-    for (int threads : {1, 0}) {
+    for (int threads : {1, 2}) {
       o.threads = threads;
       registration::RegistrationResult r;
       double prep = 0, align = 0;
@@ -88,11 +88,11 @@ void BenchGicp(const std::string& data, int repeats, nlohmann::json& out) {
         align = Ms(t1);
       });
       const auto e = geometry::Difference(r.T_target_source, truth);
-      const std::string name = threads == 1 ? "cairn GICP, 1 thread" : "cairn GICP, all cores";
+      const std::string name = threads == 1 ? "cairn GICP, 1 thread" : "cairn GICP, 2 threads";
       std::printf("  %-6.2f %-22s %9.1f %9.1f %9.1f %8.2f %8.3f\n", voxel, name.c_str(), prep, align, total, 100 * e.translation,
                   e.rotation * 180 / M_PI);
       out["gicp"].push_back({{"voxel", voxel}, {"method", name}, {"prep_ms", prep}, {"align_ms", align}, {"total_ms", total},
-                             {"error_m", e.translation}, {"error_deg", e.rotation * 180 / M_PI}, {"iterations", r.iterations}});
+                             {"error_m", e.translation}, {"error_deg", e.rotation * 180 / M_PI}, {"iterations", r.iterations}, {"threads", threads}});
     }
     // PCL: its voxel grid and its GICP (k-NN covariances inside align), same k and distances.
     Eigen::Matrix4f T_pcl = Eigen::Matrix4f::Identity();
@@ -126,9 +126,10 @@ void BenchGicp(const std::string& data, int repeats, nlohmann::json& out) {
     std::printf("  %-6.2f %-22s %9.1f %9.1f %9.1f %8.2f %8.3f\n", voxel, "PCL GICP (1 thread)", prep, align, total, 100 * e.translation,
                 e.rotation * 180 / M_PI);
     out["gicp"].push_back({{"voxel", voxel}, {"method", "PCL GICP"}, {"prep_ms", prep}, {"align_ms", align}, {"total_ms", total},
-                           {"error_m", e.translation}, {"error_deg", e.rotation * 180 / M_PI}});
+                           {"error_m", e.translation}, {"error_deg", e.rotation * 180 / M_PI}, {"threads", 1}});
   }
-  std::printf("  anchor: small_gicp reports 2.4x faster than PCL; goal here: >= 2x faster at equal accuracy\n\n");
+  std::printf("  anchor: small_gicp reports 2.4x faster than PCL; goal here: >= 2x faster at equal accuracy\n");
+  std::printf("  small_gicp itself, side by side in one run: scripts/bench-small-gicp SMALL_GICP_SOURCE (goal <= 1.1x its time)\n\n");
 }
 
 void BenchPgo(const std::string& data, bool plain, nlohmann::json& out) {
