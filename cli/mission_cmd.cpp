@@ -51,13 +51,17 @@ void PrintReport(const json& s) {
   std::cout << "  sim time     " << Fixed(s.value("sim_time_s", 0.0), 1) << " s in " << Fixed(s.value("run_wall_s", 0.0), 1)
             << " s wall (" << Fixed(s.value("speed_vs_realtime", 0.0), 1) << "x real time), start-up "
             << Fixed(s.value("startup_wall_s", 0.0), 1) << " s\n\n";
-  std::vector<std::vector<std::string>> rows = {{"PROCESS", "STATE", "RESTARTS", "EXIT", "LAST EVENT"}};
+  std::vector<std::vector<std::string>> rows = {{"PROCESS", "STATE", "RESTARTS", "EXIT", "CPU", "LAST EVENT"}};
   const json processes = s.value("processes", json::array());
   for (const auto& p : processes) {
     rows.push_back({p.value("name", ""), p.value("state", ""), std::to_string(p.value("restarts", 0)),
-                    std::to_string(p.value("exit_code", 0)), p.value("last_event", "")});
+                    std::to_string(p.value("exit_code", 0)), Fixed(p.value("cpu_s", 0.0), 1) + " s", p.value("last_event", "")});
   }
   PrintTable(rows);
+  if (s.contains("cpu_s")) {
+    std::cout << "CPU " << Fixed(s.value("cpu_s", 0.0), 1) << " s in all (this process " << Fixed(s.value("orchestrator_cpu_s", 0.0), 1)
+              << " s): " << Fixed(s.value("cpu_s_per_robot_per_sim_s", 0.0), 2) << " CPU-s per robot per sim-s\n";
+  }
   if (s.contains("health") && !s["health"].empty()) {
     std::vector<std::vector<std::string>> health = {{"SERVICE", "HEALTH", "STATE", "FIRST CALL"}};
     for (const auto& h : s["health"]) {

@@ -34,15 +34,6 @@ const std::vector<std::string>& LocalizationVariants() {
 
 namespace {
 
-// The q-quantile of the values by nearest rank (0 for none).
-double Quantile(std::vector<float> values, double q) {
-  if (values.empty()) return 0;
-  const auto n = static_cast<double>(values.size());
-  const auto k = static_cast<std::size_t>(std::clamp(std::ceil(q * n) - 1, 0.0, n - 1));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
-  return values[k];
-}
-
 // Loop edges some robot's pose graph keeps (not rejected by its last solve) whose relative pose
 // is more than max_error_m off the ground truth between the two keyframes; each loop once.
 std::size_t WrongLoops(TeamRun& run, double max_error_m) {
@@ -177,6 +168,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"keyframe_ms_mean", r.keyframe_ms_mean},
           {"keyframe_ms_p50", r.keyframe_ms_p50},
           {"keyframe_ms_p99", r.keyframe_ms_p99},
+          {"stage_ms", r.stage_ms},
+          {"stage_max_ms", r.stage_max_ms},
           {"allocate_ms", r.allocate_ms},
           {"select_ms", r.select_ms},
           {"refine_ms", r.refine_ms},
@@ -326,9 +319,11 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.keyframe_ms_mean += s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) / static_cast<double>(run.size()) : 0.0;
     r.solve_ms_last = std::max(r.solve_ms_last, s.last_solve_ms);
     keyframe_ms.insert(keyframe_ms.end(), s.keyframe_ms.begin(), s.keyframe_ms.end());
+    for (const auto& [stage, ms] : s.stage_ms) r.stage_ms[stage] += ms;
+    for (const auto& [stage, ms] : s.stage_max_ms) r.stage_max_ms[stage] = std::max(r.stage_max_ms[stage], ms);
   }
-  r.keyframe_ms_p50 = Quantile(keyframe_ms, 0.5);
-  r.keyframe_ms_p99 = Quantile(keyframe_ms, 0.99);
+  r.keyframe_ms_p50 = mapper::Quantile(keyframe_ms, 0.5);
+  r.keyframe_ms_p99 = mapper::Quantile(keyframe_ms, 0.99);
   r.loops_wrong = WrongLoops(run, 0.5);
   for (double d : r.distance_m) r.total_distance_m += d;
   r.overlap_m = OverlapDistance(run.tracks()).total_m;

@@ -92,6 +92,8 @@ struct TrialResult {
   std::size_t radio_dropped = 0;                         ///< copies lost, out of range or over a link's queue
   double keyframe_ms_mean = 0, solve_ms_last = 0;
   double keyframe_ms_p50 = 0, keyframe_ms_p99 = 0;  ///< over every robot's keyframes (wall time)
+  std::map<std::string, double> stage_ms;            ///< the mappers' wall time by stage, summed over the robots (MapperStats::stage_ms)
+  std::map<std::string, double> stage_max_ms;        ///< ... the longest single call of each, over the robots
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< per planning tick, mean
   std::size_t plans = 0, loop_waypoints = 0;
   std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason

@@ -1,5 +1,6 @@
 #include "mission/runner.hpp"
 
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -63,7 +64,7 @@ json ProcessesJson(const std::vector<ProcessStatus>& processes) {
   json out = json::array();
   for (const auto& p : processes) {
     out.push_back({{"name", p.name}, {"state", ToString(p.state)}, {"restarts", p.restarts}, {"exit_code", p.exit_code},
-                   {"log", p.log}, {"last_event", p.last_event}});
+                   {"log", p.log}, {"last_event", p.last_event}, {"cpu_s", p.cpu_s}});
   }
   return out;
 }
@@ -344,6 +345,13 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
     std::lock_guard lock(shared.mutex);
     failure = shared.stop_requested ? shared.stop_reason : "interrupted";
   }
+  // CPU: every child's (reaped by now) and this process's own (the lockstep clock, the recorder's calls).
+  double cpu_s = 0;
+  for (const auto& p : supervisor.Status()) cpu_s += p.cpu_s;
+  struct rusage self {};
+  getrusage(RUSAGE_SELF, &self);
+  const double own_cpu_s = static_cast<double>(self.ru_utime.tv_sec + self.ru_stime.tv_sec) +
+                           1e-6 * static_cast<double>(self.ru_utime.tv_usec + self.ru_stime.tv_usec);
   json summary = {
       {"mission", m.name},
       {"out_dir", out_abs},
@@ -357,6 +365,9 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
       {"run_wall_s", run_wall_s},
       {"speed_vs_realtime", run_wall_s > 0 ? sim_s / run_wall_s : 0.0},
       {"processes", ProcessesJson(supervisor.Status())},
+      {"cpu_s", cpu_s + own_cpu_s},
+      {"orchestrator_cpu_s", own_cpu_s},
+      {"cpu_s_per_robot_per_sim_s", sim_s > 0 && !m.robots.empty() ? (cpu_s + own_cpu_s) / static_cast<double>(m.robots.size()) / sim_s : 0.0},
       {"health", health},
       {"files", recorder_files},
   };

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -36,6 +37,17 @@ int ExitCodeOf(int wait_status) {
   if (WIFEXITED(wait_status)) return WEXITSTATUS(wait_status);
   if (WIFSIGNALED(wait_status)) return 128 + WTERMSIG(wait_status);
   return -1;
+}
+
+// waitpid that also adds the reaped child's CPU time (user + system) to *cpu_s.
+pid_t Reap(pid_t pid, int* status, int options, double* cpu_s) {
+  struct rusage usage {};
+  const pid_t r = wait4(pid, status, options, &usage);
+  if (r == pid) {
+    *cpu_s += static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+              1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  }
+  return r;
 }
 
 }  // namespace
@@ -171,7 +183,7 @@ void Supervisor::Kill(Child& c) {
   kill(-c.status.pid, SIGKILL);  // the whole process group: its own children too
   kill(c.status.pid, SIGKILL);
   int st = 0;
-  waitpid(c.status.pid, &st, 0);
+  Reap(c.status.pid, &st, 0, &c.status.cpu_s);
   c.status.exit_code = ExitCodeOf(st);
   c.status.pid = -1;
 }
@@ -182,7 +194,7 @@ void Supervisor::Poll(const std::map<std::string, int>& live) {
   for (Child& c : children_) {
     if (c.status.pid > 0) {
       int st = 0;
-      if (waitpid(c.status.pid, &st, WNOHANG) == c.status.pid) {
+      if (Reap(c.status.pid, &st, WNOHANG, &c.status.cpu_s) == c.status.pid) {
         HandleExit(c, st);
         continue;
       }
@@ -225,7 +237,7 @@ void Supervisor::StopAll(std::chrono::milliseconds grace) {
     for (Child& c : children_) {
       if (c.status.pid <= 0) continue;
       int st = 0;
-      if (waitpid(c.status.pid, &st, WNOHANG) == c.status.pid) {
+      if (Reap(c.status.pid, &st, WNOHANG, &c.status.cpu_s) == c.status.pid) {
         c.status.exit_code = ExitCodeOf(st);
         c.status.pid = -1;
         c.status.state = ProcState::kExited;

@@ -29,6 +29,7 @@ struct ProcessStatus {
   int exit_code = 0;     ///< last exit: code, or 128 + signal
   std::string log;
   std::string last_event;  ///< what happened last ("killed by signal 9", "silent for 5 s")
+  double cpu_s = 0;        ///< user + system CPU of its runs that ended (all restarts) [s]
 };
 
 struct SupervisorOptions {

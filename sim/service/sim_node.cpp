@@ -122,9 +122,18 @@ SimNode::SimNode(mesh::ServiceHost& host, Simulator& sim, SimNodeOptions options
     Pump();
   });
   if (options_.await_commands) {
-    for (auto& io : robots_) {
-      host.executor().Watch(*io.plan, [this] { Pump(); });
-      host.executor().Watch(*io.commands, [this] { Pump(); });
+    // Plans and markers are taken as they come, tick or no tick: a sample left in the reader keeps
+    // its condition triggered and the executor's wait returns at once (a busy loop until the
+    // tick). A plan taken before its tick is applied before the tick's step all the same.
+    for (std::size_t i = 0; i < robots_.size(); ++i) {
+      host.executor().Watch(*robots_[i].plan, [this, i] {
+        TakeCommands(i, robots_[i]);
+        Pump();
+      });
+      host.executor().Watch(*robots_[i].commands, [this, i] {
+        TakeMarkers(robots_[i]);
+        Pump();
+      });
     }
     host.executor().Every(std::chrono::milliseconds(100), [this] { Pump(); });
   }
@@ -164,14 +173,18 @@ void SimNode::Pump() {
 bool SimNode::CommandsIn(std::size_t i, std::uint64_t tick) {
   RobotIo& io = robots_[i];
   TakeCommands(i, io);
+  TakeMarkers(io);
+  if (!io.awaited || tick <= 1) return true;
+  return io.marker_tick + 1 >= tick && io.plan_stamp >= io.marker_plan;
+}
+
+void SimNode::TakeMarkers(RobotIo& io) {
   io.commands->Take([&](const cairn_sim_CommandsSent& m, const dds_sample_info_t&) {
     if (m.tick <= io.marker_tick) return;
     io.marker_tick = m.tick;
     io.marker_plan = m.plan_id;
     io.awaited = true;
   });
-  if (!io.awaited || tick <= 1) return true;
-  return io.marker_tick + 1 >= tick && io.plan_stamp >= io.marker_plan;
 }
 
 void SimNode::TakeCommands(std::size_t i, RobotIo& io) {

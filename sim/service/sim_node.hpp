@@ -61,6 +61,7 @@ class SimNode {
   bool CommandsIn(std::size_t i, std::uint64_t tick);
   void OnTick(const cairn_clock_Tick& tick);
   void TakeCommands(std::size_t i, RobotIo& io);
+  void TakeMarkers(RobotIo& io);  ///< the robots' end-of-tick markers that arrived
   void ApplyPlan(std::size_t i, RobotIo& io);
   void Publish(std::size_t i, RobotIo& io, std::int64_t stamp_ns, bool scan);
   void PublishCoverage(std::int64_t stamp_ns);

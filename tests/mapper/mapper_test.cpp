@@ -26,6 +26,17 @@ double Ate(const geometry::Trajectory& truth, const geometry::Trajectory& estima
 // own loop, and every stretch of road is seen by both, so inter-robot loops are found, verified
 // and shared; both robots' trajectories end up better than their odometry, and the fused graph
 // holds one node per place.
+TEST(Quantile, IsTheNearestRank) {
+  std::vector<float> v;
+  for (int i = 100; i >= 1; --i) v.push_back(static_cast<float>(i));
+  EXPECT_EQ(Quantile(v, 0.5), 50.0);
+  EXPECT_EQ(Quantile(v, 0.99), 99.0);
+  EXPECT_EQ(Quantile(v, 1.0), 100.0);
+  EXPECT_EQ(Quantile(v, 0.0), 1.0);
+  EXPECT_EQ(Quantile({}, 0.5), 0.0);
+  EXPECT_EQ(Quantile({7.0f}, 0.99), 7.0);
+}
+
 TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
   MapperConfig config;
   config.subgraph.horizon_m = 30;
@@ -41,6 +52,14 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
                 m->robot().c_str(), m->keyframe_count(), m->stats().loops_intra, m->stats().loops_inter_verified, m->stats().loops_received,
                 m->stats().candidates, m->stats().optimizations, m->stats().keyframe_ms_total / m->stats().keyframes);
     EXPECT_TRUE(m->stats().rejected.empty()) << m->stats().rejected.begin()->first;
+    // Where a keyframe's time went: every stage a keyframe passes through has been timed.
+    for (const char* stage : {"keyframe scan", "integrate", "intra loop", "solve", "reintegrate", "traversability", "subgraph", "fused graph"}) {
+      EXPECT_EQ(m->stats().stage_ms.count(stage), 1u) << stage;
+      EXPECT_LE(m->stats().stage_max_ms.at(stage), m->stats().stage_ms.at(stage)) << stage;
+    }
+    EXPECT_EQ(m->stats().keyframe_ms.size(), m->stats().keyframes);
+    EXPECT_LE(Quantile(m->stats().keyframe_ms, 0.5), Quantile(m->stats().keyframe_ms, 0.99));
+    EXPECT_EQ(Quantile(m->stats().keyframe_ms, 1.0), static_cast<float>(*std::max_element(m->stats().keyframe_ms.begin(), m->stats().keyframe_ms.end())));
   }
   // Every loop edge in each robot's graph against the truth.
   for (std::size_t r = 0; r < team.size(); ++r) {

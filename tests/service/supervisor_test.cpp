@@ -112,6 +112,18 @@ TEST_F(SupervisorTest, GivesUpAfterTheRestartLimit) {
   EXPECT_NE(sup.Fatal()->find("exited with code"), std::string::npos) << *sup.Fatal();
 }
 
+TEST_F(SupervisorTest, CountsTheCpuTimeOfAProcessThatEnded) {
+  // A shell loop that burns CPU for a while and exits: its user + system time comes back.
+  ProcessSpec busy{"busy", "busy", {"/bin/sh", "-c", "i=0; while [ $i -lt 200000 ]; do i=$((i+1)); done"}, false, false};
+  Supervisor sup({busy}, Options());
+  ASSERT_TRUE(sup.StartAll().ok());
+  EXPECT_EQ(sup.Status()[0].cpu_s, 0.0);
+  ASSERT_TRUE(PollUntil(sup, [&] { return sup.Status()[0].pid <= 0; }));
+  EXPECT_EQ(sup.Status()[0].exit_code, 0);
+  EXPECT_GT(sup.Status()[0].cpu_s, 0.01);
+  EXPECT_LT(sup.Status()[0].cpu_s, 60.0);
+}
+
 TEST_F(SupervisorTest, AMissingBinaryIsReportedAtStart) {
   Supervisor sup({ProcessSpec{"x", "x", {"/nonexistent/cairn-x"}, true, false}}, Options());
   ASSERT_TRUE(sup.StartAll().ok());  // fork succeeds; exec fails in the child with 127

@@ -75,14 +75,25 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
       Pump();
     });
   }
-  host.executor().Watch(odom_, [this] { Pump(); });
-  host.executor().Watch(points_, [this] { Pump(); });
+  // Sensor data is taken as it comes, tick or no tick: a sample left in the reader keeps its
+  // condition triggered and the executor's wait returns at once (a busy loop until the tick).
+  host.executor().Watch(odom_, [this] {
+    DrainSensors();
+    Pump();
+  });
+  host.executor().Watch(points_, [this] {
+    DrainSensors();
+    Pump();
+  });
   if (options_.explore) {
     // The base's controller (refusals) and the plans; in lockstep the end-of-tick marker that
     // lets the simulator step the next tick with this tick's plan in hand.
     vehicle_ = std::make_unique<mesh::Reader<cairn_sim_VehicleStatus>>(host.participant(), "cairn/sim/" + options_.robot + "/status",
                                                                        mesh::QosProfile::kReliableState);
-    host.executor().Watch(*vehicle_, [this] { Pump(); });
+    host.executor().Watch(*vehicle_, [this] {
+      DrainSensors();
+      Pump();
+    });
     plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
     state_ = std::make_unique<mesh::Writer<cairn_team_RobotState>>(host.participant(), mesh::RobotStateTopic(options_.robot), mesh::QosProfile::kReliableState);
     if (options_.lockstep) {
@@ -303,6 +314,8 @@ void MappingNode::UpdateCounters() {
       {"ground_locks", static_cast<double>(s.ground_locks)},
       {"ground_lock_mean_m", s.ground_locks ? s.ground_lock_sum_m / static_cast<double>(s.ground_locks) : 0.0},
       {"keyframe_ms_mean", s.keyframes ? s.keyframe_ms_total / static_cast<double>(s.keyframes) : 0.0},
+      {"keyframe_ms_p50", mapper::Quantile(s.keyframe_ms, 0.5)},
+      {"keyframe_ms_p99", mapper::Quantile(s.keyframe_ms, 0.99)},
       {"graph_nodes", static_cast<double>(g.node_count())},
       {"graph_edges", static_cast<double>(g.edge_count())},
       {"graph_vertices_merged", static_cast<double>(g.stats().vertices_merged)},
@@ -323,6 +336,7 @@ void MappingNode::UpdateCounters() {
   };
   for (const auto& [gate, n] : s.refused) c.emplace_back("loops_refused_" + gate, static_cast<double>(n));
   for (const auto& [why, n] : s.rejected) c.emplace_back("rejected " + why, static_cast<double>(n));
+  for (const auto& [stage, ms] : s.stage_ms) c.emplace_back("stage_ms " + stage, ms);
   for (const auto& [what, n] : errors_) c.emplace_back("refused_input_" + what, static_cast<double>(n));
   for (const auto& robot : mapper_.config().team) c.emplace_back("tied_" + robot, mapper_.Tied(robot) ? 1.0 : 0.0);
   std::lock_guard<std::mutex> lock(counters_mutex_);

@@ -160,6 +160,37 @@ geometry::Matrix6d Mapper::OdometryCovariance(const Eigen::Isometry3d& T_prev_kf
   return s.cwiseAbs2().asDiagonal();
 }
 
+namespace {
+
+// Adds the wall time of its scope to a MapperStats stage.
+class StageTimer {
+ public:
+  StageTimer(MapperStats& stats, const char* stage) : stats_(stats), stage_(stage), t0_(std::chrono::steady_clock::now()) {}
+  ~StageTimer() {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0_).count();
+    stats_.stage_ms[stage_] += ms;
+    double& max = stats_.stage_max_ms[stage_];
+    max = std::max(max, ms);
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  MapperStats& stats_;
+  const char* stage_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+}  // namespace
+
+double Quantile(std::vector<float> values, double q) {
+  if (values.empty()) return 0;
+  const auto n = static_cast<double>(values.size());
+  const auto k = static_cast<std::size_t>(std::clamp(std::ceil(q * n) - 1, 0.0, n - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
 template <class T>
 void Mapper::Check(const Result<T>& r) {
   if (!r.ok()) Reject("pose graph: " + r.error());  // inputs are checked before: a bug, counted, never a crash
@@ -200,6 +231,7 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
     if (d.translation().norm() < config_.kf_dist_m && yaw < config_.kf_yaw_deg && !still_long) return false;
   }
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<StageTimer> scan_stage(std::in_place, stats_, "keyframe scan");
   OwnKeyframe kf;
   kf.odometry.robot = robot_;
   kf.odometry.keyframe = static_cast<std::uint32_t>(own_.size());
@@ -217,6 +249,7 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   // Dense baseline: the cloud goes ahead of the descriptor, so that a peer's match finds it.
   if (config_.dense_baseline) Send(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.cloud_voxel_m, kf.cloud});
   if (config_.loop_closure) Send(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
+  scan_stage.reset();
   AddKeyframe(std::move(kf), false);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   stats_.keyframe_ms_total += ms;
@@ -251,7 +284,10 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
   }
   own_.push_back(std::move(kf));
   OwnKeyframe& k = own_.back();
-  Integrate(k, *Estimate(self_, id) * config_.T_base_sensor, +1);
+  {
+    StageTimer stage(stats_, "integrate");
+    Integrate(k, *Estimate(self_, id) * config_.T_base_sensor, +1);
+  }
   if (!replaying) TryIntraLoop(id);
   if (dirty_) {
     Optimize();  // re-places what moved
@@ -298,10 +334,14 @@ void Mapper::UpdateLocalMap(std::uint32_t keyframe, bool replaying) {
   for (std::size_t i = own_.size(); i-- > 0 && seeds.size() < 50;) {
     if (const auto T = Estimate(self_, static_cast<std::uint32_t>(i))) seeds.push_back(T->translation().head<2>());
   }
-  grid_ = topo::ComputeTraversability(map_, c - Eigen::Vector2d::Constant(half), c + Eigen::Vector2d::Constant(half), T_world_base.translation().z(),
-                                      config_.traversability, seeds);
-  UpdateExplored();
+  {
+    StageTimer stage(stats_, "traversability");
+    grid_ = topo::ComputeTraversability(map_, c - Eigen::Vector2d::Constant(half), c + Eigen::Vector2d::Constant(half),
+                                        T_world_base.translation().z(), config_.traversability, seeds);
+    UpdateExplored();
+  }
   if (replaying) return;  // the stored deltas rebuild the graph
+  StageTimer stage(stats_, "subgraph");
   const auto own_pose = [&](std::uint32_t k) { return Estimate(self_, k); };
   topo::SubgraphDelta delta = builder_.Update(keyframe, T_world_base, map_, *grid_, own_pose);
   if (delta.empty()) return;
@@ -410,6 +450,7 @@ void Mapper::Reintegrate() {
   // Keyframes a correction moved, near the robot: their rays re-placed in the map. Farther ones
   // wait until the robot comes back (their map is not looked at before).
   if (own_.empty()) return;
+  StageTimer stage(stats_, "reintegrate");
   const Eigen::Vector3d here = Estimate(self_, own_.back().odometry.keyframe)->translation();
   for (OwnKeyframe& kf : own_) {
     const auto T_base = Estimate(self_, kf.odometry.keyframe);
@@ -446,6 +487,7 @@ std::shared_ptr<const registration::PreparedScan> Mapper::Prepared(std::uint32_t
 
 void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   if (!config_.loop_closure || static_cast<int>(keyframe) <= config_.intra_exclusion) return;
+  std::optional<StageTimer> stage(std::in_place, stats_, "intra loop");
   const Eigen::Isometry3d T_world_kf = *Estimate(self_, keyframe);
   const auto accept = [&](const place_recognition::PlaceEntry& e) {
     if (static_cast<int>(e.robot) != self_ || static_cast<int>(e.keyframe) > static_cast<int>(keyframe) - config_.intra_exclusion) return false;
@@ -471,6 +513,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
   LoopClosure loop{robot_, robot_, target, keyframe, T_a_b, Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(),
                    v.forward.fitness, v.forward.inlier_ratio, 1.0 - matches[0].distance};
+  stage.reset();
   if (AddLoop(loop)) {
     ++stats_.loops_intra;
     records_.push_back(loop);
@@ -631,6 +674,7 @@ Result<void> Mapper::Handle(const KeyframeCloud& m) {
 void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
                     const place_recognition::Descriptor* peer_descriptor, double distance) {
   tried_.insert({peer, peer_keyframe, own_keyframe});
+  std::optional<StageTimer> stage(std::in_place, stats_, "peer loop");
   const registration::SanitizeResult clean = registration::Sanitize(cloud);
   const registration::PreparedScan source(clean.points, config_.gicp);
   registration::LoopCandidate c;
@@ -655,6 +699,7 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
   LoopClosure loop{robot_, config_.team[static_cast<std::size_t>(peer)], own_keyframe, peer_keyframe, T_a_b,
                    Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(), v.forward.fitness, v.forward.inlier_ratio, 1.0 - distance};
+  stage.reset();
   if (AddLoop(loop)) {
     ++stats_.loops_inter_verified;
     records_.push_back(loop);
@@ -806,11 +851,13 @@ void Mapper::RetryPending() {
   std::vector<LoopClosure> waiting = std::exchange(pending_loops_, {});
   for (const LoopClosure& l : waiting) AddLoop(l);
   if (dirty_) Optimize();
+  StageTimer stage(stats_, "fused graph");
   fused_.Retry(Anchors(), EdgeChecker());
 }
 
 void Mapper::Optimize() {
   dirty_ = false;
+  std::optional<StageTimer> stage(std::in_place, stats_, "solve");
   const pose_graph::OptimizeResult r = optimizer_.Optimize();
   ++stats_.optimizations;
   stats_.loops_rejected = optimizer_.rejected_count();
@@ -830,7 +877,9 @@ void Mapper::Optimize() {
     tie[static_cast<std::size_t>(Find(tie, a))] = Find(tie, b);
   }
   for (std::size_t i = 0; i < tie.size(); ++i) tied_[i] = Find(tie, static_cast<int>(i)) == Find(tie, self_);
+  stage.reset();
   Reintegrate();
+  StageTimer refresh(stats_, "fused graph");
   fused_.Refresh(Anchors());
 }
 
@@ -975,6 +1024,7 @@ Eigen::Isometry3d Mapper::CurrentPose() const {
 
 std::vector<frontier::Viewpoint> Mapper::UpdateTasks() {
   if (!grid_) return tasks_;
+  StageTimer stage(stats_, "tasks");
   const frontier::FrontierResult now = Frontiers();
   stats_.tasks_reached_back += now.reached_back;
   stats_.clusters_unplaced += now.unplaced;

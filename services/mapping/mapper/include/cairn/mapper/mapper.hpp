@@ -143,7 +143,16 @@ struct MapperStats {
   double keyframe_ms_total = 0;                 ///< wall time spent making keyframes
   double keyframe_ms_max = 0;
   std::vector<float> keyframe_ms;               ///< each keyframe's wall time, in order [ms]
+  /// Wall time by stage over the run [ms] and the longest single call of each: "keyframe scan"
+  /// (downsampling, descriptor), "integrate" (a new keyframe's rays), "intra loop" (retrieval and
+  /// GICP against our own keyframes), "solve" (the pose graph), "reintegrate" (keyframes a
+  /// correction moved, re-placed), "traversability", "subgraph", "fused graph" (anchoring,
+  /// refresh, retries), "peer loop" (GICP against a peer's cloud), "tasks" (frontiers).
+  std::map<std::string, double> stage_ms, stage_max_ms;
 };
+
+/// The q-quantile of the values by nearest rank (0 for none): keyframe times' p50 and p99.
+double Quantile(std::vector<float> values, double q);
 
 class Mapper {
  public:
