@@ -99,6 +99,47 @@ TEST(Collision, CheckerAgreesWithBruteForce) {
   EXPECT_TRUE(checker.SegmentFree({5, 15, 0}, {15, 15, 0}));
 }
 
+// The direct sweep (no FCL) gives FCL's answer on random clutter and random segments, ramps and
+// steps included; cases within a millimetre of touching may round either way.
+TEST(Collision, TheDirectSweepAgreesWithFcl) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  int segments = 0, blocked = 0, disagreements = 0;
+  for (int world = 0; world < 20; ++world) {
+    const double res = world % 2 ? 0.1 : 0.2;
+    Occupancy o = Occupancy::Empty({-0.3 * world, 0.2 * world, -0.4}, res, 40, 30, 14);
+    const double density = 0.0005 + 0.004 * u(rng);
+    for (int z = 0; z < o.nz; ++z) {
+      for (int y = 0; y < o.ny; ++y) {
+        for (int x = 0; x < o.nx; ++x) {
+          if (u(rng) < density) o.Set(x, y, z);
+        }
+      }
+    }
+    const RobotShape robot{0.2 + 0.3 * u(rng), 0.6 + 0.4 * u(rng), 0.1 + 0.1 * u(rng)};
+    const CollisionChecker checker(o, robot);
+    const Eigen::Vector3d lo = o.origin - Eigen::Vector3d(0.1, 0.1, 0), size(o.nx * res + 0.2, o.ny * res + 0.2, 0.6);
+    for (int i = 0; i < 100; ++i) {
+      const Eigen::Vector3d a = lo + size.cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+      const Eigen::Vector3d b = a + Eigen::Vector3d(2 * u(rng) - 1, 2 * u(rng) - 1, 0.4 * u(rng) - 0.2);
+      const bool fcl = checker.SegmentFree(a, b);
+      const bool direct = SegmentFree(o, robot, a, b);
+      ++segments;
+      blocked += !fcl;
+      const bool near_touch = SegmentFree(o, {robot.radius_m + 1e-3, robot.height_m, robot.ground_clearance_m}, a, b) !=
+                              SegmentFree(o, {robot.radius_m - 1e-3, robot.height_m, robot.ground_clearance_m}, a, b);
+      if (fcl != direct && !near_touch) {
+        ++disagreements;
+        ADD_FAILURE() << "world " << world << ": " << a.transpose() << " -> " << b.transpose() << " fcl " << fcl << " direct " << direct;
+      }
+    }
+    EXPECT_TRUE(SegmentFree(o, robot, o.origin - Eigen::Vector3d(1, 1, 0), o.origin) == checker.SegmentFree(o.origin - Eigen::Vector3d(1, 1, 0), o.origin));
+  }
+  EXPECT_GT(blocked, segments / 5);
+  EXPECT_LT(blocked, segments * 4 / 5);
+  EXPECT_EQ(disagreements, 0);
+}
+
 RefineProblem Open() {
   RefineProblem p;
   p.start = {0, 0, 0};

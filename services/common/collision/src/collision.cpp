@@ -107,4 +107,52 @@ bool CollisionChecker::SegmentFree(const Eigen::Vector3d& a, const Eigen::Vector
   return true;
 }
 
+namespace {
+
+// CollisionChecker::Free without FCL (see SegmentFree below).
+bool FreeAt(const Occupancy& o, const RobotShape& robot, const Eigen::Vector3d& p) {
+  if (o.nx > 0 && o.ny > 0) {
+    const double hx = o.origin.x() + o.resolution_m * o.nx, hy = o.origin.y() + o.resolution_m * o.ny;
+    if (p.x() < o.origin.x() || p.y() < o.origin.y() || p.x() > hx || p.y() > hy) return false;
+  }
+  const double res = o.resolution_m, r = robot.radius_m;
+  const double h = std::max(1e-3, robot.height_m - robot.ground_clearance_m);
+  const double z0 = p.z() + robot.ground_clearance_m, z1 = z0 + h;  // the cylinder's heights
+  const Eigen::Vector3d q = (p - o.origin) / res;                     // in voxels
+  const double rv = r / res;
+  const int x0 = std::max(0, static_cast<int>(std::floor(q.x() - rv))), x1 = std::min(o.nx - 1, static_cast<int>(std::floor(q.x() + rv)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(q.y() - rv))), y1 = std::min(o.ny - 1, static_cast<int>(std::floor(q.y() + rv)));
+  // Voxel z spans [z, z + 1] in voxels: overlap with the cylinder's open interval.
+  const int zl = std::max(0, static_cast<int>(std::floor((z0 - o.origin.z()) / res))),
+            zh = std::min(o.nz - 1, static_cast<int>(std::ceil((z1 - o.origin.z()) / res)) - 1);
+  const double r2 = rv * rv;
+  for (int z = zl; z <= zh; ++z) {
+    const double vz0 = o.origin.z() + z * res, vz1 = vz0 + res;
+    if (!(vz1 > z0 && vz0 < z1)) continue;
+    for (int y = y0; y <= y1; ++y) {
+      const double dy = std::max({static_cast<double>(y) - q.y(), 0.0, q.y() - static_cast<double>(y + 1)});
+      for (int x = x0; x <= x1; ++x) {
+        if (!o.Occupied(x, y, z)) continue;
+        const double dx = std::max({static_cast<double>(x) - q.x(), 0.0, q.x() - static_cast<double>(x + 1)});
+        if (dx * dx + dy * dy < r2) return false;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool SegmentFree(const Occupancy& o, const RobotShape& robot, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double step) {
+  if (!(step > 0)) step = std::max(0.02, 0.5 * robot.radius_m);
+  const double len = (b - a).norm();
+  const double samples = std::ceil(len / step);
+  if (!(samples <= 1e6)) return false;
+  const int n = std::max(1, static_cast<int>(samples));
+  for (int i = 0; i <= n; ++i) {
+    if (!FreeAt(o, robot, a + (b - a) * (static_cast<double>(i) / n))) return false;
+  }
+  return true;
+}
+
 }  // namespace cairn::collision

@@ -703,12 +703,9 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
                  : rp.graph.vertices.empty()     ? Result<refiner::RefineResult>(Error{"no graph vertex in R_p"})
                                                  : planners.Refine(rp, ro);
   plan.refine_ms = Ms(t0);
-  // Collision checks over R_p's occupancy, built when first needed (a broad phase over every
-  // occupied run of voxels: not on the ticks that need none).
-  std::optional<collision::CollisionChecker> checker;
+  // Collision checks over R_p's occupancy, straight on its bits (collision::SegmentFree).
   const auto segment_free = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    if (!checker) checker.emplace(rp.occupancy, robot);
-    return checker->SegmentFree(a, b);
+    return collision::SegmentFree(rp.occupancy, robot, a, b);
   };
   // Past the goal (in R_p) the path runs on along the global path to the next task, as far as
   // run_on_m and the occupancy allow: the vehicle keeps its speed through the goal.

@@ -76,16 +76,18 @@ SubgraphDelta SubgraphBuilder::Update(std::uint32_t keyframe, const Eigen::Isome
   const Eigen::Vector2d margin = Eigen::Vector2d::Constant(config_.edge_max_m + 1.0);
   const collision::Occupancy occupancy = map.Occupied({lo.x() - margin.x(), lo.y() - margin.y(), z_min - 0.5},
                                                       {hi.x() + margin.x(), hi.y() + margin.y(), z_max + config_.robot.height_m + 0.5});
-  const collision::CollisionChecker checker(occupancy, config_.robot);
+  // The sweeps straight on the occupancy bits (collision::SegmentFree): FCL's answer without
+  // building its objects and tree for every update.
+  const auto sweep_free = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return collision::SegmentFree(occupancy, config_.robot, a, b); };
   // A new edge needs its whole sweep seen traversable; an existing one goes only when the sweep is
   // seen blocked. Ground that is unknown for now, or cut off from the robot by something in
   // between, says nothing about the edge (dropping such edges split the graph into islands that
   // came and went as the robot moved: 206 components of 1181 nodes at 113 s in urban-S).
   auto edge_valid = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return grid.SegmentTraversable(a.head<2>(), b.head<2>(), radius) && checker.SegmentFree(a, b);
+    return grid.SegmentTraversable(a.head<2>(), b.head<2>(), radius) && sweep_free(a, b);
   };
   auto edge_blocked = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    return grid.SegmentBlocked(a.head<2>(), b.head<2>(), radius) || !checker.SegmentFree(a, b);
+    return grid.SegmentBlocked(a.head<2>(), b.head<2>(), radius) || !sweep_free(a, b);
   };
 
   // Vertices whose footprint is now seen blocked from near.

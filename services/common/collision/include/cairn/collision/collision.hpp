@@ -60,4 +60,11 @@ class CollisionChecker {
   RobotShape robot_;
 };
 
+/// The same test as CollisionChecker(occupancy, robot).SegmentFree(a, b, step_m), the same samples
+/// along the segment, without FCL: an upright cylinder against axis-aligned voxels overlaps one
+/// when their heights overlap and the voxel's square lies nearer than the radius to the axis.
+/// For one-off checks (a graph edge) it skips building FCL's objects and tree.
+bool SegmentFree(const Occupancy& occupancy, const RobotShape& robot, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                 double step_m = 0);
+
 }  // namespace cairn::collision
