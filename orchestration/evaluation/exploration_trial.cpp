@@ -120,6 +120,9 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"explored_radius_m", r.spec.explored_radius_m},
           {"removal_radius_m", r.spec.removal_radius_m},
           {"ring_ground_gap_m", r.spec.ring_ground_gap_m},
+          {"reintegrate_max", r.spec.reintegrate_max},
+          {"reintegrate_m", r.spec.reintegrate_m},
+          {"reintegrate_deg", r.spec.reintegrate_deg},
           {"max_reach_m", r.spec.max_reach_m},
           {"min_task_gain_m3", r.spec.min_task_gain_m3},
           {"small_task_gain_m3", r.spec.small_task_gain_m3},
@@ -155,6 +158,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"loops_inter", r.loops_inter},
           {"loops_intra", r.loops_intra},
           {"ground_locks", r.ground_locks},
+          {"reintegrated", r.reintegrated},
+          {"reintegrate_deferred", r.reintegrate_deferred},
           {"tasks_reached_back", r.tasks_reached_back},
           {"clusters_unplaced", r.clusters_unplaced},
           {"loops_wrong", r.loops_wrong},
@@ -234,6 +239,9 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.explored_radius_m = spec.explored_radius_m;
   mc.subgraph.removal_radius_m = spec.removal_radius_m;
   mc.ring_ground.max_gap_m = spec.ring_ground_gap_m;
+  mc.reintegrate_max = spec.reintegrate_max;
+  mc.reintegrate_m = spec.reintegrate_m;
+  mc.reintegrate_deg = spec.reintegrate_deg;
   mc.frontier.max_reach_m = spec.max_reach_m;
   mc.frontier.min_gain_m3 = spec.min_task_gain_m3;
   mc.frontier.peer_explored_unknown_open = spec.peer_explored_unknown_open;
@@ -312,6 +320,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     r.loops_inter += s.loops_inter_verified;
     r.loops_intra += s.loops_intra;
     r.ground_locks += s.ground_locks;
+    r.reintegrated += s.reintegrated;
+    r.reintegrate_deferred += s.reintegrate_deferred;
     r.tasks_reached_back += s.tasks_reached_back;
     r.clusters_unplaced += s.clusters_unplaced;
     r.cloud_requests += s.requests_sent;

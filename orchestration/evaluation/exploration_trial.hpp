@@ -48,6 +48,9 @@ struct TrialSpec {
   double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   bool peer_explored_unknown_open = frontier::FrontierConfig().peer_explored_unknown_open;  ///< unknown a tied peer saw from near faces a frontier (FrontierConfig)
   double ring_ground_gap_m = mapper::MapperConfig().ring_ground.max_gap_m;  ///< the widest gap between a scan's rings laid with ground (0: none)
+  int reintegrate_max = mapper::MapperConfig().reintegrate_max;  ///< keyframes re-placed per call at most, farthest off first (0: all)
+  double reintegrate_m = mapper::MapperConfig().reintegrate_m;      ///< a corrected keyframe is re-placed once it moved this much [m] ...
+  double reintegrate_deg = mapper::MapperConfig().reintegrate_deg;  ///< ... or turned this much [deg]
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)
   double blocked_ban_s = explore::ExploreOptions().blocked_ban_s;    ///< a blocked goal banned for the robot this long (0: visited for good)
@@ -81,6 +84,8 @@ struct TrialResult {
   std::vector<double> ate_m, ate_odom_m;  ///< per robot: estimate and raw odometry vs ground truth (keyframes)
   std::size_t loops_inter = 0, loops_intra = 0;  ///< verified by the robots (each counted once, by its verifier)
   std::size_t ground_locks = 0;                  ///< keyframes the robots moved onto their map's ground
+  std::size_t reintegrated = 0;                  ///< keyframes re-placed in their map after a correction
+  std::size_t reintegrate_deferred = 0;          ///< re-placements that left moved keyframes for later (reintegrate_max)
   std::size_t tasks_reached_back = 0;            ///< task computations that placed a viewpoint back from the graph's end (summed over robots)
   std::size_t clusters_unplaced = 0;             ///< frontier clusters no graph node saw (summed over robots and task computations)
   std::size_t loops_wrong = 0;                   ///< loops some robot's graph keeps that are over 0.5 m off the truth

@@ -119,6 +119,40 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
   }
 }
 
+// One robot drives the ring once and on with a drifting heading: closing its loop moves many keyframes
+// at once. With a budget of 2 re-placements per call no call moves more, the farthest off first,
+// and once the robot has stood a while no keyframe near it lies more than the solver's jitter
+// from where the estimate puts it; without a budget none at all.
+TEST(Mapper, ReplacementsAfterALoopKeepToTheirBudgetAndCatchUp) {
+  std::size_t unbudgeted_most = 0;
+  for (int budget : {0, 2}) {
+    MapperConfig config;
+    config.subgraph.horizon_m = 30;
+    config.kf_still_s = 0.5;  // keyframes while standing: the backlog drains
+    config.reintegrate_max = budget;
+    TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10)}, config);
+    team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}, {-15, -15}}, {{0, -15}}};
+    ASSERT_TRUE(team.Run(150).ok());
+    ASSERT_TRUE(team.AllArrived());
+    ASSERT_TRUE(team.Run(30).ok());  // standing
+    const Mapper& m = team.mapper(0);
+    ASSERT_GE(m.stats().loops_intra, 1u);
+    const MapLag lag = m.Lag();
+    std::printf("budget %d: %zu re-placements, the most in one call %zu, %zu calls deferred some; at the end %zu keyframes off, worst %.3f m\n",
+                budget, m.stats().reintegrated, m.stats().reintegrate_most, m.stats().reintegrate_deferred, lag.keyframes, lag.worst_m);
+    if (budget == 0) {
+      unbudgeted_most = m.stats().reintegrate_most;
+      EXPECT_EQ(m.stats().reintegrate_deferred, 0u);
+    } else {
+      EXPECT_LE(m.stats().reintegrate_most, static_cast<std::size_t>(budget));
+      EXPECT_GT(m.stats().reintegrate_deferred, 0u);
+    }
+    if (budget == 0) EXPECT_EQ(lag.keyframes, 0u);
+    EXPECT_LT(lag.worst_m, 0.05);  // what is left to re-place is the solver's jitter, not the loop
+  }
+  EXPECT_GT(unbudgeted_most, 2u);  // the loop did move more than the budget at once
+}
+
 // What the store keeps, replayed into a fresh mapper (a restart), rebuilds the same keyframes,
 // loops, pose estimates and graph.
 TEST(Mapper, ReplayingTheRecordsRebuildsTheState) {

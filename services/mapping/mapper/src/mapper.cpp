@@ -67,8 +67,7 @@ topo::EdgeCheck EdgeCheckerFor(const topo::VoxelMap& map, const collision::Robot
     bool any = false;
     for (std::uint8_t byte : occ.bits) any |= byte != 0;
     if (!any) return true;
-    const collision::CollisionChecker checker(occ, robot);
-    return checker.SegmentFree(a, b);
+    return collision::SegmentFree(occ, robot, a, b);
   };
 }
 
@@ -446,22 +445,56 @@ std::size_t Mapper::CutEdges(const std::vector<std::pair<int, int>>& edges) {
   return cut;
 }
 
+namespace {
+constexpr double kLever = 10.0;  // [m]: a keyframe's turn counts as the shift it gives a point this far
+}  // namespace
+
 void Mapper::Reintegrate() {
   // Keyframes a correction moved, near the robot: their rays re-placed in the map. Farther ones
   // wait until the robot comes back (their map is not looked at before).
   if (own_.empty()) return;
   StageTimer stage(stats_, "reintegrate");
+  std::vector<Moved> moved = Misplaced();
+  if (config_.reintegrate_max > 0 && moved.size() > static_cast<std::size_t>(config_.reintegrate_max)) {
+    const auto n = static_cast<std::ptrdiff_t>(config_.reintegrate_max);
+    std::partial_sort(moved.begin(), moved.begin() + n, moved.end(), [](const Moved& a, const Moved& b) {
+      return a.error_m > b.error_m || (a.error_m == b.error_m && a.index < b.index);
+    });
+    moved.resize(static_cast<std::size_t>(n));
+    stats_.reintegrate_deferred += 1;
+  }
+  for (const Moved& m : moved) {
+    OwnKeyframe& kf = own_[m.index];
+    Integrate(kf, kf.T_world_sensor_integrated, -1);
+    Integrate(kf, m.T_world_sensor, +1);
+    ++stats_.reintegrated;
+  }
+  stats_.reintegrate_most = std::max(stats_.reintegrate_most, moved.size());
+}
+
+std::vector<Mapper::Moved> Mapper::Misplaced() const {
+  std::vector<Moved> moved;
+  if (own_.empty()) return moved;
   const Eigen::Vector3d here = Estimate(self_, own_.back().odometry.keyframe)->translation();
-  for (OwnKeyframe& kf : own_) {
+  for (std::size_t i = 0; i < own_.size(); ++i) {
+    const OwnKeyframe& kf = own_[i];
     const auto T_base = Estimate(self_, kf.odometry.keyframe);
     if (!T_base || (T_base->translation() - here).norm() > config_.reintegrate_radius_m) continue;
     const Eigen::Isometry3d T = *T_base * config_.T_base_sensor;
     const geometry::PoseError e = geometry::Difference(kf.T_world_sensor_integrated, T);
     if (e.translation < config_.reintegrate_m && e.rotation * 180.0 / M_PI < config_.reintegrate_deg) continue;
-    Integrate(kf, kf.T_world_sensor_integrated, -1);
-    Integrate(kf, T, +1);
-    ++stats_.reintegrated;
+    moved.push_back({e.translation + kLever * e.rotation, i, T});
   }
+  return moved;
+}
+
+MapLag Mapper::Lag() const {
+  MapLag lag;
+  for (const Moved& m : Misplaced()) {
+    ++lag.keyframes;
+    lag.worst_m = std::max(lag.worst_m, m.error_m);
+  }
+  return lag;
 }
 
 topo::AnchorPose Mapper::Anchors() const {

@@ -113,6 +113,10 @@ struct MapperConfig {
   double reintegrate_m = 0.02;            ///< a corrected keyframe moved this much is re-placed in the map [m] ...
   double reintegrate_deg = 0.1;           ///< ... or turned this much [deg] ...
   double reintegrate_radius_m = 30.0;     ///< ... once it is this near the robot [m]
+  /// At most this many keyframes re-placed per call, those lying farthest off first (translation
+  /// + 10 m x rotation); the others at the next calls (a loop that moves a hundred keyframes costs
+  /// no second-long keyframe). 0: all.
+  int reintegrate_max = 0;
   double peer_exclusion_radius_m = 0.8;   ///< points this close to a tied peer's position are the peer [m]
   bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
 };
@@ -132,6 +136,8 @@ struct MapperStats {
   std::map<std::string, std::size_t> refused;   ///< verification failures by gate
   std::map<std::string, std::size_t> rejected;  ///< bad input by reason
   std::size_t optimizations = 0, reintegrated = 0;
+  std::size_t reintegrate_deferred = 0;         ///< calls that left moved keyframes for later (MapperConfig::reintegrate_max)
+  std::size_t reintegrate_most = 0;             ///< the most keyframes one call re-placed
   std::size_t blocked_marks = 0;                ///< places the vehicle refused (MarkBlocked)
   std::size_t ground_locks = 0;                 ///< keyframes moved in z onto the map's ground
   std::size_t tasks_reached_back = 0;           ///< over UpdateTasks: viewpoints placed back from where the graph ends (FrontierConfig::max_reach_m)
@@ -153,6 +159,12 @@ struct MapperStats {
 
 /// The q-quantile of the values by nearest rank (0 for none): keyframe times' p50 and p99.
 double Quantile(std::vector<float> values, double q);
+
+/// Keyframes whose rays lie in the map away from where the estimate puts them (Mapper::Lag).
+struct MapLag {
+  std::size_t keyframes = 0;
+  double worst_m = 0;  ///< the largest offset: translation + 10 m x rotation [m]
+};
 
 class Mapper {
  public:
@@ -189,6 +201,9 @@ class Mapper {
   };
   /// The same with the keyframe numbers.
   std::vector<KeyframePose> KeyframePoses(const std::string& robot) const;
+  /// Our keyframes near the robot whose rays lie in the map where the estimate no longer puts
+  /// them (beyond MapperConfig::reintegrate_m / _deg): what the next re-placements will move.
+  MapLag Lag() const;
   /// The loop closures in the pose graph (intra and inter, verified here or received), as
   /// (robot, keyframe) pairs.
   std::vector<std::pair<std::pair<std::string, std::uint32_t>, std::pair<std::string, std::uint32_t>>> LoopClosures() const;
@@ -285,6 +300,12 @@ class Mapper {
   geometry::Matrix6d PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
   void Reintegrate();
+  struct Moved {  ///< a keyframe to re-place: how far off its rays lie, index in own_, new sensor pose
+    double error_m;  ///< translation + 10 m x rotation [m, rad] between where it lies and where it belongs
+    std::size_t index;
+    Eigen::Isometry3d T_world_sensor;
+  };
+  std::vector<Moved> Misplaced() const;
   void RetryPending();
   void Send(Outgoing m);
   template <class T>
