@@ -51,6 +51,35 @@ TEST(Executor, RunsReaderCallbacksTimersAndPostsOnOneThread) {
   EXPECT_TRUE(same_thread);
 }
 
+// A callback that leaves its samples in the reader wakes the executor at once, again and again;
+// the executor counts those wake-ups. One that takes them is woken once per sample batch.
+TEST(Executor, CountsCallbacksThatLeaveSamplesUnread) {
+  Participant p(testing::TestDomain(), "exec");
+  const std::string topic = testing::UniqueName("cairn/test/unread");
+  Writer<cairn_team_RobotState> writer(p, topic, QosProfile::kEvent);
+  Reader<cairn_team_RobotState> reader(p, topic, QosProfile::kEvent);
+  ASSERT_TRUE(writer.WaitForReaders(1, 5s));
+  wire::Owned<cairn_team_RobotState> s;
+  ASSERT_TRUE(writer.Write(*s).ok());
+  {
+    Executor exec(p);
+    int calls = 0;
+    exec.Watch(reader, [&] { ++calls; });  // takes nothing
+    const auto end = std::chrono::steady_clock::now() + 5s;
+    while (calls < 50 && std::chrono::steady_clock::now() < end) exec.SpinOnce(100ms);
+    EXPECT_GE(calls, 50);
+    EXPECT_EQ(exec.unread_wakeups(), static_cast<std::uint64_t>(calls));
+  }
+  Executor exec(p);
+  int taken = 0;
+  exec.Watch(reader, [&] { taken += static_cast<int>(reader.Take([](const cairn_team_RobotState&, const dds_sample_info_t&) {})); });
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  while (taken < 1 && std::chrono::steady_clock::now() < end) exec.SpinOnce(100ms);
+  EXPECT_EQ(taken, 1);
+  exec.SpinOnce(10ms);
+  EXPECT_EQ(exec.unread_wakeups(), 0u);
+}
+
 TEST(Executor, StopFromAnotherThreadEndsRun) {
   Participant p(testing::TestDomain(), "exec");
   Executor exec(p);

@@ -1,5 +1,7 @@
 #include "cairn/mesh/executor.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 
 namespace cairn::mesh {
@@ -18,7 +20,7 @@ Executor::~Executor() {
 void Executor::Watch(RawReader& reader, std::function<void()> on_data) {
   const dds_entity_t cond = reader.read_condition();
   Check(dds_waitset_attach(waitset_, cond, cond), "dds_waitset_attach(" + reader.topic() + ")");
-  watched_[cond] = std::move(on_data);
+  watched_[cond] = Watched{std::move(on_data), reader.topic()};
 }
 
 void Executor::Unwatch(RawReader& reader) {
@@ -97,8 +99,21 @@ void Executor::SpinOnce(std::chrono::nanoseconds timeout) {
       continue;
     }
     if (auto it = watched_.find(cond); it != watched_.end()) {
-      auto fn = it->second;  // the callback may Unwatch
+      auto fn = it->second.on_data;  // the callback may Unwatch
       fn();
+      it = watched_.find(cond);
+      if (it == watched_.end()) continue;
+      if (dds_triggered(cond) > 0) {
+        ++unread_wakeups_;
+        if (++it->second.unread_in_a_row >= 1000 && !it->second.warned) {
+          it->second.warned = true;
+          spdlog::warn("executor: the callback of '{}' returned 1000 times in a row with samples left in the reader; "
+                       "the wait returns at once while they stay (a busy loop): take them as they come",
+                       it->second.topic);
+        }
+      } else {
+        it->second.unread_in_a_row = 0;
+      }
     }
   }
   if (guard) {

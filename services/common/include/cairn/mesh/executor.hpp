@@ -8,6 +8,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "cairn/mesh/endpoint.hpp"
@@ -44,6 +45,11 @@ class Executor {
   void Stop();
   bool stopped() const;
 
+  /// Reader callbacks that returned with samples still in their reader: each such callback makes
+  /// the next wait return at once (a busy loop while the samples stay). Logged once per reader
+  /// after 1000 in a row.
+  std::uint64_t unread_wakeups() const { return unread_wakeups_; }
+
  private:
   struct Timer {
     Clock::time_point next;
@@ -56,7 +62,14 @@ class Executor {
 
   dds_entity_t waitset_;
   dds_entity_t guard_;
-  std::map<dds_entity_t, std::function<void()>> watched_;  // read condition -> callback
+  struct Watched {
+    std::function<void()> on_data;
+    std::string topic;
+    std::uint64_t unread_in_a_row = 0;
+    bool warned = false;
+  };
+  std::map<dds_entity_t, Watched> watched_;  // read condition -> callback
+  std::uint64_t unread_wakeups_ = 0;
   std::map<TimerId, Timer> timers_;
   TimerId next_timer_ = 1;
   mutable std::mutex mutex_;  // guards posted_ and stopped_
