@@ -175,6 +175,8 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"keyframe_ms_p99", r.keyframe_ms_p99},
           {"stage_ms", r.stage_ms},
           {"stage_max_ms", r.stage_max_ms},
+          {"verified", r.verified},
+          {"verify_ms", r.verify_ms},
           {"allocate_ms", r.allocate_ms},
           {"select_ms", r.select_ms},
           {"refine_ms", r.refine_ms},
@@ -331,6 +333,8 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
     keyframe_ms.insert(keyframe_ms.end(), s.keyframe_ms.begin(), s.keyframe_ms.end());
     for (const auto& [stage, ms] : s.stage_ms) r.stage_ms[stage] += ms;
     for (const auto& [stage, ms] : s.stage_max_ms) r.stage_max_ms[stage] = std::max(r.stage_max_ms[stage], ms);
+    for (const auto& [outcome, n] : s.verified) r.verified[outcome] += n;
+    for (const auto& [outcome, ms] : s.verify_ms) r.verify_ms[outcome] += ms;
   }
   r.keyframe_ms_p50 = mapper::Quantile(keyframe_ms, 0.5);
   r.keyframe_ms_p99 = mapper::Quantile(keyframe_ms, 0.99);

@@ -99,6 +99,8 @@ struct TrialResult {
   double keyframe_ms_p50 = 0, keyframe_ms_p99 = 0;  ///< over every robot's keyframes (wall time)
   std::map<std::string, double> stage_ms;            ///< the mappers' wall time by stage, summed over the robots (MapperStats::stage_ms)
   std::map<std::string, double> stage_max_ms;        ///< ... the longest single call of each, over the robots
+  std::map<std::string, std::size_t> verified;       ///< loop verifications by outcome ("accepted" or the refusing gate), over the robots
+  std::map<std::string, double> verify_ms;           ///< ... their wall time [ms]
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< per planning tick, mean
   std::size_t plans = 0, loop_waypoints = 0;
   std::map<std::string, std::size_t> idle;  ///< robot ticks without a path, by reason

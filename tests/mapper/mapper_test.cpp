@@ -58,6 +58,10 @@ TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
       EXPECT_LE(m->stats().stage_max_ms.at(stage), m->stats().stage_ms.at(stage)) << stage;
     }
     EXPECT_EQ(m->stats().keyframe_ms.size(), m->stats().keyframes);
+    // Every verification counted by its outcome and timed: the refused ones by the same gate.
+    for (const auto& [gate, n] : m->stats().refused) EXPECT_EQ(m->stats().verified.at(gate), n) << gate;
+    EXPECT_GE(m->stats().verified.at("accepted"), m->stats().loops_intra + m->stats().loops_inter_verified);
+    EXPECT_EQ(m->stats().verify_ms.size(), m->stats().verified.size());
     EXPECT_LE(Quantile(m->stats().keyframe_ms, 0.5), Quantile(m->stats().keyframe_ms, 0.99));
     EXPECT_EQ(Quantile(m->stats().keyframe_ms, 1.0), static_cast<float>(*std::max_element(m->stats().keyframe_ms.begin(), m->stats().keyframe_ms.end())));
   }

@@ -538,7 +538,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   c.T_guess = config_.T_base_sensor.inverse() * Estimate(self_, target)->inverse() * T_world_kf * config_.T_base_sensor;
   c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, target, self_, keyframe)};
   const auto tp = Prepared(target), sp = Prepared(keyframe);  // held: the second may evict the first from the cache
-  const registration::LoopVerdict v = registration::VerifyLoop(*tp, *sp, c, config_.gicp, config_.verify);
+  const registration::LoopVerdict v = TimedVerify(*tp, *sp, c);
   if (!v.accepted) {
     ++stats_.refused[registration::GateName(v.failed)];
     return;
@@ -704,6 +704,17 @@ Result<void> Mapper::Handle(const KeyframeCloud& m) {
   return Ok();
 }
 
+registration::LoopVerdict Mapper::TimedVerify(const registration::PreparedScan& target, const registration::PreparedScan& source,
+                                              const registration::LoopCandidate& candidate) {
+  const auto t0 = std::chrono::steady_clock::now();
+  registration::LoopVerdict v = registration::VerifyLoop(target, source, candidate, config_.gicp, config_.verify);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const std::string outcome = v.accepted ? "accepted" : registration::GateName(v.failed);
+  stats_.verify_ms[outcome] += ms;
+  ++stats_.verified[outcome];
+  return v;
+}
+
 void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_keyframe, const std::vector<Eigen::Vector3f>& cloud,
                     const place_recognition::Descriptor* peer_descriptor, double distance) {
   tried_.insert({peer, peer_keyframe, own_keyframe});
@@ -724,7 +735,7 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   // Both clouds are in their sensor frames; the loop is between the keyframes' base frames.
   c.T_guess = config_.T_base_sensor.inverse() * c.T_guess * config_.T_base_sensor;
   if (c.prediction) c.prediction->T_target_source = c.T_guess;
-  const registration::LoopVerdict v = registration::VerifyLoop(*Prepared(own_keyframe), source, c, config_.gicp, config_.verify);
+  const registration::LoopVerdict v = TimedVerify(*Prepared(own_keyframe), source, c);
   if (!v.accepted) {
     ++stats_.refused[registration::GateName(v.failed)];
     return;

@@ -155,6 +155,10 @@ struct MapperStats {
   /// correction moved, re-placed), "traversability", "subgraph", "fused graph" (anchoring,
   /// refresh, retries), "peer loop" (GICP against a peer's cloud), "tasks" (frontiers).
   std::map<std::string, double> stage_ms, stage_max_ms;
+  /// Loop verifications (GICP and the gates) by outcome, "accepted" or the refusing gate: how
+  /// many, and their wall time [ms] (what a refused candidate costs against an accepted one).
+  std::map<std::string, std::size_t> verified;
+  std::map<std::string, double> verify_ms;
 };
 
 /// The q-quantile of the values by nearest rank (0 for none): keyframe times' p50 and p99.
@@ -300,6 +304,9 @@ class Mapper {
   geometry::Matrix6d PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
   void Reintegrate();
+  /// registration::VerifyLoop with our options, its outcome and time counted in the stats.
+  registration::LoopVerdict TimedVerify(const registration::PreparedScan& target, const registration::PreparedScan& source,
+                                        const registration::LoopCandidate& candidate);
   struct Moved {  ///< a keyframe to re-place: how far off its rays lie, index in own_, new sensor pose
     double error_m;  ///< translation + 10 m x rotation [m, rad] between where it lies and where it belongs
     std::size_t index;
