@@ -75,11 +75,11 @@ TraversabilityGrid ComputeTraversability(const VoxelMap& map, const Eigen::Vecto
   g.labels.assign(cells, CellLabel::kUnknown);
   g.ground_z.assign(cells, std::numeric_limits<float>::quiet_NaN());
   if (cells == 0 || nz == 0) return g;
-  // The box's voxels, dense: state and the occupied ones' mean hit heights.
-  const std::size_t column_stride = cells;
+  // The box's voxels, dense: state and the occupied ones' mean hit heights, a cell's column
+  // contiguous (every pass below walks columns).
   std::vector<VoxelState> state(cells * static_cast<std::size_t>(nz), VoxelState::kUnknown);
   std::vector<float> z_of(cells * static_cast<std::size_t>(nz), std::numeric_limits<float>::quiet_NaN());
-  auto at = [&](int x, int y, int z) { return static_cast<std::size_t>(z) * column_stride + g.Index(x, y); };
+  auto at = [&](int x, int y, int z) { return g.Index(x, y) * static_cast<std::size_t>(nz) + static_cast<std::size_t>(z); };
   map.ForEachObserved(lo, hi, [&](const VoxelMap::Key& k, const Voxel& v) {
     const VoxelMap::Key d = k - lo;
     const std::size_t i = at(d.x(), d.y(), d.z());
