@@ -346,12 +346,12 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
     failure = shared.stop_requested ? shared.stop_reason : "interrupted";
   }
   // CPU: every child's (reaped by now) and this process's own (the lockstep clock, the recorder's calls).
+  const std::vector<ProcessStatus> processes = supervisor.Status();
   double cpu_s = 0;
-  for (const auto& p : supervisor.Status()) cpu_s += p.cpu_s;
+  for (const auto& p : processes) cpu_s += p.cpu_s;
   struct rusage self {};
   getrusage(RUSAGE_SELF, &self);
-  const double own_cpu_s = static_cast<double>(self.ru_utime.tv_sec + self.ru_stime.tv_sec) +
-                           1e-6 * static_cast<double>(self.ru_utime.tv_usec + self.ru_stime.tv_usec);
+  const double own_cpu_s = CpuSeconds(self);
   json summary = {
       {"mission", m.name},
       {"out_dir", out_abs},
@@ -364,7 +364,7 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
       {"startup_wall_s", startup_s},
       {"run_wall_s", run_wall_s},
       {"speed_vs_realtime", run_wall_s > 0 ? sim_s / run_wall_s : 0.0},
-      {"processes", ProcessesJson(supervisor.Status())},
+      {"processes", ProcessesJson(processes)},
       {"cpu_s", cpu_s + own_cpu_s},
       {"orchestrator_cpu_s", own_cpu_s},
       {"cpu_s_per_robot_per_sim_s", sim_s > 0 && !m.robots.empty() ? (cpu_s + own_cpu_s) / static_cast<double>(m.robots.size()) / sim_s : 0.0},

@@ -43,14 +43,16 @@ int ExitCodeOf(int wait_status) {
 pid_t Reap(pid_t pid, int* status, int options, double* cpu_s) {
   struct rusage usage {};
   const pid_t r = wait4(pid, status, options, &usage);
-  if (r == pid) {
-    *cpu_s += static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-              1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-  }
+  if (r == pid) *cpu_s += CpuSeconds(usage);
   return r;
 }
 
 }  // namespace
+
+double CpuSeconds(const struct rusage& usage) {
+  return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
 
 const char* ToString(ProcState s) {
   switch (s) {

@@ -4,6 +4,7 @@
 // limit); a stateful one that does makes the mission fail.
 #pragma once
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -31,6 +32,9 @@ struct ProcessStatus {
   std::string last_event;  ///< what happened last ("killed by signal 9", "silent for 5 s")
   double cpu_s = 0;        ///< user + system CPU of its runs that ended (all restarts) [s]
 };
+
+/// User + system time of a getrusage / wait4 record [s].
+double CpuSeconds(const struct rusage& usage);
 
 struct SupervisorOptions {
   std::string log_dir;

@@ -147,11 +147,11 @@ TEST(Mapper, ReplacementsAfterALoopKeepToTheirBudgetAndCatchUp) {
     if (budget == 0) {
       unbudgeted_most = m.stats().reintegrate_most;
       EXPECT_EQ(m.stats().reintegrate_deferred, 0u);
+      EXPECT_EQ(lag.keyframes, 0u);
     } else {
       EXPECT_LE(m.stats().reintegrate_most, static_cast<std::size_t>(budget));
       EXPECT_GT(m.stats().reintegrate_deferred, 0u);
     }
-    if (budget == 0) EXPECT_EQ(lag.keyframes, 0u);
     EXPECT_LT(lag.worst_m, 0.05);  // what is left to re-place is the solver's jitter, not the loop
   }
   EXPECT_GT(unbudgeted_most, 2u);  // the loop did move more than the budget at once

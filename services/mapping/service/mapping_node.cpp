@@ -77,23 +77,18 @@ MappingNode::MappingNode(mesh::ServiceHost& host, NodeOptions options, mapper::M
   }
   // Sensor data is taken as it comes, tick or no tick: a sample left in the reader keeps its
   // condition triggered and the executor's wait returns at once (a busy loop until the tick).
-  host.executor().Watch(odom_, [this] {
+  const auto take_sensors = [this] {
     DrainSensors();
     Pump();
-  });
-  host.executor().Watch(points_, [this] {
-    DrainSensors();
-    Pump();
-  });
+  };
+  host.executor().Watch(odom_, take_sensors);
+  host.executor().Watch(points_, take_sensors);
   if (options_.explore) {
     // The base's controller (refusals) and the plans; in lockstep the end-of-tick marker that
     // lets the simulator step the next tick with this tick's plan in hand.
     vehicle_ = std::make_unique<mesh::Reader<cairn_sim_VehicleStatus>>(host.participant(), "cairn/sim/" + options_.robot + "/status",
                                                                        mesh::QosProfile::kReliableState);
-    host.executor().Watch(*vehicle_, [this] {
-      DrainSensors();
-      Pump();
-    });
+    host.executor().Watch(*vehicle_, take_sensors);
     plan_ = std::make_unique<mesh::Writer<nav_msgs_msg_dds__Path_>>(host.participant(), mesh::RosTopic(options_.robot, "plan"), mesh::QosProfile::kReliableState);
     state_ = std::make_unique<mesh::Writer<cairn_team_RobotState>>(host.participant(), mesh::RobotStateTopic(options_.robot), mesh::QosProfile::kReliableState);
     if (options_.lockstep) {

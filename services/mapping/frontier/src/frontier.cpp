@@ -2,9 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <deque>
-#include <limits>
 #include <unordered_map>
 
 namespace cairn::frontier {
@@ -76,50 +74,27 @@ bool InSight(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& a, con
 
 }  // namespace
 
-namespace {
-
-// Cells counted by the current call: those holding the call's number (no clearing between calls).
-struct CountedCells {
-  std::vector<std::uint32_t> mark;
-  std::uint32_t call = 0;
-};
-
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config,
-                            const std::vector<char>* open, CountedCells& counted) {
-  if (counted.mark.size() != grid.labels.size() || counted.call == std::numeric_limits<std::uint32_t>::max()) {
-    counted.mark.assign(grid.labels.size(), 0);
-    counted.call = 0;
-  }
-  const std::uint32_t call = ++counted.call;
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
+  std::vector<char> counted(grid.labels.size(), 0);
   std::size_t unknown = 0;
   const double step = 0.5 * grid.resolution_m;
   const int steps = static_cast<int>(config.sensor_range_m / step);
   for (int r = 0; r < config.gain_rays; ++r) {
     const double a = 2 * M_PI * r / config.gain_rays;
     const Eigen::Vector2d dir(std::cos(a), std::sin(a));
-    std::size_t last = std::numeric_limits<std::size_t>::max();  // a ray samples each cell about twice
     for (int i = 1; i <= steps; ++i) {
       const Eigen::Vector2i c = grid.CellOf(from + dir * (i * step));
       if (!grid.Inside(c.x(), c.y())) break;
       const std::size_t idx = grid.Index(c.x(), c.y());
-      if (idx == last) continue;
-      last = idx;
       const CellLabel l = grid.labels[idx];
       if (l == CellLabel::kObstacle) break;
-      if (counted.mark[idx] != call && (open ? (*open)[idx] != 0 : l == CellLabel::kUnknown)) {
-        counted.mark[idx] = call;
+      if (!counted[idx] && (open ? (*open)[idx] != 0 : l == CellLabel::kUnknown)) {
+        counted[idx] = 1;
         ++unknown;
       }
     }
   }
   return static_cast<double>(unknown) * grid.resolution_m * grid.resolution_m * config.gain_height_m;
-}
-
-}  // namespace
-
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
-  CountedCells counted;
-  return VisibleUnknownVolume(grid, from, config, open, counted);
 }
 
 FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config,
@@ -177,10 +152,9 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
   // A node's gain, once per call: the shell samples of a cluster, and clusters near each other,
   // mostly project onto the same few nodes.
   std::unordered_map<int, double> gain_of_node;
-  CountedCells counted;
   const auto gain_at = [&](int node) {
     const auto [it, fresh] = gain_of_node.try_emplace(node, 0.0);
-    if (fresh) it->second = VisibleUnknownVolume(grid, graph.Position(node).head<2>(), config, &open, counted);
+    if (fresh) it->second = VisibleUnknownVolume(grid, graph.Position(node).head<2>(), config, &open);
     return it->second;
   };
   for (std::size_t k = 0; k < out.clusters.size(); ++k) {

@@ -539,10 +539,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, target, self_, keyframe)};
   const auto tp = Prepared(target), sp = Prepared(keyframe);  // held: the second may evict the first from the cache
   const registration::LoopVerdict v = TimedVerify(*tp, *sp, c);
-  if (!v.accepted) {
-    ++stats_.refused[registration::GateName(v.failed)];
-    return;
-  }
+  if (!v.accepted) return;
   const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
   LoopClosure loop{robot_, robot_, target, keyframe, T_a_b, Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(),
                    v.forward.fitness, v.forward.inlier_ratio, 1.0 - matches[0].distance};
@@ -712,6 +709,7 @@ registration::LoopVerdict Mapper::TimedVerify(const registration::PreparedScan& 
   const std::string outcome = v.accepted ? "accepted" : registration::GateName(v.failed);
   stats_.verify_ms[outcome] += ms;
   ++stats_.verified[outcome];
+  if (!v.accepted) ++stats_.refused[outcome];
   return v;
 }
 
@@ -736,10 +734,7 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   c.T_guess = config_.T_base_sensor.inverse() * c.T_guess * config_.T_base_sensor;
   if (c.prediction) c.prediction->T_target_source = c.T_guess;
   const registration::LoopVerdict v = TimedVerify(*Prepared(own_keyframe), source, c);
-  if (!v.accepted) {
-    ++stats_.refused[registration::GateName(v.failed)];
-    return;
-  }
+  if (!v.accepted) return;
   const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
   LoopClosure loop{robot_, config_.team[static_cast<std::size_t>(peer)], own_keyframe, peer_keyframe, T_a_b,
                    Diagonal(config_.loop_sigma_m, config_.loop_sigma_rad).inverse(), v.forward.fitness, v.forward.inlier_ratio, 1.0 - distance};

@@ -304,7 +304,8 @@ class Mapper {
   geometry::Matrix6d PredictionCovariance(int robot_a, std::uint32_t keyframe_a, int robot_b, std::uint32_t keyframe_b) const;
   void Optimize();
   void Reintegrate();
-  /// registration::VerifyLoop with our options, its outcome and time counted in the stats.
+  /// registration::VerifyLoop with our options, its outcome and time counted in the stats (a
+  /// refusal also in MapperStats::refused, by gate).
   registration::LoopVerdict TimedVerify(const registration::PreparedScan& target, const registration::PreparedScan& source,
                                         const registration::LoopCandidate& candidate);
   struct Moved {  ///< a keyframe to re-place: how far off its rays lie, index in own_, new sensor pose
