@@ -119,6 +119,39 @@ TEST(VoxelMap, RaysMissEveryVoxelTheyCrossAndHitTheirEnd) {
   for (const auto& ps : points) EXPECT_EQ(map.State(map.KeyOf(T * ps.cast<double>())), VoxelState::kUnknown);
 }
 
+// A bumper's mark on a place the scans saw through hundreds of times (urban-M 101: 20 hits
+// against 192-1561 misses left every marked voxel free, and the robot stood at a curb for 438 s):
+// the marked voxels are occupied, stay so through as many misses again as they had, and fade
+// only after more.
+TEST(VoxelMap, AMarkOutweighsTheRaysSeenBeforeAndFadesOnlyAfterAsManyAgain) {
+  VoxelMap map;
+  const Eigen::Isometry3d T = SensorAt(0, 0);
+  const std::vector<Eigen::Vector3f> through = {{6.0f, 0.1f, 0.06f}};  // rising from 0.8 m, along y = 0.1
+  const VoxelMap::Key k = map.KeyOf({2.1, 0.1, T.translation().z() + 0.06 * 2.1 / 6.0});
+  for (int i = 0; i < 300; ++i) map.Integrate(through, T);
+  ASSERT_NE(map.Find(k), nullptr);
+  const int before = map.Find(k)->misses;
+  ASSERT_GE(before, 300);
+  ASSERT_EQ(map.State(k), VoxelState::kFree);
+  ASSERT_EQ(map.State(k + VoxelMap::Key(3, 0, 0)), VoxelState::kFree);
+  map.MarkOccupied(map.Centre(k), 0.25);
+  EXPECT_EQ(map.State(k), VoxelState::kOccupied);
+  EXPECT_EQ(map.State(k + VoxelMap::Key(1, 0, 0)), VoxelState::kOccupied);  // the disc, not one voxel
+  EXPECT_EQ(map.State(k + VoxelMap::Key(3, 0, 0)), VoxelState::kFree);      // outside it
+  for (int i = 0; i < before - 2; ++i) map.Integrate(through, T);
+  EXPECT_EQ(map.State(k), VoxelState::kOccupied) << map.Find(k)->hits << " hits, " << map.Find(k)->misses << " misses";
+  for (int i = 0; i < before / 2 + 10; ++i) map.Integrate(through, T);
+  EXPECT_EQ(map.State(k), VoxelState::kFree);
+  // An unseen place: the floor of 20 misses holds.
+  VoxelMap fresh;
+  fresh.MarkOccupied({1, 1, 0.5}, 0.1);
+  const VoxelMap::Key f = fresh.KeyOf({1, 1, 0.5});
+  ASSERT_EQ(fresh.State(f), VoxelState::kOccupied);
+  const Voxel& v = *fresh.Find(f);
+  EXPECT_GE(v.hits, 0.3 * (v.hits + 20));
+  EXPECT_NEAR(v.z_sum / v.hits, 0.5, 1e-4);
+}
+
 TEST(VoxelMap, AScanIntegratedAndRemovedLeavesAnEmptyMap) {
   Mapped m({{0, 0}});
   EXPECT_GT(m.map.block_count(), 100u);

@@ -423,7 +423,6 @@ Result<void> Mapper::MarkBlocked() {
   // The bumper says "ahead", not where across the front: the front quarter is marked (three
   // discs, straight on and 35 degrees either side), so the next plan turns away instead of trying
   // the same obstacle a hand's width off.
-  constexpr int kWeight = 20;  // so that a few passing rays do not clear them
   const double res = config_.map.resolution_m;
   for (const double bearing : {0.0, 0.61, -0.61}) {
     const Eigen::Vector3d dir = Eigen::AngleAxisd(bearing, Eigen::Vector3d::UnitZ()) * forward.normalized();
@@ -431,7 +430,7 @@ Result<void> Mapper::MarkBlocked() {
     // Hits from above the body's clearance (what the graph's FCL check sees) to its height (what
     // the traversability's obstacle band sees).
     for (double z = config_.subgraph.robot.ground_clearance_m + 0.5 * res; z < config_.traversability.robot_height_m; z += res) {
-      map_.AddFootprint(at + Eigen::Vector3d(0, 0, z), radius_m, kWeight);
+      map_.MarkOccupied(at + Eigen::Vector3d(0, 0, z), radius_m);
     }
   }
   ++stats_.blocked_marks;

@@ -213,6 +213,24 @@ void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int 
   }
 }
 
+void VoxelMap::MarkOccupied(const Eigen::Vector3d& centre, double radius_m, int min_misses) {
+  const double res = config_.resolution_m, ratio = config_.occupied_ratio;
+  const int r = static_cast<int>(std::ceil(radius_m / res));
+  const Key c = KeyOf(centre);
+  for (int dy = -r; dy <= r; ++dy) {
+    for (int dx = -r; dx <= r; ++dx) {
+      const Key k = c + Key(dx, dy, 0);
+      if ((dx != 0 || dy != 0) && (Centre(k) - centre).head<2>().norm() > radius_m) continue;  // the centre's own voxel always
+      Voxel& v = At(k);
+      // Occupied through `more` misses: hits >= ratio * (hits + misses + more).
+      const double more = std::max(v.misses, static_cast<std::uint16_t>(std::max(0, min_misses)));
+      const int need = ratio >= 1.0 ? 65535 : static_cast<int>(std::ceil(ratio * (v.misses + more) / (1.0 - ratio)));
+      const int add = std::max(1, need - static_cast<int>(v.hits));
+      CountHits(v, add, static_cast<float>(add * centre.z()));
+    }
+  }
+}
+
 void VoxelMap::AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight) {
   for (const Eigen::Vector3f& ps : points_sensor) {
     if (!ps.allFinite()) continue;

@@ -226,7 +226,9 @@ class Mapper {
   /// The vehicle refused to drive on (its controller or bumper found an obstacle the map does
   /// not show: a car's underside, a curb below the voxel size): a disc of 0.2 m radius just
   /// beyond the footprint ahead of the robot (its near edge 0.15 m outside the footprint, so the
-  /// robot's own place stays free) becomes an obstacle column in the map, and the topological
+  /// robot's own place stays free) becomes an obstacle column in the map, outweighing the rays
+  /// that crossed it before (VoxelMap::MarkOccupied: with 20 hits, against the hundreds of misses
+  /// of a place driven up to, no mark ever showed), and the topological
   /// graph is updated at once (its delta goes to the team, so peers avoid the place too). Not
   /// stored: a restarted robot learns it again.
   Result<void> MarkBlocked();

@@ -67,6 +67,11 @@ class VoxelMap {
   /// hit once, as if seen. A LiDAR does not see the few metres around its own base, but the
   /// wheels stand there.
   void AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight = 1);
+  /// Makes the voxels of a horizontal disc (centre's layer, radius; the centre's voxel always) occupied, whatever rays said
+  /// before: a bumper's word against the scans'. Each voxel gets the hits that keep it occupied
+  /// through as many misses again as it has had (at least `min_misses`), so that it fades only
+  /// when new scans see through it as often as all before did. Hits at the centre's height.
+  void MarkOccupied(const Eigen::Vector3d& centre, double radius_m, int min_misses = 20);
   /// Adds (or removes) laid ground at points (sensor frame; NaN skipped): ground known where no
   /// ray ended (GroundBetweenRings), the rays over it being the scan's own. It is kept apart from
   /// the voxels, per column at the map's resolution (a count and a height sum): the
