@@ -204,6 +204,19 @@ TEST(PlannerClient, RefineThroughTheServiceConversionsEqualsTheCore) {
   EXPECT_TRUE(back->path.front().isApprox(p.start));
   EXPECT_LT((back->path.back() - p.intersections[0]).norm(), 1e-6);
   EXPECT_TRUE(back->blocked.empty());
+  EXPECT_EQ(back->escaped_m, 0.0);
+  // A start within the robot's radius of the wall: the way out comes back as it left.
+  refiner::RefineProblem near = p;
+  near.start = {4.75, 0, 0};
+  auto escaped = refiner::Refine(near, call->options);
+  ASSERT_TRUE(escaped.ok()) << escaped.error();
+  ASSERT_GT(escaped->escaped_m, 0.0);
+  refiner_service::ToReply(*escaped, *r);
+  auto escaped_back = FromReply(*r);
+  ASSERT_TRUE(escaped_back.ok()) << escaped_back.error();
+  EXPECT_DOUBLE_EQ(escaped_back->escaped_m, escaped->escaped_m);
+  r->escaped_m = -1;
+  EXPECT_FALSE(FromReply(*r).ok());
 }
 
 TEST(PlannerClient, RefineRefusesNonFinitePointsByName) {

@@ -235,6 +235,57 @@ TEST(Refiner, AWaypointJoinsTheGraphWhereAnEdgeLeadsOnAndTheWayThereIsFree) {
   EXPECT_TRUE((e->path.back() - q.intersections[0]).norm() < 1e-6);
 }
 
+// A robot stopped within its radius of a wall the map shows (urban-M seed 101, 229 s: at a curb
+// the traversability refused, the start "inside an obstacle" cut every leg, and the robot was sent
+// the unchecked global path into the curb for 438 s): the path leaves the wall's reach first, by
+// the nearest way out, and goes on free. Deep inside a wall there is no way out within reach: the
+// leg is cut, as before.
+TEST(Refiner, AStartWithinAnObstaclesReachLeavesItFirst) {
+  RefineProblem p = Open();
+  p.frontiers.clear();
+  p.loops.clear();
+  Wall(p.occupancy, 30);               // x in [9.8, 10.2]
+  p.start = {9.52, 5, 0};              // 0.28 m from the wall, radius 0.35
+  p.intersections = {{6, 12, 0}};
+  p.exit = 0;
+  ASSERT_TRUE(Collides(p.occupancy, p.robot, p.start));
+  const auto r = Refine(p);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_TRUE(r->blocked.empty()) << r->blocked.front().reason;
+  ASSERT_GE(r->path.size(), 3u);
+  EXPECT_TRUE((r->path.front() - p.start).norm() < 1e-9);
+  EXPECT_NEAR(r->escaped_m, 0.10, 1e-6);  // the nearest free ring, 5 cm apart: 0.38 m off the wall
+  EXPECT_LT(r->path[1].x(), p.start.x());  // away from the wall
+  EXPECT_FALSE(Collides(p.occupancy, p.robot, r->path[1]));
+  RefineProblem rest = p;
+  RefineResult after = *r;
+  after.path.erase(after.path.begin());
+  ExpectPathFree(rest, after);
+  EXPECT_TRUE((r->path.back() - p.intersections[0]).norm() < 1e-6);
+  // The same without the way out: the leg from the start is cut where the robot stands.
+  RefineOptions no_escape;
+  no_escape.escape_m = 0;
+  const auto stuck = Refine(p, no_escape);
+  ASSERT_TRUE(stuck.ok()) << stuck.error();
+  ASSERT_EQ(stuck->blocked.size(), 1u);
+  EXPECT_NE(stuck->blocked[0].reason.find("start"), std::string::npos) << stuck->blocked[0].reason;
+  // In the wall itself, 1 m deep from both faces: none within 1 m, the leg is cut.
+  for (double x = 10.2; x < 12.2; x += 0.2) {
+    for (int z = 1; z < p.occupancy.nz; ++z) {
+      for (int y = 0; y < p.occupancy.ny; ++y) {
+        const int i = static_cast<int>(std::floor((x + 0.1 - p.occupancy.origin.x()) / p.occupancy.resolution_m));
+        p.occupancy.Set(i, y, z);
+      }
+    }
+  }
+  p.start = {11.0, 5, 0};
+  const auto deep = Refine(p);
+  ASSERT_TRUE(deep.ok()) << deep.error();
+  EXPECT_EQ(deep->escaped_m, 0.0);
+  ASSERT_EQ(deep->blocked.size(), 1u);
+  EXPECT_NE(deep->blocked[0].reason.find("start"), std::string::npos) << deep->blocked[0].reason;
+}
+
 TEST(Refiner, UnreachableWaypointsAreReported) {
   RefineProblem p = Open();
   p.graph.vertices.emplace_back(40, 40, 0);  // an island: no edges

@@ -196,6 +196,8 @@ Result<refiner::RefineResult> FromReply(const cairn_planning_RefineReply& r) {
   out.tour_cost = r.tour_cost;
   out.path_length_m = r.path_length_m;
   out.milliseconds = r.solve_ms;
+  if (!std::isfinite(r.escaped_m) || r.escaped_m < 0) return Error{"refine reply: escaped_m must be finite and >= 0"};
+  out.escaped_m = r.escaped_m;
   return out;
 }
 

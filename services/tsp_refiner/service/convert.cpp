@@ -106,6 +106,7 @@ void ToReply(const refiner::RefineResult& r, cairn_planning_RefineReply& out) {
   out.tour_cost = r.tour_cost;
   out.path_length_m = r.path_length_m;
   out.solve_ms = r.milliseconds;
+  out.escaped_m = r.escaped_m;
 }
 
 }  // namespace cairn::refiner_service

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <queue>
 #include <random>
 
@@ -171,6 +172,25 @@ void Dijkstra(const std::vector<std::vector<std::pair<int, double>>>& adj, int s
 
 bool SamePoint(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (a - b).squaredNorm() < 1e-12; }
 
+// The nearest place within max_m of a start the robot cannot stand at (rings 5 cm apart, 32
+// bearings each, the first free one in that order) that a body of half the robot's radius
+// reaches in a straight line: the way out of an obstacle's reach, not through the obstacle.
+std::optional<Eigen::Vector3d> Escape(const CollisionChecker& checker, const Occupancy& occupancy, const RobotShape& robot, const Eigen::Vector3d& start,
+                                      double max_m) {
+  RobotShape thin = robot;
+  thin.radius_m = 0.5 * robot.radius_m;
+  constexpr double kRingM = 0.05;
+  constexpr int kBearings = 32;
+  for (int k = 1; k * kRingM <= max_m + 1e-9; ++k) {
+    for (int b = 0; b < kBearings; ++b) {
+      const double a = 2 * M_PI * b / kBearings;
+      const Eigen::Vector3d q = start + k * kRingM * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+      if (checker.Free(q) && collision::SegmentFree(occupancy, thin, start, q)) return q;
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
@@ -179,6 +199,13 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   SeedOmpl(o.seed);
   std::mt19937_64 rng(o.seed);
   const CollisionChecker checker(p.occupancy, p.robot);
+  // A start inside an obstacle's reach (the robot stopped by a curb the traversability refused,
+  // by a mark its bumper left): the plan starts at the way out, and the path goes there first.
+  // Without it every leg from the start was cut and the robot got no plan where it stood.
+  Eigen::Vector3d start = p.start;
+  std::optional<Eigen::Vector3d> escape;
+  if (!checker.Free(p.start) && o.escape_m > 0) escape = Escape(checker, p.occupancy, p.robot, p.start, o.escape_m);
+  if (escape) start = *escape;
 
   std::vector<std::vector<std::pair<int, double>>> adj(p.graph.vertices.size());
   for (const auto& e : p.graph.edges) {
@@ -190,7 +217,7 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   // nearest alone may be one whose edges a refusal or a blocked way cut, or lie across a hedge:
   // the start on it reached nothing, or had its first leg blocked where it stood.)
   constexpr double kJoinSlackM = 1.0;
-  std::vector<Waypoint> all = {{WaypointKind::kStart, 0, p.start, -1}};
+  std::vector<Waypoint> all = {{WaypointKind::kStart, 0, start, -1}};
   for (std::size_t i = 0; i < p.intersections.size(); ++i) all.push_back({WaypointKind::kIntersection, static_cast<int>(i), p.intersections[i], -1});
   for (std::size_t i = 0; i < p.frontiers.size(); ++i) all.push_back({WaypointKind::kFrontier, static_cast<int>(i), p.frontiers[i], -1});
   for (std::size_t i = 0; i < p.loops.size(); ++i) all.push_back({WaypointKind::kLoop, static_cast<int>(i), p.loops[i], -1});
@@ -274,6 +301,10 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   for (const auto& w : all) lo = lo.cwiseMin(w.position), hi = hi.cwiseMax(w.position);
   const OmplSpace space(checker, lo - Eigen::Vector3d::Constant(0.5), hi + Eigen::Vector3d::Constant(0.5));
   r.path.push_back(p.start);
+  if (escape) {
+    r.path.push_back(*escape);
+    r.escaped_m = (*escape - p.start).norm();
+  }
   bool cut = false;
   for (std::size_t k = 0; k + 1 < tour->order.size() && !cut; ++k) {
     const auto from = static_cast<std::size_t>(tour->order[k]), to = static_cast<std::size_t>(tour->order[k + 1]);

@@ -9,7 +9,11 @@
 //
 // A segment that is in collision (the graph is older than the occupancy) is re-planned with
 // OMPL's RRT-Connect for repair_iterations (repair_ms of wall time at most); if that fails the
-// segment is reported in `blocked` and the path ends before it. A path never passes through an occupied voxel.
+// segment is reported in `blocked` and the path ends before it. A path never passes through an
+// occupied voxel, but for its first leg where the start itself is in collision (the robot stands
+// within its radius of an obstacle the map shows, at a curb or by a mark of its bumper): that leg
+// goes straight to the nearest place it can stand within escape_m, on a line half its radius wide
+// keeps free, and the plan starts there.
 #pragma once
 
 #include <string>
@@ -51,6 +55,7 @@ struct RefineOptions {
   int repair_iterations = 3000; ///< RRT-Connect iterations per blocked segment (no clock: repeatable) ...
   double repair_ms = 200;       ///< ... and a wall-time cap
   bool smooth = true;
+  double escape_m = 1.0;        ///< a start the robot cannot stand at is left for the nearest free place this near (0: not)
   std::uint64_t seed = 1;       ///< OMPL's random generator
 };
 
@@ -75,7 +80,8 @@ struct BlockedSegment {
 struct RefineResult {
   std::vector<Waypoint> order;        ///< visiting order over V_info, the start first
   std::vector<Waypoint> unreachable;  ///< waypoints the graph does not connect to the start
-  std::vector<Eigen::Vector3d> path;  ///< collision-free polyline
+  std::vector<Eigen::Vector3d> path;  ///< collision-free polyline (past its first leg where escaped_m > 0)
+  double escaped_m = 0;               ///< the start was inside an obstacle's reach: the first leg's length, out of it
   double tour_cost = 0;               ///< graph cost of `order`
   double path_length_m = 0;
   std::vector<BlockedSegment> blocked;
