@@ -134,6 +134,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"backout_m", r.spec.backout_m},
           {"keep_plan_m", r.spec.keep_plan_m},
           {"plans_kept", r.plans_kept},
+          {"plans_escaped", r.plans_escaped},
           {"replans", r.replans},
           {"share_spent", r.spec.share_spent},
           {"run_on_m", r.spec.run_on_m},
@@ -370,6 +371,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   r.shared_goals = x.shared_goals;
   r.replans = x.replans;
   r.plans_kept = x.kept;
+  r.plans_escaped = x.escaped;
   r.spent_found = x.spent_found;
   r.spent_heard = x.spent_heard;
   r.goal_drops = x.goal_drops;

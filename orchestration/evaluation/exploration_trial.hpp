@@ -108,6 +108,7 @@ struct TrialResult {
   std::size_t shared_goals = 0;  ///< (tick, robot pair) heading for the same place
   std::size_t replans = 0;       ///< blocked goals re-allocated within their tick
   std::size_t plans_kept = 0;    ///< ticks whose plan was the last tick's, kept (keep_plan_m)
+  std::size_t plans_escaped = 0; ///< plans that first left an obstacle's reach the robot stood in (RefineResult::escaped_m)
   std::size_t spent_found = 0, spent_heard = 0;  ///< spent places found and heard (summed over robots)
   std::map<std::string, std::size_t> goal_drops;  ///< goals given up, by why
   std::map<std::string, std::size_t> blocked_by;  ///< ways found blocked where the robot stood, by what the local plan says

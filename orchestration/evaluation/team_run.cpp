@@ -243,6 +243,7 @@ void TeamRun::ExplorationTick() {
     ++stats_.plans;
     stats_.refined += plan->refined ? 1 : 0;
     stats_.kept += plan->kept ? 1 : 0;
+    stats_.escaped += plan->escaped_m > 0 ? 1 : 0;
     stats_.loop_waypoints += plan->loop_waypoints.size();
     plans_[i] = explore::InOdometryFrame(*mappers_[i], plan->path);
     plan_ids_[i] = ++path_id_;

@@ -39,7 +39,7 @@ struct ChannelBytes {
 };
 
 struct ExplorationStats {
-  std::size_t plans = 0, refined = 0, kept = 0, loop_waypoints = 0, idle_ticks = 0;
+  std::size_t plans = 0, refined = 0, kept = 0, escaped = 0, loop_waypoints = 0, idle_ticks = 0;
   std::size_t refusals = 0;  ///< the vehicle stopped at an obstacle the map did not show
   double allocate_ms = 0, select_ms = 0, refine_ms = 0;  ///< wall time, summed
   std::size_t errors = 0;

@@ -66,9 +66,11 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   }
   EXPECT_LT(static_cast<double>(misplaced), 0.08 * static_cast<double>(nodes)) << misplaced << " of " << nodes;
   // The first robot's traversability grid reads the flat ground it saw as ground, near and far
-  // (this run: 91-97 % in every band; urban-M reads only 61-72 % of it 10-25 m away, see
-  // docs/exploration.md).
-  for (std::size_t band = 0; band < 5; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
+  // (this run: 90-97 % in the bands to 25 m; urban-M reads only 61-72 % of it 10-25 m away, see
+  // docs/exploration.md). Beyond 25 m the grid box holds a few hundred cells of ground seen at a
+  // glance, and the share read blocked there swings between 1 and 100 % from tick to tick of one
+  // run (the trace's grid0.free_blocked, before and after 7a1b0ce): not a figure to hold a run to.
+  for (std::size_t band = 0; band < 4; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
   // Robots tell the team the places they found spent, and hear each other's (this run: 58).
   EXPECT_GT(a->spent_heard, 0u);
   // Goals end, each with its reason, and some by being reached.

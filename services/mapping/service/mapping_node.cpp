@@ -320,6 +320,7 @@ void MappingNode::UpdateCounters() {
       {"task_viewpoints", static_cast<double>(own_tasks_.size())},
       {"plans_sent", static_cast<double>(plans_)},
       {"plans_refined", static_cast<double>(plans_refined_)},
+      {"plans_escaped", static_cast<double>(plans_escaped_)},
       {"refusals_learnt", static_cast<double>(refusals_)},
       {"loop_waypoints_planned", static_cast<double>(loop_waypoints_)},
       {"planning_ms_total", planning_ms_total_},
@@ -412,6 +413,7 @@ void MappingNode::Explore(std::int64_t now_ns) {
   plan_id_ = static_cast<std::uint64_t>(now_ns);
   ++plans_;
   plans_refined_ += plan->refined ? 1 : 0;
+  plans_escaped_ += plan->escaped_m > 0 ? 1 : 0;
   loop_waypoints_ += plan->loop_waypoints.size();
 }
 

@@ -101,7 +101,7 @@ class MappingNode {
   std::int64_t next_refusal_ns_ = 0;
   std::size_t refusals_ = 0;
   std::unique_ptr<mesh::Writer<nav_msgs_msg_dds__Path_>> plan_;
-  std::uint64_t plans_ = 0, plans_refined_ = 0, loop_waypoints_ = 0;
+  std::uint64_t plans_ = 0, plans_refined_ = 0, plans_escaped_ = 0, loop_waypoints_ = 0;
   double planning_ms_total_ = 0;
   std::size_t published_keyframes_ = 0;
   std::size_t published_solves_ = 0;

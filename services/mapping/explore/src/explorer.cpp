@@ -739,6 +739,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   if (refined && refined->path.size() >= 2 && !escaped_nowhere) {
     plan.refined = true;
     plan.refine_blocked = refined->blocked.size();
+    plan.escaped_m = refined->escaped_m;
     plan.path = with_run_on(refined->path);
     // Cut short by what the occupancy shows (the graph is older), where the robot already is: the
     // goal cannot be reached from here for now, and the next tick allocates without it (else the

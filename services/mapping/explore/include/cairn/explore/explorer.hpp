@@ -197,6 +197,7 @@ struct TickPlan {
   bool backtrack = false;                 ///< the path is the robot's own track back to where the graph leads on
   bool backed_out = false;                ///< ... or back out of a place where it was blocked or stuck (ExploreOptions::backout_m)
   bool kept = false;                      ///< the last tick's plan, its rest from here (ExploreOptions::keep_plan_m)
+  double escaped_m = 0;                   ///< the robot stood within its radius of an obstacle: the plan's first leg, out of it (RefineResult::escaped_m)
   double run_on_m = 0;                    ///< how far the path goes on past the goal toward the next task [m]
   std::size_t replans = 0;                ///< goals given up as blocked and allocated again within this tick
   std::string goal_dropped;               ///< why the goal held at the tick's start went: "reached", "its task went", ...
