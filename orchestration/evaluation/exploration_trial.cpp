@@ -133,6 +133,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"plan_margin_m", r.spec.plan_margin_m},
           {"backout_m", r.spec.backout_m},
           {"keep_plan_m", r.spec.keep_plan_m},
+          {"escape_m", r.spec.escape_m},
           {"plans_kept", r.plans_kept},
           {"plans_escaped", r.plans_escaped},
           {"replans", r.replans},
@@ -263,6 +264,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.stuck_window_s = spec.stuck_window_s;
   eo.backout_m = spec.backout_m;
   eo.keep_plan_m = spec.keep_plan_m;
+  eo.escape_m = spec.escape_m;
   eo.share_spent = spec.share_spent;
   eo.small_task_gain_m3 = spec.small_task_gain_m3;
   eo.run_on_m = spec.run_on_m;

@@ -56,6 +56,7 @@ struct TrialSpec {
   double blocked_ban_s = explore::ExploreOptions().blocked_ban_s;    ///< a blocked goal banned for the robot this long (0: visited for good)
   double stuck_window_s = explore::ExploreOptions().stuck_window_s;  ///< the robot's progress monitor's window (0: none)
   double backout_m = explore::ExploreOptions().backout_m;  ///< a blocked or stuck robot backs out this far along its track (0: none)
+  double escape_m = explore::ExploreOptions().escape_m;  ///< a robot within its radius of an obstacle plans from the nearest free place this near (0: not)
   double keep_plan_m = explore::ExploreOptions().keep_plan_m;  ///< the last plan to the same goal stays unless a new one is this much shorter (0: never kept)
   double plan_margin_m = 0;        ///< added to the vehicle's radius in the robots' map, graph and plans [m]
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team

@@ -208,7 +208,12 @@ TEST(PlannerClient, RefineThroughTheServiceConversionsEqualsTheCore) {
   // A start within the robot's radius of the wall: the way out comes back as it left.
   refiner::RefineProblem near = p;
   near.start = {4.75, 0, 0};
-  auto escaped = refiner::Refine(near, call->options);
+  o.escape_m = 1.0;
+  ASSERT_TRUE(ToRequest("r1", near, o, *q).ok());
+  call = refiner_service::FromRequest(*q);
+  ASSERT_TRUE(call.ok()) << call.error();
+  EXPECT_DOUBLE_EQ(call->options.escape_m, 1.0);
+  auto escaped = refiner::Refine(call->problem, call->options);
   ASSERT_TRUE(escaped.ok()) << escaped.error();
   ASSERT_GT(escaped->escaped_m, 0.0);
   refiner_service::ToReply(*escaped, *r);
@@ -217,6 +222,8 @@ TEST(PlannerClient, RefineThroughTheServiceConversionsEqualsTheCore) {
   EXPECT_DOUBLE_EQ(escaped_back->escaped_m, escaped->escaped_m);
   r->escaped_m = -1;
   EXPECT_FALSE(FromReply(*r).ok());
+  q->escape_m = std::nanf("");
+  EXPECT_NE(refiner_service::FromRequest(*q).error().find("escape_m"), std::string::npos);
 }
 
 TEST(PlannerClient, RefineRefusesNonFinitePointsByName) {

@@ -249,7 +249,9 @@ TEST(Refiner, AStartWithinAnObstaclesReachLeavesItFirst) {
   p.intersections = {{6, 12, 0}};
   p.exit = 0;
   ASSERT_TRUE(Collides(p.occupancy, p.robot, p.start));
-  const auto r = Refine(p);
+  RefineOptions escape;
+  escape.escape_m = 1.0;
+  const auto r = Refine(p, escape);
   ASSERT_TRUE(r.ok()) << r.error();
   EXPECT_TRUE(r->blocked.empty()) << r->blocked.front().reason;
   ASSERT_GE(r->path.size(), 3u);
@@ -262,10 +264,8 @@ TEST(Refiner, AStartWithinAnObstaclesReachLeavesItFirst) {
   after.path.erase(after.path.begin());
   ExpectPathFree(rest, after);
   EXPECT_TRUE((r->path.back() - p.intersections[0]).norm() < 1e-6);
-  // The same without the way out: the leg from the start is cut where the robot stands.
-  RefineOptions no_escape;
-  no_escape.escape_m = 0;
-  const auto stuck = Refine(p, no_escape);
+  // The same without the way out (the default): the leg from the start is cut where the robot stands.
+  const auto stuck = Refine(p);
   ASSERT_TRUE(stuck.ok()) << stuck.error();
   ASSERT_EQ(stuck->blocked.size(), 1u);
   EXPECT_NE(stuck->blocked[0].reason.find("start"), std::string::npos) << stuck->blocked[0].reason;
@@ -279,7 +279,7 @@ TEST(Refiner, AStartWithinAnObstaclesReachLeavesItFirst) {
     }
   }
   p.start = {11.0, 5, 0};
-  const auto deep = Refine(p);
+  const auto deep = Refine(p, escape);
   ASSERT_TRUE(deep.ok()) << deep.error();
   EXPECT_EQ(deep->escaped_m, 0.0);
   ASSERT_EQ(deep->blocked.size(), 1u);

@@ -181,6 +181,7 @@ Result<void> ToRequest(const std::string& robot, const refiner::RefineProblem& p
   q.robot_clearance_m = static_cast<float>(p.robot.ground_clearance_m);
   q.budget_ms = static_cast<std::uint32_t>(std::lround(o.repair_ms / 4));  // the service caps the repair at 4 x budget
   q.seed = o.seed;
+  q.escape_m = static_cast<float>(o.escape_m);
   return Ok();
 }
 

@@ -79,6 +79,8 @@ Result<Call> FromRequest(const cairn_planning_RefineRequest& q) {
   c.options.repair_ms = 4 * budget;
   c.options.tsp.seed = q.seed;
   c.options.seed = q.seed;
+  if (!std::isfinite(q.escape_m) || q.escape_m < 0 || q.escape_m > 5) return Error{"escape_m: must be in [0, 5] m"};
+  c.options.escape_m = q.escape_m;
   return c;
 }
 

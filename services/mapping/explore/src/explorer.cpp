@@ -698,6 +698,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   ro.tsp.budget_ms = 0;
   ro.tsp.max_kicks = options_.tsp_kicks;
   ro.repair_ms = options_.repair_ms;
+  ro.escape_m = options_.escape_m;
   t0 = Steady::now();
   auto refined = !options_.refine               ? Result<refiner::RefineResult>(Error{"no refiner"})
                  : rp.graph.vertices.empty()     ? Result<refiner::RefineResult>(Error{"no graph vertex in R_p"})

@@ -99,6 +99,10 @@ struct ExploreOptions {
   double max_loop_detour_m = 4.0;
   std::uint64_t tsp_kicks = 200;          ///< the local TSP's iteration budget (no clock)
   double repair_ms = 200;                 ///< the refiner's wall-time cap on a repair (its iterations decide)
+  /// A robot standing within its radius of an obstacle its map shows plans from the nearest
+  /// place within this where it can stand (refiner::RefineOptions::escape_m) [m]; 0: the leg
+  /// from where it stands is cut, and the global path's segment is sent unchecked.
+  double escape_m = 0;
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   /// The local plan runs on past the goal this far along the graph toward the route's next task
   /// (inside R_p, free in the occupancy) [m]; 0: it ends at the goal (the default). A path that

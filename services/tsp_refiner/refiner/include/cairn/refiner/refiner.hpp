@@ -11,9 +11,9 @@
 // OMPL's RRT-Connect for repair_iterations (repair_ms of wall time at most); if that fails the
 // segment is reported in `blocked` and the path ends before it. A path never passes through an
 // occupied voxel, but for its first leg where the start itself is in collision (the robot stands
-// within its radius of an obstacle the map shows, at a curb or by a mark of its bumper): that leg
-// goes straight to the nearest place it can stand within escape_m, on a line half its radius wide
-// keeps free, and the plan starts there.
+// within its radius of an obstacle the map shows, at a curb or by a mark of its bumper) and
+// escape_m > 0: that leg goes straight to the nearest place it can stand within escape_m, on a
+// line half its radius wide keeps free, and the plan starts there.
 #pragma once
 
 #include <string>
@@ -55,7 +55,7 @@ struct RefineOptions {
   int repair_iterations = 3000; ///< RRT-Connect iterations per blocked segment (no clock: repeatable) ...
   double repair_ms = 200;       ///< ... and a wall-time cap
   bool smooth = true;
-  double escape_m = 1.0;        ///< a start the robot cannot stand at is left for the nearest free place this near (0: not)
+  double escape_m = 0;          ///< a start the robot cannot stand at is left for the nearest free place this near [m] (0: not; the leg is cut)
   std::uint64_t seed = 1;       ///< OMPL's random generator
 };
 
