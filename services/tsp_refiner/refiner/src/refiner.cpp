@@ -200,8 +200,8 @@ Result<RefineResult> Refine(const RefineProblem& p, const RefineOptions& o) {
   std::mt19937_64 rng(o.seed);
   const CollisionChecker checker(p.occupancy, p.robot);
   // A start inside an obstacle's reach (the robot stopped by a curb the traversability refused,
-  // by a mark its bumper left): the plan starts at the way out, and the path goes there first.
-  // Without it every leg from the start was cut and the robot got no plan where it stood.
+  // by a mark its bumper left), with escape_m > 0: the plan starts at the way out, and the path
+  // goes there first. Without one every leg from the start is cut (reported in `blocked`).
   Eigen::Vector3d start = p.start;
   std::optional<Eigen::Vector3d> escape;
   if (!checker.Free(p.start) && o.escape_m > 0) escape = Escape(checker, p.occupancy, p.robot, p.start, o.escape_m);
