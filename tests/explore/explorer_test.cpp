@@ -271,12 +271,12 @@ TEST(Explorer, ThePlanToTheSameGoalIsKeptWhileItIsFree) {
 
 // The refiner's answer as a robot within its radius of an obstacle gets it, made here: the
 // explorer hands escape_m to the refiner, takes a way out that leads on (and says so), and one
-// that leads nowhere (a stub to the way out and no further) is no plan: the global path's segment
-// goes instead, as when the refiner could not help (suburban-M 101: a 5 cm stub sent every tick,
+// that leads nowhere (a path to the way out and no further) is no plan: the global path's segment
+// goes instead, as when the refiner could not help (suburban-M 101: a 5 cm path sent every tick,
 // the robot standing on it for 121 s).
 class EscapingPlanners final : public Planners {
  public:
-  bool stub = false;
+  bool leads_nowhere = false;  ///< the path ends at the way out
   double escape_m_seen = -1;
   Result<mdvrp::Solution> Allocate(const mdvrp::Problem& p, const mdvrp::Options& o, const std::vector<std::string>& robots) override {
     return local_.Allocate(p, o, robots);
@@ -288,7 +288,7 @@ class EscapingPlanners final : public Planners {
     if (!r) return r;
     const Eigen::Vector3d out = p.start + Eigen::Vector3d(0.05, 0, 0);
     r->escaped_m = 0.05;
-    if (stub) {
+    if (leads_nowhere) {
       r->path = {p.start, out};
     } else {
       r->path.insert(r->path.begin() + 1, out);
@@ -313,14 +313,14 @@ TEST(Explorer, AWayOutThatLeadsNowhereIsNoPlan) {
   EXPECT_TRUE(plan->refined);
   EXPECT_DOUBLE_EQ(plan->escaped_m, 0.05);
   ASSERT_GE(plan->path.size(), 3u);
-  planners.stub = true;
-  Explorer stubbed(o);
-  auto fallback = stubbed.Tick(s.team.mapper(0), s.input, planners);
+  planners.leads_nowhere = true;
+  Explorer nowhere(o);
+  auto fallback = nowhere.Tick(s.team.mapper(0), s.input, planners);
   ASSERT_TRUE(fallback.ok()) << fallback.error();
   EXPECT_FALSE(fallback->refined);
   EXPECT_EQ(fallback->escaped_m, 0.0);
   ASSERT_GE(fallback->path.size(), 2u);
-  EXPECT_GT(Length(fallback->path), 1.0) << "the global path's segment toward the goal, not the stub";
+  EXPECT_GT(Length(fallback->path), 1.0) << "the global path's segment toward the goal, not the 5 cm to the way out";
 }
 
 }  // namespace

@@ -734,7 +734,7 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   };
   // A way out of an obstacle's reach that leads nowhere on (every waypoint unreachable from
   // there, or the leg on cut where it starts) is no plan: as when the refiner could not help
-  // (suburban-M 101: a 5 cm stub sent every tick, the robot standing on it for 121 s).
+  // (suburban-M 101: a 5 cm path to the way out sent every tick, the robot standing on it for 121 s).
   const bool escaped_nowhere = refined && refined->escaped_m > 0 &&
                                (refined->path.size() <= 2 || (!refined->blocked.empty() && (refined->path.back() - here).head<2>().norm() <= options_.commit_m));
   if (refined && refined->path.size() >= 2 && !escaped_nowhere) {

@@ -200,35 +200,32 @@ IntegrationStats VoxelMap::Integrate(const std::vector<Eigen::Vector3f>& points_
   return stats;
 }
 
-void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight) {
-  const double res = config_.resolution_m;
-  const int r = static_cast<int>(std::ceil(radius_m / res));
-  const Key c = KeyOf(ground);
-  for (int dy = -r; dy <= r; ++dy) {
-    for (int dx = -r; dx <= r; ++dx) {
-      const Key k = c + Key(dx, dy, 0);
-      if ((Centre(k) - ground).head<2>().norm() > radius_m) continue;
-      CountHits(At(k), weight, static_cast<float>(weight * ground.z()));
-    }
-  }
-}
-
-void VoxelMap::MarkOccupied(const Eigen::Vector3d& centre, double radius_m, int min_misses) {
-  const double res = config_.resolution_m, ratio = config_.occupied_ratio;
-  const int r = static_cast<int>(std::ceil(radius_m / res));
+template <typename F>
+void VoxelMap::ForEachInDisc(const Eigen::Vector3d& centre, double radius_m, bool with_centre, F&& f) {
+  const int r = static_cast<int>(std::ceil(radius_m / config_.resolution_m));
   const Key c = KeyOf(centre);
   for (int dy = -r; dy <= r; ++dy) {
     for (int dx = -r; dx <= r; ++dx) {
       const Key k = c + Key(dx, dy, 0);
-      if ((dx != 0 || dy != 0) && (Centre(k) - centre).head<2>().norm() > radius_m) continue;  // the centre's own voxel always
-      Voxel& v = At(k);
-      // Occupied through `more` misses: hits >= ratio * (hits + misses + more).
-      const double more = std::max(v.misses, static_cast<std::uint16_t>(std::max(0, min_misses)));
-      const int need = ratio >= 1.0 ? 65535 : static_cast<int>(std::ceil(ratio * (v.misses + more) / (1.0 - ratio)));
-      const int add = std::max(1, need - static_cast<int>(v.hits));
-      CountHits(v, add, static_cast<float>(add * centre.z()));
+      if ((Centre(k) - centre).head<2>().norm() > radius_m && !(with_centre && dx == 0 && dy == 0)) continue;
+      f(At(k));
     }
   }
+}
+
+void VoxelMap::AddFootprint(const Eigen::Vector3d& ground, double radius_m, int weight) {
+  ForEachInDisc(ground, radius_m, false, [&](Voxel& v) { CountHits(v, weight, static_cast<float>(weight * ground.z())); });
+}
+
+void VoxelMap::MarkOccupied(const Eigen::Vector3d& centre, double radius_m, int min_misses) {
+  const double ratio = config_.occupied_ratio;
+  ForEachInDisc(centre, radius_m, true, [&](Voxel& v) {
+    // Occupied through `more` misses: hits >= ratio * (hits + misses + more).
+    const double more = std::max(v.misses, static_cast<std::uint16_t>(std::max(0, min_misses)));
+    const int need = ratio >= 1.0 ? 65535 : static_cast<int>(std::ceil(ratio * (v.misses + more) / (1.0 - ratio)));
+    const int add = std::max(1, need - static_cast<int>(v.hits));
+    CountHits(v, add, static_cast<float>(add * centre.z()));
+  });
 }
 
 void VoxelMap::AddLaidGround(const std::vector<Eigen::Vector3f>& points_sensor, const Eigen::Isometry3d& T_map_sensor, int weight) {

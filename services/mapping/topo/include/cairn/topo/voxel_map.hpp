@@ -117,6 +117,10 @@ class VoxelMap {
   std::size_t MemoryBytes() const;
 
  private:
+  /// f(voxel) for the voxels of centre's layer whose centres lie within radius_m of it (and the
+  /// centre's own voxel where with_centre).
+  template <typename F>
+  void ForEachInDisc(const Eigen::Vector3d& centre, double radius_m, bool with_centre, F&& f);
   static constexpr int kBlock = 8;
   struct Block {
     std::array<Voxel, kBlock * kBlock * kBlock> voxels{};
