@@ -223,6 +223,81 @@ TEST(Incremental, ResolvesOnlyTouchedComponentsAndAlignsOnMerge) {
   EXPECT_TRUE(testing::PoseNear(inc.graph().nodes.at(100), Eigen::Isometry3d::Identity(), 0, 0));
 }
 
+// A robot drives a level square twice (40 keyframes); one loop closure comes with 1 degree of tilt
+// in its rotation, as a registration over ground seen at a grazing angle may give it. The
+// odometry's roll and pitch are true (its frame is level) but only between keyframes: the loop
+// tilts the chain it closes. Gravity edges on every keyframe hold each one level.
+TEST(Gravity, ATiltedLoopTiltsTheChainUnlessGravityHoldsEachKeyframe) {
+  const Eigen::Isometry3d step = geometry::MakePose({2, 0, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 5, Eigen::Vector3d::UnitZ())));
+  PoseGraph g;
+  std::vector<Eigen::Isometry3d> truth;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (NodeId i = 0; i < 40; ++i, T = T * step) truth.push_back(T);
+  geometry::Vector6d sigma;
+  sigma << 0.05, 0.05, 0.05, 0.002, 0.002, 0.01;
+  const geometry::Matrix6d odometry = sigma.cwiseAbs2().cwiseInverse().asDiagonal();
+  for (NodeId i = 0; i < 40; ++i) {
+    g.nodes[i] = truth[i];
+    if (i > 0) g.edges.push_back({i - 1, i, step, odometry, EdgeKind::kOdometry});
+  }
+  g.edges.push_back({0, 0, Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity() * 1e6, EdgeKind::kPrior});
+  Eigen::Isometry3d tilted = truth[5].inverse() * truth[25];
+  tilted.linear() = tilted.linear() * Eigen::AngleAxisd(1.0 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  g.edges.push_back({5, 25, tilted, geometry::Matrix6d::Identity() * 1e5, EdgeKind::kLoop});
+  const auto worst_tilt = [&](const std::map<NodeId, Eigen::Isometry3d>& poses) {
+    double worst = 0;
+    const Edge level{0, 0, Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity(), EdgeKind::kGravity};
+    for (const auto& [id, P] : poses) worst = std::max(worst, GravityError(level, P));
+    return worst * 180 / M_PI;
+  };
+  const auto without = Optimize(g);
+  ASSERT_TRUE(without.ok()) << without.error();
+  EXPECT_GT(worst_tilt(without->poses), 0.4);
+
+  for (NodeId i = 0; i < 40; ++i) {
+    // The node's attitude as a level odometry has it, with a yaw the edge must not care about.
+    Eigen::Isometry3d attitude = Eigen::Isometry3d::Identity();
+    attitude.linear() = Eigen::AngleAxisd(0.3 * static_cast<double>(i), Eigen::Vector3d::UnitZ()).toRotationMatrix() * truth[i].linear();
+    geometry::Matrix6d w = geometry::Matrix6d::Identity();
+    w(3, 3) = 1.0 / (0.002 * 0.002);
+    g.edges.push_back({i, i, attitude, w, EdgeKind::kGravity});
+  }
+  ASSERT_TRUE(Validate(g).ok());
+  const auto with = Optimize(g);
+  ASSERT_TRUE(with.ok()) << with.error();
+  EXPECT_LT(worst_tilt(with->poses), 0.2);
+  EXPECT_GT(worst_tilt(without->poses), 3 * worst_tilt(with->poses)) << worst_tilt(without->poses);
+  // The gravity edges leave the positions where the loop and the odometry put them.
+  double moved = 0;
+  for (NodeId i = 0; i < 40; ++i) moved = std::max(moved, (with->poses.at(i).translation() - without->poses.at(i).translation()).norm());
+  EXPECT_LT(moved, 0.15);
+  // The same end when the graph grows.
+  IncrementalOptimizer inc;
+  for (const auto& [id, P] : g.nodes) ASSERT_TRUE(inc.AddNode(id, P).ok());
+  for (const Edge& e : g.edges) ASSERT_TRUE(inc.AddEdge(e).ok());
+  inc.Optimize();
+  EXPECT_LT(worst_tilt(inc.graph().nodes), 0.2);
+}
+
+TEST(Gravity, AnEdgeSeesTheTiltAndNeitherTheYawNorThePosition) {
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+  Edge e{3, 3, Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity(), EdgeKind::kGravity};
+  e.T_from_to.linear() = Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() * tilt;
+  Eigen::Isometry3d node = geometry::MakePose({5, -3, 1}, Eigen::Quaterniond(Eigen::AngleAxisd(-1.0, Eigen::Vector3d::UnitZ()).toRotationMatrix() * tilt));
+  EXPECT_NEAR(GravityError(e, node), 0, 1e-12);
+  node.linear() = node.linear() * Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_NEAR(GravityError(e, node), 0.02, 1e-6);
+  EXPECT_EQ(CheckEdge(e), "");
+  e.to = 4;
+  EXPECT_EQ(CheckEdge(e), "a gravity edge names one node (from == to)");
+  // A gravity edge joins no nodes: two nodes with one each stay two components.
+  PoseGraph g;
+  g.nodes[1] = g.nodes[2] = Eigen::Isometry3d::Identity();
+  g.edges.push_back({1, 1, Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity(), EdgeKind::kGravity});
+  g.edges.push_back({2, 2, Eigen::Isometry3d::Identity(), geometry::Matrix6d::Identity(), EdgeKind::kGravity});
+  EXPECT_EQ(g.Components().size(), 2u);
+}
+
 TEST(Incremental, BadInputIsRefusedAndChangesNothing) {
   IncrementalOptimizer inc;
   ASSERT_TRUE(inc.AddNode(1, Eigen::Isometry3d::Identity()).ok());

@@ -80,7 +80,7 @@ Result<void> WriteG2o(const std::string& path, const PoseGraph& g) {
     std::fprintf(f, "\n");
   }
   for (const Edge& e : g.edges) {
-    if (e.kind == EdgeKind::kPrior) continue;
+    if (e.from == e.to) continue;  // priors, gravity edges: these files have neither
     std::fprintf(f, "EDGE_SE3:QUAT %llu %llu", static_cast<unsigned long long>(e.from), static_cast<unsigned long long>(e.to));
     pose(e.T_from_to);
     double u[21];

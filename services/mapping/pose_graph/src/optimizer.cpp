@@ -51,6 +51,29 @@ struct BetweenCost {
   geometry::Matrix6d sqrt_info;
 };
 
+// A gravity edge's residual: the world's up in the node's frame against the edge's,
+//   r = sqrt(w) (q^-1 e_z - u),
+// whose norm is the tilt error in radians while it is small (its component along u is of second
+// order); the node's yaw and position do not enter.
+struct GravityCost {
+  GravityCost(const Eigen::Vector3d& up, double information) : u(up), s(std::sqrt(information)) {}
+
+  template <class T>
+  bool operator()(const T* q_, T* r_) const {
+    Eigen::Map<const Eigen::Quaternion<T>> q(q_);
+    const Eigen::Matrix<T, 3, 1> up = q.conjugate() * Eigen::Matrix<T, 3, 1>(T(0), T(0), T(1));
+    for (int i = 0; i < 3; ++i) r_[i] = T(s) * (up(i) - T(u(i)));
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Edge& e) {
+    return new ceres::AutoDiffCostFunction<GravityCost, 3, 4>(new GravityCost(GravityUp(e), e.information(3, 3)));
+  }
+
+  Eigen::Vector3d u;
+  double s;
+};
+
 // The SE-Sync objective's terms as a residual: sqrt(kappa) vec(R_j - R_i R_ij) (9) and
 // sqrt(tau) (t_j - t_i - R_i t_ij) (3), so that 2 x Ceres' cost equals the SE-Sync objective.
 struct ChordalCost {
@@ -108,8 +131,16 @@ std::set<NodeId> GaugeNodes(const PoseGraph& graph) {
   return out;
 }
 
-// 1/2 r^T r of one edge's whitened residual at poses a, b (the Ceres cost of a BetweenCost).
+// 1/2 r^T r of one edge's whitened residual at poses a, b (the Ceres cost of a BetweenCost, of a
+// GravityCost for a gravity edge at a).
 double EdgeCost(const Edge& e, const Eigen::Isometry3d& Ta, const Eigen::Isometry3d& Tb) {
+  if (e.kind == EdgeKind::kGravity) {
+    const GravityCost cost(GravityUp(e), e.information(3, 3));
+    const Eigen::Quaterniond qa(Ta.linear());
+    Eigen::Vector3d r;
+    cost(qa.coeffs().data(), r.data());
+    return 0.5 * r.squaredNorm();
+  }
   const BetweenCost cost(e.T_from_to, e.information);
   const Eigen::Quaterniond qa(Ta.linear()), qb(Tb.linear());
   const Eigen::Vector3d pa = Ta.translation(), pb = Tb.translation();
@@ -206,6 +237,10 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       if (e.kind == EdgeKind::kLoop && (options.loop_huber > 0 || gnc)) {
         wrapper = new ceres::LossFunctionWrapper(new ceres::ScaledLoss(huber(), 1.0, ceres::TAKE_OWNERSHIP), ceres::TAKE_OWNERSHIP);
       }
+      if (e.kind == EdgeKind::kGravity) {
+        problem.AddResidualBlock(GravityCost::Create(e), nullptr, q[a].data());
+        continue;
+      }
       const ceres::ResidualBlockId block = problem.AddResidualBlock(BetweenCost::Create(e.T_from_to, e.information), wrapper,
                                                                      p[a].data(), q[a].data(), p[b].data(), q[b].data());
       if (e.kind == EdgeKind::kLoop) {
@@ -271,6 +306,10 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       if (!kept[i]) continue;
       const Edge& e = graph.edges[i];
       const std::size_t a = slot.at(e.from), b = slot.at(e.to);
+      if (e.kind == EdgeKind::kGravity) {
+        problem.AddResidualBlock(GravityCost::Create(e), nullptr, q[a].data());
+        continue;
+      }
       problem.AddResidualBlock(ChordalCost::Create(e.T_from_to, e.information), nullptr, p[a].data(), q[a].data(), p[b].data(),
                                q[b].data());
     }

@@ -16,6 +16,7 @@ std::vector<std::vector<NodeId>> PoseGraph::Components() const {
     return x;
   };
   for (const Edge& e : edges) {
+    if (e.from == e.to) continue;  // a prior, a gravity edge: one node
     if (!parent.count(e.from) || !parent.count(e.to)) continue;
     const NodeId a = find(e.from), b = find(e.to);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
@@ -40,8 +41,9 @@ std::string CheckEdge(const Edge& e) {
   if (!W.allFinite()) return "information matrix is not finite";
   if ((W - W.transpose()).norm() > 1e-9 * std::max(1.0, W.norm())) return "information matrix is not symmetric";
   if (W.llt().info() != Eigen::Success) return "information matrix is not positive definite";
-  if (e.kind != EdgeKind::kPrior && e.from == e.to) return "edge joins node " + std::to_string(e.from) + " to itself";
-  if (e.kind == EdgeKind::kPrior && e.from != e.to) return "a prior names one node (from == to)";
+  const bool unary = e.kind == EdgeKind::kPrior || e.kind == EdgeKind::kGravity;
+  if (!unary && e.from == e.to) return "edge joins node " + std::to_string(e.from) + " to itself";
+  if (unary && e.from != e.to) return std::string(e.kind == EdgeKind::kPrior ? "a prior" : "a gravity edge") + " names one node (from == to)";
   return {};
 }
 
@@ -58,6 +60,13 @@ Result<void> Validate(const PoseGraph& graph) {
   return Ok();
 }
 
+Eigen::Vector3d GravityUp(const Edge& gravity) { return gravity.T_from_to.linear().transpose() * Eigen::Vector3d::UnitZ(); }
+
+double GravityError(const Edge& gravity, const Eigen::Isometry3d& T_world_node) {
+  const Eigen::Vector3d up = T_world_node.linear().transpose() * Eigen::Vector3d::UnitZ();
+  return std::atan2(up.cross(GravityUp(gravity)).norm(), up.dot(GravityUp(gravity)));
+}
+
 void SeSyncWeights(const geometry::Matrix6d& info, double* kappa, double* tau) {
   const geometry::Matrix6d cov = info.inverse();
   *tau = 3.0 / cov.topLeftCorner<3, 3>().trace();
@@ -67,7 +76,7 @@ void SeSyncWeights(const geometry::Matrix6d& info, double* kappa, double* tau) {
 double SeSyncObjective(const PoseGraph& graph, const std::map<NodeId, Eigen::Isometry3d>& poses) {
   double f = 0;
   for (const Edge& e : graph.edges) {
-    if (e.kind == EdgeKind::kPrior) continue;
+    if (e.from == e.to) continue;
     auto a = poses.find(e.from), b = poses.find(e.to);
     if (a == poses.end() || b == poses.end()) continue;
     double kappa, tau;

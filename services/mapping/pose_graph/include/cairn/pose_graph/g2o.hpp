@@ -1,5 +1,6 @@
 // g2o files with VERTEX_SE3:QUAT and EDGE_SE3:QUAT lines (translation, quaternion x y z w, the
-// upper triangle of the 6x6 information row-major). Other lines are rejected, naming them.
+// upper triangle of the 6x6 information row-major). Other lines are rejected, naming them. Priors
+// and gravity edges are not written: the format has neither.
 #pragma once
 
 #include <string>

@@ -5,7 +5,9 @@
 // truncated least squares loss (GNC-TLS, Yang et al., RA-L 2020) rejects outlier loop closures.
 //
 // Gauge: a component's nodes with a kPrior edge stay where they are; a component without one
-// keeps its smallest node id fixed.
+// keeps its smallest node id fixed. Gravity edges (kGravity) hold a node's tilt to what gravity
+// shows, a cost on its rotation alone that neither joins nodes nor fixes the gauge (the yaw and
+// position stay free).
 #pragma once
 
 #include <map>

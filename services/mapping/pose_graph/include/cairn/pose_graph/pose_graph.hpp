@@ -21,6 +21,11 @@ enum class EdgeKind : std::uint8_t {
   kOdometry,  ///< trusted chain between consecutive keyframes of one robot
   kLoop,      ///< loop closure (intra or inter robot): may be an outlier
   kPrior,     ///< holds node `from` (== `to`) fixed: the gauge of its component
+  /// Node `from` (== `to`)'s tilt as gravity shows it (an IMU, an odometry whose frame is level):
+  /// the world's up (+z) seen in the node's frame is T_from_to.linear()^T e_z, the node's attitude
+  /// in a level frame (its yaw and the translation carry nothing). information(3, 3) weighs the
+  /// tilt error [1/rad^2], the same about every horizontal axis; the rest of the matrix is unused.
+  kGravity,
 };
 
 struct Edge {
@@ -45,9 +50,16 @@ std::string CheckEdge(const Edge& edge);
 /// Every node and edge checked, and every edge's ends known; the error names the first offender.
 Result<void> Validate(const PoseGraph& graph);
 
+/// The up direction (+z of the world) as a gravity edge has it, in its node's frame.
+Eigen::Vector3d GravityUp(const Edge& gravity);
+/// The tilt error of a gravity edge at the node pose T_world_node [rad]: the angle between the
+/// world's up in the node's frame and the edge's.
+double GravityError(const Edge& gravity, const Eigen::Isometry3d& T_world_node);
+
 /// The objective of SE-Sync (Rosen et al., IJRR 2019): sum over edges of
 ///   kappa ||R_j - R_i R_ij||_F^2 + tau ||t_j - t_i - R_i t_ij||^2,
-/// tau = 3 / tr(inv(Omega_tt)), kappa = 3 / (2 tr(inv(Omega_RR))); no 1/2.
+/// tau = 3 / tr(inv(Omega_tt)), kappa = 3 / (2 tr(inv(Omega_RR))); no 1/2. Relative edges only
+/// (SE-Sync has no priors nor gravity).
 double SeSyncObjective(const PoseGraph& graph, const std::map<NodeId, Eigen::Isometry3d>& poses);
 /// Isotropic weights of an edge as SE-Sync takes them from its information matrix.
 void SeSyncWeights(const geometry::Matrix6d& information, double* kappa, double* tau);
