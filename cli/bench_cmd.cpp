@@ -171,6 +171,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   ex->add_option("--peer-unknown-open", t.peer_explored_unknown_open, "unknown in this robot's map that a peer saw from near faces a frontier (0: the peer's map speaks there)")->capture_default_str();
   ex->add_option("--removal-radius", t.removal_radius_m, "graph vertices and edges go only when seen blocked from at most this far (0: anywhere in the horizon)")->capture_default_str()->check(CLI::Range(0.0, 100.0));
   ex->add_option("--reintegrate-max", t.reintegrate_max, "keyframes a correction moved re-placed in the map per call at most, those lying farthest off first, the rest later (0: all at once)")->capture_default_str()->check(CLI::Range(0, 100000));
+  ex->add_option("--gravity", t.gravity_sigma_rad, "each keyframe's tilt held to its odometry's (level) at this in the pose graph [rad] (0: no gravity edges, a loop's tilt spreads along the chains)")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   ex->add_option("--reintegrate-m", t.reintegrate_m, "a keyframe a correction moved this far is re-placed in the map [m]")->capture_default_str()->check(CLI::Range(0.0, 10.0));
   ex->add_option("--reintegrate-deg", t.reintegrate_deg, "... or turned this much [deg]")->capture_default_str()->check(CLI::Range(0.0, 90.0));
   ex->add_option("--ring-ground-gap", t.ring_ground_gap_m, "the widest gap between a scan's rings on the ground laid with ground when nothing stood in it [m] (0: none)")->capture_default_str()->check(CLI::Range(0.0, 20.0));

@@ -122,6 +122,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"ring_ground_gap_m", r.spec.ring_ground_gap_m},
           {"reintegrate_max", r.spec.reintegrate_max},
           {"reintegrate_m", r.spec.reintegrate_m},
+          {"gravity_sigma_rad", r.spec.gravity_sigma_rad},
           {"reintegrate_deg", r.spec.reintegrate_deg},
           {"max_reach_m", r.spec.max_reach_m},
           {"min_task_gain_m3", r.spec.min_task_gain_m3},
@@ -245,6 +246,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.ring_ground.max_gap_m = spec.ring_ground_gap_m;
   mc.reintegrate_max = spec.reintegrate_max;
   mc.reintegrate_m = spec.reintegrate_m;
+  mc.gravity_sigma_rad = spec.gravity_sigma_rad;
   mc.reintegrate_deg = spec.reintegrate_deg;
   mc.frontier.max_reach_m = spec.max_reach_m;
   mc.frontier.min_gain_m3 = spec.min_task_gain_m3;

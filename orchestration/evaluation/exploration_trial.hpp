@@ -50,6 +50,7 @@ struct TrialSpec {
   double ring_ground_gap_m = mapper::MapperConfig().ring_ground.max_gap_m;  ///< the widest gap between a scan's rings laid with ground (0: none)
   int reintegrate_max = mapper::MapperConfig().reintegrate_max;  ///< keyframes re-placed per call at most, farthest off first (0: all)
   double reintegrate_m = mapper::MapperConfig().reintegrate_m;      ///< a corrected keyframe is re-placed once it moved this much [m] ...
+  double gravity_sigma_rad = mapper::MapperConfig().gravity_sigma_rad;  ///< each keyframe's tilt held to its odometry's (0: no gravity edges)
   double reintegrate_deg = mapper::MapperConfig().reintegrate_deg;  ///< ... or turned this much [deg]
   double removal_radius_m = topo::SubgraphConfig().removal_radius_m;    ///< graph vertices and edges removed only when seen blocked from this near (0: anywhere)
   int max_replans = explore::ExploreOptions().max_replans;  ///< blocked goals re-allocated within a tick (0: none)

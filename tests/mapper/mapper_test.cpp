@@ -217,10 +217,10 @@ TEST(Mapper, KnownStartsTieTheFramesWithoutLoops) {
         EXPECT_EQ(m.graph().LastApplied(peer), 0u);
         continue;
       }
-      // The peer's first keyframe where the truth puts it, seen from our first keyframe.
+      // The peer's frame (its odometry's, from its start) where the truth puts it in ours.
       const auto frame = m.FrameOf(peer);
       ASSERT_TRUE(frame.has_value());
-      const Eigen::Isometry3d truth = team.truth(i)[0].T.inverse() * team.truth(1 - i)[0].T;
+      const Eigen::Isometry3d truth = config.starts.at(m.robot()).inverse() * config.starts.at(peer);
       const auto d = geometry::Difference(truth, *frame);
       EXPECT_LT(d.translation, 0.1) << m.robot();
       EXPECT_LT(d.rotation, 0.01) << m.robot();
@@ -401,6 +401,39 @@ TEST(Mapper, ATiedPeerMarksWhatItSawNotWhatItsWallsHid) {
   EXPECT_EQ(at(1, -18), frontier::kSeenByPeer);   // beside it
   EXPECT_EQ(at(1, -7), frontier::kExplored);      // inside the building, 8 m from b's track
   EXPECT_EQ(at(1, 0), frontier::kUnexplored);     // beyond b's reach
+}
+
+// The ring road is level. A loop closure between the first keyframes and the last comes with
+// half a degree of tilt, as a registration over ground seen at a grazing angle may give it: it
+// tilts the chain it closes unless every keyframe's gravity edge holds it to its odometry's
+// attitude, which is level here.
+TEST(Mapper, ATiltedLoopLeavesTheKeyframesLevelWhereGravityHoldsThem) {
+  double worst[2] = {0, 0};
+  for (const int gravity : {0, 1}) {
+    MapperConfig config;
+    config.subgraph.horizon_m = 30;
+    config.loop_closure = false;
+    config.gravity_sigma_rad = gravity ? 0.002 : 0.0;
+    TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1)}, config);
+    team.legs[0] = {{{15, -15}, {15, 0}}};
+    ASSERT_TRUE(team.Run(25).ok());
+    Mapper& m = team.mapper(0);
+    const auto before = m.KeyframePoses("a");
+    ASSERT_GT(before.size(), 15u);
+    const std::uint32_t first = before[1].keyframe, last = before.back().keyframe;
+    Eigen::Isometry3d T = before[1].T_world_base.inverse() * before.back().T_world_base;
+    T.linear() = T.linear() * Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    geometry::Matrix6d information = geometry::Matrix6d::Identity() * 1e4;
+    ASSERT_TRUE(m.Handle(LoopClosure{"a", "a", first, last, T, information, 0.1, 0.9, 0.9}).ok());
+    EXPECT_EQ(m.stats().loops_rejected, 0u);
+    for (const auto& k : m.KeyframePoses("a")) {
+      const Eigen::Vector3d up = k.T_world_base.linear().transpose() * Eigen::Vector3d::UnitZ();
+      worst[gravity] = std::max(worst[gravity], std::acos(std::min(1.0, up.z())) * 180 / M_PI);
+    }
+  }
+  std::printf("worst keyframe tilt after the loop: %.3f deg without gravity edges, %.3f with\n", worst[0], worst[1]);
+  EXPECT_GT(worst[0], 0.15);
+  EXPECT_LT(worst[1], 0.05);
 }
 
 TEST(Mapper, BadInputIsRefusedAndCounted) {

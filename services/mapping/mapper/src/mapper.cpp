@@ -140,7 +140,10 @@ std::optional<Eigen::Isometry3d> Mapper::FrameOf(const std::string& robot) const
   if (robot == robot_) return Eigen::Isometry3d::Identity();
   const auto i = Index(robot);
   if (!i.ok() || !Tied(robot)) return std::nullopt;
-  return Estimate(*i, 0);
+  const auto p = peers_.find(*i);
+  const auto T_world_first = Estimate(*i, 0);
+  if (p == peers_.end() || !p->second.odometry.count(0) || !T_world_first) return std::nullopt;
+  return Eigen::Isometry3d(*T_world_first * p->second.odometry.at(0).T_odom_keyframe.inverse());
 }
 
 std::optional<Eigen::Isometry3d> Mapper::Estimate(int robot, std::uint32_t keyframe) const {
@@ -263,9 +266,9 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
   T_odom_now_ = kf.odometry.T_odom_keyframe;
   last_stamp_ns_ = std::max(last_stamp_ns_, kf.odometry.stamp_ns);
   ++stats_.keyframes;
-  // The replicated pose graph: the first keyframe holds the world frame.
+  // The replicated pose graph: the first keyframe holds the world frame, our odometry's.
   if (id == 0) {
-    Check(optimizer_.AddNode(Node(self_, 0), Eigen::Isometry3d::Identity()));
+    Check(optimizer_.AddNode(Node(self_, 0), kf.odometry.T_odom_keyframe));
     Check(optimizer_.AddEdge({Node(self_, 0), Node(self_, 0), Eigen::Isometry3d::Identity(), Diagonal(1e-3, 1e-4).inverse(), EdgeKind::kPrior}));
     for (const auto& [peer, state] : peers_) TieStart(peer);
   } else {
@@ -273,6 +276,7 @@ void Mapper::AddKeyframe(OwnKeyframe kf, bool replaying) {
     Check(optimizer_.AddNode(Node(self_, id), T_world_prev * kf.odometry.T_previous_keyframe));
     Check(optimizer_.AddEdge({Node(self_, id - 1), Node(self_, id), kf.odometry.T_previous_keyframe, kf.odometry.covariance.inverse(), EdgeKind::kOdometry}));
   }
+  AddGravity(self_, kf.odometry);
   (void)db_->Add(kf.descriptor, {static_cast<std::uint32_t>(self_), id, kf.odometry.stamp_ns * 1e-9});
   // Tied peers standing in the scan are not obstacles.
   for (const auto& [peer, state] : peers_) {
@@ -601,6 +605,7 @@ Result<void> Mapper::Handle(const KeyframeOdometry& m) {
     const geometry::Matrix6d cov = increment_cov(kept, *after, T_kf_next);
     Check(optimizer_.AddEdge({node, Node(*peer, after->keyframe), T_kf_next, cov.inverse(), EdgeKind::kOdometry}));
   }
+  AddGravity(*peer, kept);
   TieStart(*peer);
   RetryPending();
   return Ok();
@@ -862,8 +867,8 @@ std::optional<Eigen::Isometry3d> Mapper::StartPrediction(int peer, const Keyfram
   const auto self_start = config_.starts.find(robot_);
   const auto peer_start = config_.starts.find(config_.team[static_cast<std::size_t>(peer)]);
   if (own_.empty() || self_start == config_.starts.end() || peer_start == config_.starts.end()) return std::nullopt;
-  const Eigen::Isometry3d T_deploy_world = self_start->second * own_.front().odometry.T_odom_keyframe;
-  return Normalized(T_deploy_world.inverse() * peer_start->second * keyframe.T_odom_keyframe);
+  // Our world frame is our odometry's, the peer's keyframe's pose its odometry's in its own.
+  return Normalized(self_start->second.inverse() * peer_start->second * keyframe.T_odom_keyframe);
 }
 
 void Mapper::TieStart(int peer) {
@@ -877,12 +882,23 @@ void Mapper::TieStart(int peer) {
   if (!T_world_peer) return;
   geometry::Matrix6d cov = Diagonal(config_.start_sigma_m, config_.start_sigma_rad);
   if (first.keyframe != 0) cov += OdometryCovariance(first.T_odom_keyframe) * 4.0;
-  const auto edge = optimizer_.AddEdge({Node(self_, 0), Node(peer, first.keyframe), *T_world_peer, cov.inverse(), EdgeKind::kOdometry});
+  const auto edge = optimizer_.AddEdge(
+      {Node(self_, 0), Node(peer, first.keyframe), Normalized(Estimate(self_, 0)->inverse() * *T_world_peer), cov.inverse(), EdgeKind::kOdometry});
   Check(edge);
   if (!edge.ok()) return;
   start_edges_.push_back(*edge);
   start_tied_[static_cast<std::size_t>(peer)] = 1;
   dirty_ = true;  // the next solve moves the peer's chain into our frame and ties it
+}
+
+void Mapper::AddGravity(int robot, const KeyframeOdometry& keyframe) {
+  if (config_.gravity_sigma_rad <= 0) return;
+  geometry::Matrix6d information = geometry::Matrix6d::Identity();
+  information(3, 3) = 1.0 / (config_.gravity_sigma_rad * config_.gravity_sigma_rad);
+  Eigen::Isometry3d attitude = Eigen::Isometry3d::Identity();
+  attitude.linear() = keyframe.T_odom_keyframe.linear();
+  const NodeId node = Node(robot, keyframe.keyframe);
+  Check(optimizer_.AddEdge({node, node, attitude, information, EdgeKind::kGravity}));
 }
 
 void Mapper::RetryPending() {

@@ -11,7 +11,8 @@
 // already tied) and runs the verification gates; an accepted loop goes to every robot, and every
 // robot adds every loop to its replicated graph and re-optimizes (PCM keeps outliers out).
 //
-// Frames: the world frame of this robot is the pose of its first keyframe (held by a prior). With
+// Frames: the world frame of this robot is its odometry frame, its first keyframe held at its
+// odometry pose by a prior: level, as the odometry is (MapperConfig::gravity_sigma_rad). With
 // known start poses (MapperConfig::starts) a peer's first keyframe is tied to ours by a start
 // edge; otherwise its keyframes float in their own component until a loop ties them to ours. Only
 // tied robots' subgraphs are fused (an untied anchor has no pose in our frame).
@@ -63,6 +64,11 @@ struct MapperConfig {
   double odom_sigma_z_per_m = 0.01;
   double odom_sigma_yaw_per_m = 0.003;    ///< [rad/m]
   double odom_sigma_roll_pitch = 0.002;   ///< [rad]
+  /// Each keyframe's tilt held to its odometry's at this [rad] (a gravity edge in the pose graph,
+  /// own keyframes and peers' alike): the odometry frame is level, as an IMU's gravity keeps it,
+  /// so roll and pitch do not drift. Without it a loop closure's small tilt error spreads along
+  /// the chains it closes (campus-M: 0.9 degrees, its far ground read as steps). 0: none.
+  double gravity_sigma_rad = 0.002;
   double odom_sigma_floor_m = 0.005;
   // Loop closure.
   bool loop_closure = true;               ///< false: odometry only (no descriptors sent, no loops sought; standalone LIO)
@@ -221,7 +227,7 @@ class Mapper {
   bool Tied(const std::string& robot) const;
   /// A tied robot's latest pose in this robot's frame (its last keyframe; ours: CurrentPose).
   std::optional<Eigen::Isometry3d> LatestPose(const std::string& robot) const;
-  /// A tied robot's world frame (its first keyframe) in this robot's frame.
+  /// A tied robot's world frame (its odometry frame) in this robot's frame.
   std::optional<Eigen::Isometry3d> FrameOf(const std::string& robot) const;
   /// The vehicle refused to drive on (its controller or bumper found an obstacle the map does
   /// not show: a car's underside, a curb below the voxel size): a disc of 0.2 m radius just
@@ -295,6 +301,8 @@ class Mapper {
   /// The start edge between our first keyframe and a peer's earliest one, where both starts are
   /// known and both keyframes are here (once per peer).
   void TieStart(int peer);
+  /// The gravity edge of a keyframe (ours or a peer's) from its odometry's attitude.
+  void AddGravity(int robot, const KeyframeOdometry& keyframe);
   /// Where a peer's keyframe lies in our world frame by the known starts alone.
   std::optional<Eigen::Isometry3d> StartPrediction(int peer, const KeyframeOdometry& keyframe) const;
   /// An accepted loop already ties keyframes this near to both (the candidate adds little).
