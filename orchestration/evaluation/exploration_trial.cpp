@@ -135,6 +135,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"backout_m", r.spec.backout_m},
           {"keep_plan_m", r.spec.keep_plan_m},
           {"escape_m", r.spec.escape_m},
+          {"skip_behind_m", r.spec.skip_behind_m},
           {"plans_kept", r.plans_kept},
           {"plans_escaped", r.plans_escaped},
           {"replans", r.replans},
@@ -267,6 +268,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   eo.backout_m = spec.backout_m;
   eo.keep_plan_m = spec.keep_plan_m;
   eo.escape_m = spec.escape_m;
+  eo.skip_behind_m = spec.skip_behind_m;
   eo.share_spent = spec.share_spent;
   eo.small_task_gain_m3 = spec.small_task_gain_m3;
   eo.run_on_m = spec.run_on_m;

@@ -58,6 +58,7 @@ struct TrialSpec {
   double stuck_window_s = explore::ExploreOptions().stuck_window_s;  ///< the robot's progress monitor's window (0: none)
   double backout_m = explore::ExploreOptions().backout_m;  ///< a blocked or stuck robot backs out this far along its track (0: none)
   double escape_m = explore::ExploreOptions().escape_m;  ///< a robot within its radius of an obstacle plans from the nearest free place this near (0: not)
+  double skip_behind_m = explore::ExploreOptions().skip_behind_m;  ///< the global path starts at its point nearest the robot within this of its start (0: at the nearest node)
   double keep_plan_m = explore::ExploreOptions().keep_plan_m;  ///< the last plan to the same goal stays unless a new one is this much shorter (0: never kept)
   double plan_margin_m = 0;        ///< added to the vehicle's radius in the robots' map, graph and plans [m]
   bool share_spent = explore::ExploreOptions().share_spent;  ///< spent places told to the team

@@ -174,6 +174,24 @@ TEST(Allocation, TheWayBackFromAnIslandCutsOutTheDeadEndTheRobotDroveIntoAndOutO
 
 // Backing out of a tight place: the robot's own track walked back, the dead end it drove into and
 // out of cut out, until the path is as long as asked; a track too short gives none.
+// urban-M 101: the graph node nearest a robot in a curb's corner lay 1 m behind it, and the path
+// from there came back past the robot; the vehicle steered for the way back, into the curb.
+TEST(Allocation, APathFromANodeBehindTheRobotStartsWhereItPassesTheRobot) {
+  const Eigen::Vector3d here(0, 0, 0);
+  const std::vector<Eigen::Vector3d> path = {{0.9, -0.4, 0}, {0.2, 0.1, 0}, {-0.8, 0.1, 0}, {-1.8, 0.1, 0}, {-2.8, 0.1, 0}};
+  const auto skipped = SkipBehind(path, here, 3.0);
+  ASSERT_EQ(skipped.size(), 4u);
+  EXPECT_EQ(skipped.front(), path[1]);
+  EXPECT_EQ(skipped.back(), path.back());
+  // A path that leads away from the robot keeps its start.
+  const std::vector<Eigen::Vector3d> away = {{0.3, 0, 0}, {1.3, 0, 0}, {2.3, 0, 0}};
+  EXPECT_EQ(SkipBehind(away, here, 3.0), away);
+  // Only the first look_m count: a path that comes back later is a route, not a start behind.
+  const std::vector<Eigen::Vector3d> later = {{0.5, 0, 0}, {3, 0, 0}, {3, 3, 0}, {0.1, 0.2, 0}};
+  EXPECT_EQ(SkipBehind(later, here, 3.0), later);
+  EXPECT_TRUE(SkipBehind({}, here, 3.0).empty());
+}
+
 TEST(Allocation, BackingOutFollowsTheTrackBackAsFarAsAskedAndNoFarther) {
   std::vector<Eigen::Vector3d> track;
   for (double x = 0; x <= 10; x += 0.5) track.emplace_back(x, 0, 0);

@@ -180,6 +180,16 @@ std::vector<Eigen::Vector3d> RestOfPath(const std::vector<Eigen::Vector3d>& path
   return rest;
 }
 
+std::vector<Eigen::Vector3d> SkipBehind(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& here, double look_m) {
+  std::size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity(), along = 0;
+  for (std::size_t i = 0; i < path.size() && along <= look_m; ++i) {
+    if (i > 0) along += (path[i] - path[i - 1]).norm();
+    if (const double d = (path[i] - here).head<2>().norm(); d < best_d) best_d = d, best = i;
+  }
+  return {path.begin() + static_cast<std::ptrdiff_t>(best), path.end()};
+}
+
 std::vector<std::pair<int, int>> BlockedEdges(const topo::FusedGraph& graph, const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                                               const std::function<bool(const Eigen::Vector3d&, const Eigen::Vector3d&)>& free, double snap_m) {
   const int a = graph.NearestConnected(from, snap_m), b = graph.NearestConnected(to, snap_m);
@@ -577,6 +587,10 @@ Result<TickPlan> Explorer::TickOnce(const mapper::Mapper& mapper, const TickInpu
   for (const Eigen::Vector3d& task : plan.route) {
     auto leg = GraphPath(mapper.graph(), global.back(), task);
     if (!leg) return Error{"global path: " + leg.error()};
+    // The node nearest the robot may lie behind it, on a path that comes back past it
+    // (urban-M 101: a robot in a curb's corner sent out 1 m and back, the vehicle's pursuit
+    // steering for the way back and into the curb, 200 s).
+    if (global.size() == 1 && options_.skip_behind_m > 0) *leg = SkipBehind(*leg, here, options_.skip_behind_m);
     for (const auto& p : *leg) {
       left = left || !region.Contains(p);
       global.push_back(p);

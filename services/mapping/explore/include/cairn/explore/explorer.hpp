@@ -103,6 +103,9 @@ struct ExploreOptions {
   /// place within this where it can stand (refiner::RefineOptions::escape_m) [m]; 0: the leg
   /// from where it stands is cut, and the global path's segment is sent unchecked.
   double escape_m = 0;
+  /// The global path's first leg starts at its point nearest the robot among those of its first
+  /// this many metres (SkipBehind) [m]; 0: at the graph node nearest the robot.
+  double skip_behind_m = 0;
   double commit_m = 1.5;                  ///< the goal is kept until the robot is this close [m] ...
   /// The local plan runs on past the goal this far along the graph toward the route's next task
   /// (inside R_p, free in the occupancy) [m]; 0: it ends at the goal (the default). A path that
@@ -271,6 +274,12 @@ std::vector<Eigen::Vector3d> BackOutPath(const std::vector<Eigen::Vector3d>& tra
 /// nearest `here` (in x-y). Empty when the path is shorter than a segment or passes farther than
 /// max_off_m from `here`.
 std::vector<Eigen::Vector3d> RestOfPath(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& here, double max_off_m);
+
+/// A graph path from the node nearest the robot, without the out-and-back at its start: where a
+/// point of its first look_m (along the path) lies nearer `here` than the points before it, those
+/// go (the nearest node lay behind the robot, and the path came back past it). The path itself
+/// when it does not come back.
+std::vector<Eigen::Vector3d> SkipBehind(const std::vector<Eigen::Vector3d>& path, const Eigen::Vector3d& here, double look_m);
 
 /// The graph edges on a stretch the local plan found blocked: along the graph's shortest path
 /// between the nodes nearest `from` and `to` (within snap_m), those `free` refuses (the straight
