@@ -140,10 +140,13 @@ std::optional<Eigen::Isometry3d> Mapper::FrameOf(const std::string& robot) const
   if (robot == robot_) return Eigen::Isometry3d::Identity();
   const auto i = Index(robot);
   if (!i.ok() || !Tied(robot)) return std::nullopt;
+  // Our estimate of its first keyframe, composed with where its odometry put that keyframe.
   const auto p = peers_.find(*i);
   const auto T_world_first = Estimate(*i, 0);
-  if (p == peers_.end() || !p->second.odometry.count(0) || !T_world_first) return std::nullopt;
-  return Eigen::Isometry3d(*T_world_first * p->second.odometry.at(0).T_odom_keyframe.inverse());
+  if (p == peers_.end() || !T_world_first) return std::nullopt;
+  const auto first = p->second.odometry.find(0);
+  if (first == p->second.odometry.end()) return std::nullopt;
+  return Eigen::Isometry3d(*T_world_first * first->second.T_odom_keyframe.inverse());
 }
 
 std::optional<Eigen::Isometry3d> Mapper::Estimate(int robot, std::uint32_t keyframe) const {

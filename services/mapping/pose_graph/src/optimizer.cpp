@@ -56,7 +56,7 @@ struct BetweenCost {
 // whose norm is the tilt error in radians while it is small (its component along u is of second
 // order); the node's yaw and position do not enter.
 struct GravityCost {
-  GravityCost(const Eigen::Vector3d& up, double information) : u(up), s(std::sqrt(information)) {}
+  explicit GravityCost(const Edge& e) : u(GravityUp(e)), s(std::sqrt(e.information(3, 3))) {}
 
   template <class T>
   bool operator()(const T* q_, T* r_) const {
@@ -67,7 +67,7 @@ struct GravityCost {
   }
 
   static ceres::CostFunction* Create(const Edge& e) {
-    return new ceres::AutoDiffCostFunction<GravityCost, 3, 4>(new GravityCost(GravityUp(e), e.information(3, 3)));
+    return new ceres::AutoDiffCostFunction<GravityCost, 3, 4>(new GravityCost(e));
   }
 
   Eigen::Vector3d u;
@@ -135,7 +135,7 @@ std::set<NodeId> GaugeNodes(const PoseGraph& graph) {
 // GravityCost for a gravity edge at a).
 double EdgeCost(const Edge& e, const Eigen::Isometry3d& Ta, const Eigen::Isometry3d& Tb) {
   if (e.kind == EdgeKind::kGravity) {
-    const GravityCost cost(GravityUp(e), e.information(3, 3));
+    const GravityCost cost(e);
     const Eigen::Quaterniond qa(Ta.linear());
     Eigen::Vector3d r;
     cost(qa.coeffs().data(), r.data());
@@ -218,6 +218,10 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
     stats.converged = summary.termination_type == ceres::CONVERGENCE;
     stats.final_cost = summary.final_cost;
   };
+  // A gravity edge's cost, the same in either objective (SE-Sync has none of its own).
+  const auto add_gravity = [&](ceres::Problem& problem, const Edge& e, std::size_t a) {
+    problem.AddResidualBlock(GravityCost::Create(e), nullptr, q[a].data());
+  };
   auto huber = [&]() -> ceres::LossFunction* { return options.loop_huber > 0 ? new ceres::HuberLoss(options.loop_huber) : nullptr; };
 
   std::vector<bool> kept(graph.edges.size(), false);
@@ -238,7 +242,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
         wrapper = new ceres::LossFunctionWrapper(new ceres::ScaledLoss(huber(), 1.0, ceres::TAKE_OWNERSHIP), ceres::TAKE_OWNERSHIP);
       }
       if (e.kind == EdgeKind::kGravity) {
-        problem.AddResidualBlock(GravityCost::Create(e), nullptr, q[a].data());
+        add_gravity(problem, e, a);
         continue;
       }
       const ceres::ResidualBlockId block = problem.AddResidualBlock(BetweenCost::Create(e.T_from_to, e.information), wrapper,
@@ -307,7 +311,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       const Edge& e = graph.edges[i];
       const std::size_t a = slot.at(e.from), b = slot.at(e.to);
       if (e.kind == EdgeKind::kGravity) {
-        problem.AddResidualBlock(GravityCost::Create(e), nullptr, q[a].data());
+        add_gravity(problem, e, a);
         continue;
       }
       problem.AddResidualBlock(ChordalCost::Create(e.T_from_to, e.information), nullptr, p[a].data(), q[a].data(), p[b].data(),

@@ -63,8 +63,8 @@ Result<void> Validate(const PoseGraph& graph) {
 Eigen::Vector3d GravityUp(const Edge& gravity) { return gravity.T_from_to.linear().transpose() * Eigen::Vector3d::UnitZ(); }
 
 double GravityError(const Edge& gravity, const Eigen::Isometry3d& T_world_node) {
-  const Eigen::Vector3d up = T_world_node.linear().transpose() * Eigen::Vector3d::UnitZ();
-  return std::atan2(up.cross(GravityUp(gravity)).norm(), up.dot(GravityUp(gravity)));
+  const Eigen::Vector3d up = T_world_node.linear().transpose() * Eigen::Vector3d::UnitZ(), measured = GravityUp(gravity);
+  return std::atan2(up.cross(measured).norm(), up.dot(measured));
 }
 
 void SeSyncWeights(const geometry::Matrix6d& info, double* kappa, double* tau) {
