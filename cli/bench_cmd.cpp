@@ -167,6 +167,7 @@ void AddBenchCommands(CLI::App& app, Context&) {
   static bool no_ground_lock = false;
   ex->add_flag("--no-ground-lock", no_ground_lock, "keyframes keep their odometry's height (no laying of their ground on the map's)");
   ex->add_option("--max-reach", t.max_reach_m, "a frontier the graph ends short of is seen from the nearest graph node within this (0: it gives no task)")->capture_default_str()->check(CLI::Range(0.0, 50.0));
+  ex->add_option("--shell-rings", t.shell_rings, "circles of viewpoint candidates around a frontier cluster, 2.5 m apart (1: one; more: the viewpoint may lie deeper in the ground beyond the frontier)")->capture_default_str()->check(CLI::Range(1, 8));
   ex->add_option("--small-task-gain", t.small_task_gain_m3, "tasks whose viewpoint sees less unknown than this wait while a larger one is there [m^3] (0: none waits)")->capture_default_str()->check(CLI::Range(0.0, 10000.0));
   ex->add_option("--min-task-gain", t.min_task_gain_m3, "unknown volume a frontier cluster's best viewpoint must see to give a task [m^3]")->capture_default_str()->check(CLI::Range(0.0, 10000.0));
   ex->add_option("--peer-unknown-open", t.peer_explored_unknown_open, "unknown in this robot's map that a peer saw from near faces a frontier (0: the peer's map speaks there)")->capture_default_str();

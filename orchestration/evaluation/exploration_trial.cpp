@@ -125,6 +125,7 @@ nlohmann::json ToJson(const TrialResult& r) {
           {"gravity_sigma_rad", r.spec.gravity_sigma_rad},
           {"reintegrate_deg", r.spec.reintegrate_deg},
           {"max_reach_m", r.spec.max_reach_m},
+          {"shell_rings", r.spec.shell_rings},
           {"min_task_gain_m3", r.spec.min_task_gain_m3},
           {"small_task_gain_m3", r.spec.small_task_gain_m3},
           {"peer_explored_unknown_open", r.spec.peer_explored_unknown_open},
@@ -250,6 +251,7 @@ Result<TrialResult> RunTrial(const TrialSpec& spec, const std::function<void(con
   mc.gravity_sigma_rad = spec.gravity_sigma_rad;
   mc.reintegrate_deg = spec.reintegrate_deg;
   mc.frontier.max_reach_m = spec.max_reach_m;
+  mc.frontier.shell_rings = spec.shell_rings;
   mc.frontier.min_gain_m3 = spec.min_task_gain_m3;
   mc.frontier.peer_explored_unknown_open = spec.peer_explored_unknown_open;
   if (spec.known_starts) {

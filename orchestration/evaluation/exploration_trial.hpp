@@ -45,6 +45,7 @@ struct TrialSpec {
   double explored_radius_m = mapper::MapperConfig().explored_radius_m;  ///< ground explored within this of a keyframe (0: any seen)
   double small_task_gain_m3 = explore::ExploreOptions().small_task_gain_m3;  ///< tasks seeing less wait while a larger one is there (0: none waits)
   double min_task_gain_m3 = frontier::FrontierConfig().min_gain_m3;     ///< a frontier cluster whose best viewpoint sees less unknown gives no task
+  int shell_rings = frontier::FrontierConfig().shell_rings;            ///< circles of viewpoint candidates around a frontier cluster
   double max_reach_m = frontier::FrontierConfig().max_reach_m;         ///< a frontier beyond the graph's end seen from a node this far back (0: none)
   bool peer_explored_unknown_open = frontier::FrontierConfig().peer_explored_unknown_open;  ///< unknown a tied peer saw from near faces a frontier (FrontierConfig)
   double ring_ground_gap_m = mapper::MapperConfig().ring_ground.max_gap_m;  ///< the widest gap between a scan's rings laid with ground (0: none)

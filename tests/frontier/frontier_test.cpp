@@ -196,6 +196,56 @@ TEST(Frontier, AFrontierBeyondTheGraphsEndIsSeenFromTheNearestNodeInSight) {
   EXPECT_TRUE(hidden.viewpoints.empty());
 }
 
+// Open ground explored west of x = 0 and seen only from afar east of it: with one circle of
+// candidates a cluster's viewpoint stands at most shell_radius_m past the frontier; with three
+// the best lies deeper in the unexplored ground (up to 3 shell_radius_m) and sees more of it.
+TEST(Frontier, MoreShellRingsPutTheViewpointDeeperBeyondTheFrontier) {
+  topo::TraversabilityGrid g;
+  g.origin = {-10, -30};
+  g.resolution_m = 0.2;
+  g.nx = 200;
+  g.ny = 300;
+  g.labels.assign(static_cast<std::size_t>(g.nx * g.ny), CellLabel::kTraversable);
+  g.ground_z.assign(g.labels.size(), 0.0f);
+  std::vector<char> explored(g.labels.size(), kUnexplored);
+  for (int y = 0; y < g.ny; ++y) {
+    for (int x = 0; x < g.nx; ++x) {
+      if (g.Centre(x, y).x() < 0) explored[g.Index(x, y)] = kExplored;
+    }
+  }
+  topo::FusedGraph graph;
+  topo::SubgraphDelta d;
+  d.seq = 1;
+  std::uint32_t id = 0;
+  for (double y = -29; y <= 29; y += 1) {
+    for (double x = -9; x <= 29; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
+  }
+  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  FrontierConfig c;
+  const FrontierResult one = FindFrontiers(g, graph, c, &explored);
+  c.shell_rings = 3;
+  const FrontierResult three = FindFrontiers(g, graph, c, &explored);
+  ASSERT_FALSE(one.viewpoints.empty());
+  ASSERT_EQ(one.clusters.size(), three.clusters.size());
+  ASSERT_EQ(one.viewpoints.size(), three.viewpoints.size());
+  int deeper = 0;
+  for (std::size_t k = 0; k < one.viewpoints.size(); ++k) {
+    const Viewpoint &a = one.viewpoints[k], &b = three.viewpoints[k];
+    ASSERT_EQ(a.cluster, b.cluster);
+    const Eigen::Vector3d centroid = one.clusters[static_cast<std::size_t>(a.cluster)].centroid;
+    EXPECT_LE((a.position - centroid).head<2>().norm(), c.shell_radius_m + c.max_projection_m);
+    EXPECT_LE((b.position - centroid).head<2>().norm(), 3 * c.shell_radius_m + c.max_projection_m);
+    EXPECT_GE(b.gain_m3, a.gain_m3);  // the first circle's candidates are among the three's
+    // Away from the grid's ends (where rays leave it), the best candidate is on the third circle.
+    if (std::abs(centroid.y()) < 15) {
+      EXPECT_GT(b.position.x(), a.position.x() + c.shell_radius_m) << "cluster at y = " << centroid.y();
+      EXPECT_GT(b.gain_m3, a.gain_m3);
+      ++deeper;
+    }
+  }
+  EXPECT_GE(deeper, 3);
+}
+
 TEST(Frontier, ViewpointsAreOnTheGraphAndShrinkAsTheYardIsCovered) {
   sim::World w;
   w.min = {-30, -30};

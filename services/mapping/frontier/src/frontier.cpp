@@ -160,9 +160,10 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
   for (std::size_t k = 0; k < out.clusters.size(); ++k) {
     const Frontier& f = out.clusters[k];
     Viewpoint best;
-    for (int s = 0; s < config.shell_samples; ++s) {
-      const double a = 2 * M_PI * s / config.shell_samples;
-      const Eigen::Vector2d p = f.centroid.head<2>() + config.shell_radius_m * Eigen::Vector2d(std::cos(a), std::sin(a));
+    for (int s = 0; s < config.shell_samples * std::max(1, config.shell_rings); ++s) {
+      const double a = 2 * M_PI * (s % config.shell_samples) / config.shell_samples;
+      const double radius = config.shell_radius_m * (1 + s / config.shell_samples);
+      const Eigen::Vector2d p = f.centroid.head<2>() + radius * Eigen::Vector2d(std::cos(a), std::sin(a));
       const Eigen::Vector2i c = grid.CellOf(p);
       if (grid.Label(c.x(), c.y()) != CellLabel::kTraversable) continue;
       const int node = graph.Nearest({p.x(), p.y(), grid.ground_z[grid.Index(c.x(), c.y())]}, config.max_projection_m);

@@ -4,7 +4,7 @@
 // that area, and a smaller region the grid encloses is a shadow (behind a parked car, a pole, at a
 // wall's foot) that faces no frontier. Frontier cells are clustered by 8-connectivity, a cluster
 // reaching at most cluster_radius_m from its first cell; around each cluster's centroid, candidate viewpoints on a
-// circular shell are projected onto the nearest node of the topological graph (so they are
+// circular shell (or shell_rings concentric ones) are projected onto the nearest node of the topological graph (so they are
 // reachable) and scored by the unknown volume visible from there: rays over the grid from the
 // node, stopped by obstacles, count the unknown cells they cross, each standing for
 // gain_height_m of unknown space (open unknown only). The best candidate per cluster is the
@@ -23,6 +23,10 @@ struct FrontierConfig {
   int min_cluster_cells = 6;       ///< smaller clusters are noise at the edge of the seen ground
   double cluster_radius_m = 4.0;   ///< a cluster spans at most this from its first cell [m]
   double shell_radius_m = 2.5;     ///< candidates on a circle this far from the centroid [m]
+  /// Candidates on this many circles, at shell_radius_m, 2 shell_radius_m, ... from the centroid
+  /// (1: the one circle). With more, a cluster's best viewpoint may lie deeper in the ground it
+  /// faces, where it sees more of what is unexplored beyond the frontier.
+  int shell_rings = 1;
   int shell_samples = 12;          ///< candidates per cluster
   double max_projection_m = 1.5;   ///< a candidate joins a graph node at most this far [m]
   double sensor_range_m = 15.0;    ///< gain rays reach this far [m]
