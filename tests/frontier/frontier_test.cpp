@@ -24,14 +24,14 @@ topo::TraversabilityGrid Blank(CellLabel label, int n = 100) {
   return g;
 }
 
-// A graph of vertices 1 m apart over [-9, 9]^2 (no edges).
-topo::FusedGraph Lattice() {
+// A graph of vertices 1 m apart over [x0, x1] x [y0, y1] (no edges).
+topo::FusedGraph Lattice(double x0 = -9, double x1 = 9, double y0 = -9, double y1 = 9) {
   topo::FusedGraph graph;
   topo::SubgraphDelta d;
   d.seq = 1;
   std::uint32_t id = 0;
-  for (double y = -9; y <= 9; y += 1) {
-    for (double x = -9; x <= 9; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
+  for (double y = y0; y <= y1; y += 1) {
+    for (double x = x0; x <= x1; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
   }
   graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
   return graph;
@@ -213,14 +213,7 @@ TEST(Frontier, MoreShellRingsPutTheViewpointDeeperBeyondTheFrontier) {
       if (g.Centre(x, y).x() < 0) explored[g.Index(x, y)] = kExplored;
     }
   }
-  topo::FusedGraph graph;
-  topo::SubgraphDelta d;
-  d.seq = 1;
-  std::uint32_t id = 0;
-  for (double y = -29; y <= 29; y += 1) {
-    for (double x = -9; x <= 29; x += 1) d.vertices.push_back({id++, 0, Eigen::Vector3d(x, y, 0)});
-  }
-  graph.Offer("a", d, [](const std::string&, std::uint32_t) -> std::optional<Eigen::Isometry3d> { return Eigen::Isometry3d::Identity(); }, nullptr);
+  const topo::FusedGraph graph = Lattice(-9, 29, -29, 29);
   FrontierConfig c;
   const FrontierResult one = FindFrontiers(g, graph, c, &explored);
   c.shell_rings = 3;
