@@ -72,29 +72,44 @@ bool InSight(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& a, con
   return true;
 }
 
-}  // namespace
-
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
-  std::vector<char> counted(grid.labels.size(), 0);
+// VisibleUnknownVolume with a caller's scratch: `counted` (one flag per grid cell, all clear on
+// entry) and the cells it set, cleared again before returning, so that one allocation serves
+// every candidate of a FindFrontiers call.
+double VisibleUnknown(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open,
+                      std::vector<char>& counted, std::vector<std::size_t>& touched) {
   std::size_t unknown = 0;
   const double step = 0.5 * grid.resolution_m;
   const int steps = static_cast<int>(config.sensor_range_m / step);
   for (int r = 0; r < config.gain_rays; ++r) {
     const double a = 2 * M_PI * r / config.gain_rays;
     const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    std::size_t last = static_cast<std::size_t>(-1);
     for (int i = 1; i <= steps; ++i) {
       const Eigen::Vector2i c = grid.CellOf(from + dir * (i * step));
       if (!grid.Inside(c.x(), c.y())) break;
       const std::size_t idx = grid.Index(c.x(), c.y());
+      if (idx == last) continue;  // the sample before was in this cell: not an obstacle, counted if open
+      last = idx;
       const CellLabel l = grid.labels[idx];
       if (l == CellLabel::kObstacle) break;
       if (!counted[idx] && (open ? (*open)[idx] != 0 : l == CellLabel::kUnknown)) {
         counted[idx] = 1;
+        touched.push_back(idx);
         ++unknown;
       }
     }
   }
+  for (const std::size_t idx : touched) counted[idx] = 0;
+  touched.clear();
   return static_cast<double>(unknown) * grid.resolution_m * grid.resolution_m * config.gain_height_m;
+}
+
+}  // namespace
+
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
+  std::vector<char> counted(grid.labels.size(), 0);
+  std::vector<std::size_t> touched;
+  return VisibleUnknown(grid, from, config, open, counted, touched);
 }
 
 FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config,
@@ -152,9 +167,11 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
   // A node's gain, once per call: the shell samples of a cluster, and clusters near each other,
   // mostly project onto the same few nodes.
   std::unordered_map<int, double> gain_of_node;
+  std::vector<char> counted(grid.labels.size(), 0);
+  std::vector<std::size_t> touched;
   const auto gain_at = [&](int node) {
     const auto [it, fresh] = gain_of_node.try_emplace(node, 0.0);
-    if (fresh) it->second = VisibleUnknownVolume(grid, graph.Position(node).head<2>(), config, &open);
+    if (fresh) it->second = VisibleUnknown(grid, graph.Position(node).head<2>(), config, &open, counted, touched);
     return it->second;
   };
   for (std::size_t k = 0; k < out.clusters.size(); ++k) {
