@@ -172,8 +172,6 @@ TEST(Allocation, TheWayBackFromAnIslandCutsOutTheDeadEndTheRobotDroveIntoAndOutO
   EXPECT_GE(path.back().x(), 10.0);
 }
 
-// Backing out of a tight place: the robot's own track walked back, the dead end it drove into and
-// out of cut out, until the path is as long as asked; a track too short gives none.
 // urban-M 101: the graph node nearest a robot in a curb's corner lay 1 m behind it, and the path
 // from there came back past the robot; the vehicle steered for the way back, into the curb.
 TEST(Allocation, APathFromANodeBehindTheRobotStartsWhereItPassesTheRobot) {
@@ -192,6 +190,8 @@ TEST(Allocation, APathFromANodeBehindTheRobotStartsWhereItPassesTheRobot) {
   EXPECT_TRUE(SkipBehind({}, here, 3.0).empty());
 }
 
+// Backing out of a tight place: the robot's own track walked back, the dead end it drove into and
+// out of cut out, until the path is as long as asked; a track too short gives none.
 TEST(Allocation, BackingOutFollowsTheTrackBackAsFarAsAskedAndNoFarther) {
   std::vector<Eigen::Vector3d> track;
   for (double x = 0; x <= 10; x += 0.5) track.emplace_back(x, 0, 0);

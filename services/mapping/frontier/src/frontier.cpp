@@ -72,44 +72,29 @@ bool InSight(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& a, con
   return true;
 }
 
-// VisibleUnknownVolume with a caller's scratch: `counted` (one flag per grid cell, all clear on
-// entry) and the cells it set, cleared again before returning, so that one allocation serves
-// every candidate of a FindFrontiers call.
-double VisibleUnknown(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open,
-                      std::vector<char>& counted, std::vector<std::size_t>& touched) {
+}  // namespace
+
+double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
+  std::vector<char> counted(grid.labels.size(), 0);
   std::size_t unknown = 0;
   const double step = 0.5 * grid.resolution_m;
   const int steps = static_cast<int>(config.sensor_range_m / step);
   for (int r = 0; r < config.gain_rays; ++r) {
     const double a = 2 * M_PI * r / config.gain_rays;
     const Eigen::Vector2d dir(std::cos(a), std::sin(a));
-    std::size_t last = static_cast<std::size_t>(-1);
     for (int i = 1; i <= steps; ++i) {
       const Eigen::Vector2i c = grid.CellOf(from + dir * (i * step));
       if (!grid.Inside(c.x(), c.y())) break;
       const std::size_t idx = grid.Index(c.x(), c.y());
-      if (idx == last) continue;  // the sample before was in this cell: not an obstacle, counted if open
-      last = idx;
       const CellLabel l = grid.labels[idx];
       if (l == CellLabel::kObstacle) break;
       if (!counted[idx] && (open ? (*open)[idx] != 0 : l == CellLabel::kUnknown)) {
         counted[idx] = 1;
-        touched.push_back(idx);
         ++unknown;
       }
     }
   }
-  for (const std::size_t idx : touched) counted[idx] = 0;
-  touched.clear();
   return static_cast<double>(unknown) * grid.resolution_m * grid.resolution_m * config.gain_height_m;
-}
-
-}  // namespace
-
-double VisibleUnknownVolume(const topo::TraversabilityGrid& grid, const Eigen::Vector2d& from, const FrontierConfig& config, const std::vector<char>* open) {
-  std::vector<char> counted(grid.labels.size(), 0);
-  std::vector<std::size_t> touched;
-  return VisibleUnknown(grid, from, config, open, counted, touched);
 }
 
 FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::FusedGraph& graph, const FrontierConfig& config,
@@ -167,20 +152,24 @@ FrontierResult FindFrontiers(const topo::TraversabilityGrid& grid, const topo::F
   // A node's gain, once per call: the shell samples of a cluster, and clusters near each other,
   // mostly project onto the same few nodes.
   std::unordered_map<int, double> gain_of_node;
-  std::vector<char> counted(grid.labels.size(), 0);
-  std::vector<std::size_t> touched;
   const auto gain_at = [&](int node) {
     const auto [it, fresh] = gain_of_node.try_emplace(node, 0.0);
-    if (fresh) it->second = VisibleUnknown(grid, graph.Position(node).head<2>(), config, &open, counted, touched);
+    if (fresh) it->second = VisibleUnknownVolume(grid, graph.Position(node).head<2>(), config, &open);
     return it->second;
   };
+  // The candidates around a centroid, circle by circle (the same for every cluster).
+  std::vector<Eigen::Vector2d> shell;
+  for (int ring = 0; ring < std::max(1, config.shell_rings); ++ring) {
+    for (int s = 0; s < config.shell_samples; ++s) {
+      const double a = 2 * M_PI * s / config.shell_samples;
+      shell.push_back(config.shell_radius_m * (ring + 1) * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    }
+  }
   for (std::size_t k = 0; k < out.clusters.size(); ++k) {
     const Frontier& f = out.clusters[k];
     Viewpoint best;
-    for (int s = 0; s < config.shell_samples * std::max(1, config.shell_rings); ++s) {
-      const double a = 2 * M_PI * (s % config.shell_samples) / config.shell_samples;
-      const double radius = config.shell_radius_m * (1 + s / config.shell_samples);
-      const Eigen::Vector2d p = f.centroid.head<2>() + radius * Eigen::Vector2d(std::cos(a), std::sin(a));
+    for (const Eigen::Vector2d& offset : shell) {
+      const Eigen::Vector2d p = f.centroid.head<2>() + offset;
       const Eigen::Vector2i c = grid.CellOf(p);
       if (grid.Label(c.x(), c.y()) != CellLabel::kTraversable) continue;
       const int node = graph.Nearest({p.x(), p.y(), grid.ground_z[grid.Index(c.x(), c.y())]}, config.max_projection_m);
