@@ -154,6 +154,47 @@ void BenchPgo(const std::string& data, bool plain, nlohmann::json& out) {
   }
   std::printf("  anchor: the paper's global optimization 2.40 s (3 robots) and 4.12 s (6); goal <= 0.2 s\n\n");
 
+  // What a mapper does at every loop: its warm team graph (each keyframe held level by a gravity
+  // edge, as the mappers hold theirs) solved again after one more loop.
+  std::printf("pgo: a warm team graph and one new loop (3 robots x 800 keyframes, gravity edges), per Levenberg-Marquardt first radius\n");
+  std::printf("  %-22s %7s %7s %9s %10s\n", "first radius", "nodes", "edges", "time ms", "iterations");
+  pose_graph::SyntheticOptions so;
+  so.keyframes = 800;
+  so.grid_blocks = 6;
+  so.loops = 150;
+  const auto g = pose_graph::MakeSyntheticGraph(so);
+  std::vector<pose_graph::Edge> edges = g.graph.edges;
+  for (const auto& [id, T] : g.graph.nodes) {
+    pose_graph::Edge gravity;
+    gravity.from = gravity.to = id;
+    gravity.kind = pose_graph::EdgeKind::kGravity;
+    gravity.T_from_to.linear() = g.truth.at(id).linear();  // the true tilt (the synthetic streets are level)
+    gravity.information(3, 3) = 1.0 / (0.002 * 0.002);
+    edges.push_back(gravity);
+  }
+  std::size_t last_loop = 0;
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    if (edges[i].kind == pose_graph::EdgeKind::kLoop) last_loop = i;
+  }
+  for (double radius : {pose_graph::OptimizeOptions{}.initial_trust_region_radius, 1e4}) {
+    pose_graph::OptimizeOptions o;
+    o.initial_trust_region_radius = radius;
+    pose_graph::IncrementalOptimizer inc(o);
+    for (const auto& [id, T] : g.graph.nodes) (void)inc.AddNode(id, T);
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      if (i != last_loop) (void)inc.AddEdge(edges[i]);
+    }
+    inc.Optimize();
+    (void)inc.AddEdge(edges[last_loop]);
+    const pose_graph::OptimizeResult r = inc.Optimize();
+    char name[64];
+    std::snprintf(name, sizeof name, "%g%s", radius, radius == 1e4 ? " (Ceres' default)" : "");
+    std::printf("  %-22s %7zu %7zu %9.1f %10d\n", name, g.graph.nodes.size(), edges.size(), 1000 * r.seconds, r.iterations);
+    out["pgo_warm"].push_back({{"radius", radius}, {"nodes", g.graph.nodes.size()}, {"edges", edges.size()}, {"ms", 1000 * r.seconds},
+                               {"iterations", r.iterations}});
+  }
+  std::printf("\n");
+
   const std::string torus = data + "/pose_graph_3d/torus3D.g2o";
   const auto file = pose_graph::ReadG2o(torus);
   if (!file) {

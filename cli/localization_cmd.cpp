@@ -27,6 +27,7 @@ void AddPgo(CLI::App& app) {
   static bool json = false, no_init = false, strict = false;
   static std::string outliers = "none", repair = "cross";
   static int iterations = 100, threads = 1;
+  static double trust_radius = pose_graph::OptimizeOptions{}.initial_trust_region_radius;
   static std::string objective = "information";
   auto* cmd = app.add_subcommand("pgo", "optimize a 3-D pose graph (g2o VERTEX_SE3:QUAT / EDGE_SE3:QUAT)");
   cmd->add_option("FILE", file, "g2o file")->required();
@@ -49,6 +50,9 @@ void AddPgo(CLI::App& app) {
       ->check(CLI::IsMember({"information", "sesync"}));
   cmd->add_option("--iterations", iterations, "Levenberg-Marquardt iterations at most")->capture_default_str()->check(CLI::Range(1, 100000));
   cmd->add_option("--threads", threads, "Ceres threads")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--trust-radius", trust_radius, "Levenberg-Marquardt's first trust-region radius (Ceres' own default: 1e4)")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e16));
   cmd->callback([] {
     pose_graph::G2oOptions read;
     read.strict = strict;
@@ -69,6 +73,7 @@ void AddPgo(CLI::App& app) {
     o.chordal_initialization = !no_init;
     o.max_iterations = iterations;
     o.threads = threads;
+    o.initial_trust_region_radius = trust_radius;
     o.outliers = outliers == "pcm"   ? pose_graph::OutlierRejection::kPcm
                  : outliers == "gnc" ? pose_graph::OutlierRejection::kGnc
                  : outliers == "pcm+gnc" ? pose_graph::OutlierRejection::kPcmGnc

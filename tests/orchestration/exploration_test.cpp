@@ -26,7 +26,11 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   TrialSpec spec = Short("mdvrp+loop", 60);
   spec.min_loop_utility = 0;
   spec.max_loop_detour_m = 0;
-  auto a = RunTrial(spec);
+  TrialSpec traced = spec;  // the grid's reads over the run, tick by tick (no pictures)
+  traced.trace_dir = ::testing::TempDir() + "/cairn_explores_trace";
+  std::filesystem::remove_all(traced.trace_dir);
+  traced.trace_every = 0;
+  auto a = RunTrial(traced);
   ASSERT_TRUE(a.ok()) << a.error();
   auto b = RunTrial(spec);
   ASSERT_TRUE(b.ok()) << b.error();
@@ -66,11 +70,26 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   }
   EXPECT_LT(static_cast<double>(misplaced), 0.08 * static_cast<double>(nodes)) << misplaced << " of " << nodes;
   // The first robot's traversability grid reads the flat ground it saw as ground, near and far
-  // (this run: 90-97 % in the bands to 25 m; urban-M reads only 61-72 % of it 10-25 m away, see
-  // docs/exploration.md). Beyond 25 m the grid box holds a few hundred cells of ground seen at a
-  // glance, and the share read blocked there swings between 1 and 100 % from tick to tick of one
-  // run (the trace's grid0.free_blocked, before and after 7a1b0ce): not a figure to hold a run to.
-  for (std::size_t band = 0; band < 4; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
+  // (this run: 90-97 % in the bands to 15 m at its end; urban-M reads only 61-72 % of it 10-25 m
+  // away, see docs/exploration.md). From 15 m on the share read blocked swings from tick to tick
+  // of one run: 15-25 m, 4-16 % over the last 20 ticks (the trace's grid0.free_blocked), and the
+  // last tick's figure is whichever it fell on; beyond 25 m the box holds a few hundred cells seen
+  // at a glance and it swings between 1 and 100 %: not a figure to hold a run to. So the run's
+  // mean for 15-25 m (this run: 7.4 %; 7.5 % with the solver's radius before 2026-12-21).
+  for (std::size_t band = 0; band < 3; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
+  {
+    std::ifstream lines(traced.trace_dir + "/ticks.jsonl");
+    double blocked = 0;
+    std::size_t n = 0;
+    for (std::string line; std::getline(lines, line);) {
+      const auto j = nlohmann::json::parse(line);
+      if (j.at("grid0").is_null() || j.at("grid0").at("free_blocked").at(3).is_null()) continue;
+      blocked += j.at("grid0").at("free_blocked").at(3).get<double>();
+      ++n;
+    }
+    ASSERT_GT(n, 40u);
+    EXPECT_LT(blocked / static_cast<double>(n), 0.10) << "flat ground 15-25 m away read blocked, mean over " << n << " ticks";
+  }
   // Robots tell the team the places they found spent, and hear each other's (this run: 58).
   EXPECT_GT(a->spent_heard, 0u);
   // Goals end, each with its reason, and some by being reached.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "cairn/geometry/trajectory.hpp"
 #include "cairn/pose_graph/synthetic.hpp"
@@ -171,6 +172,53 @@ TEST(Incremental, GrowingGraphEndsAtTheOneShotSolution) {
   double worst = 0;
   for (const auto& [id, T] : one_shot->poses) worst = std::max(worst, (T.translation() - inc.graph().nodes.at(id).translation()).norm());
   EXPECT_LT(worst, 1e-3);
+}
+
+// The mappers' case: a team graph solved to convergence, then one more loop closure and a
+// warm-started solve. Levenberg-Marquardt starting at Ceres' default radius (1e4) damps the
+// chains' bending modes and needs many iterations, tripling its radius each time; started large it
+// is Gauss-Newton from the first step and reaches the same minimum in a few.
+TEST(Incremental, ANewLoopOnAWarmTeamGraphConvergesInAFewIterations) {
+  SyntheticOptions o = Team(3);
+  o.keyframes = 400;
+  const SyntheticGraph s = MakeSyntheticGraph(o);
+  std::size_t last_loop = s.graph.edges.size();
+  for (std::size_t i = 0; i < s.graph.edges.size(); ++i) {
+    if (s.graph.edges[i].kind == EdgeKind::kLoop) last_loop = i;
+  }
+  ASSERT_LT(last_loop, s.graph.edges.size());
+  auto solve_with = [&](double radius, double tolerance) {
+    OptimizeOptions options;
+    options.initial_trust_region_radius = radius;
+    options.function_tolerance = tolerance;
+    IncrementalOptimizer inc(options);
+    for (const auto& [id, T] : s.graph.nodes) EXPECT_TRUE(inc.AddNode(id, T).ok());
+    for (std::size_t i = 0; i < s.graph.edges.size(); ++i) {
+      if (i != last_loop) EXPECT_TRUE(inc.AddEdge(s.graph.edges[i]).ok());
+    }
+    EXPECT_TRUE(inc.Optimize().converged);
+    EXPECT_TRUE(inc.AddEdge(s.graph.edges[last_loop]).ok());
+    OptimizeResult r = inc.Optimize();
+    r.poses = inc.graph().nodes;
+    return r;
+  };
+  const double tolerance = OptimizeOptions{}.function_tolerance;
+  const OptimizeResult ours = solve_with(OptimizeOptions{}.initial_trust_region_radius, tolerance);
+  const OptimizeResult ceres_default = solve_with(1e4, tolerance);
+  const OptimizeResult reference = solve_with(1e4, 1e-15);  // run to the end
+  auto worst_off = [&](const OptimizeResult& r) {
+    double worst = 0;
+    for (const auto& [id, T] : r.poses) worst = std::max(worst, (T.translation() - reference.poses.at(id).translation()).norm());
+    return worst;
+  };
+  std::printf("iterations after one loop: %d (radius %g), %d (radius 1e4), %d (to the end); farthest pose off the end %.2g m, %.2g m\n",
+              ours.iterations, OptimizeOptions{}.initial_trust_region_radius, ceres_default.iterations, reference.iterations,
+              worst_off(ours), worst_off(ceres_default));
+  EXPECT_TRUE(ours.converged);
+  EXPECT_LE(ours.iterations, 3);
+  EXPECT_GT(ceres_default.iterations, ours.iterations);
+  EXPECT_LE(ours.final_cost, ceres_default.final_cost);
+  EXPECT_LT(worst_off(ours), 1e-4);
 }
 
 TEST(Incremental, ResolvesOnlyTouchedComponentsAndAlignsOnMerge) {

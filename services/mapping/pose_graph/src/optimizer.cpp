@@ -15,6 +15,7 @@ namespace cairn::pose_graph {
 namespace {
 
 using Steady = std::chrono::steady_clock;
+constexpr double kCeresDefaultRadius = 1e4;  ///< ceres::Solver::Options' initial_trust_region_radius
 
 // The residual of a relative-pose measurement T_ab between poses a and b, in the frame of the
 // measurement's end (g2o's EDGE_SE3:QUAT convention, and the tangent of a right perturbation
@@ -210,8 +211,9 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       }
     }
   };
-  auto solve = [&](ceres::Problem& problem, int max_iterations) {
+  auto solve = [&](ceres::Problem& problem, int max_iterations, double radius) {
     so.max_num_iterations = max_iterations;
+    so.initial_trust_region_radius = radius;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     stats.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);
@@ -252,7 +254,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
         loop_losses.push_back(wrapper);
       }
     }
-    solve(problem, options.max_iterations);
+    solve(problem, options.max_iterations, options.initial_trust_region_radius);
 
     if (gnc && !loops.empty()) {
       // GNC-TLS: weights w_i in [0, 1] on the loop closures; the surrogate starts convex (mu
@@ -284,7 +286,11 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
             w[i] = wi;
             loop_losses[i]->Reset(new ceres::ScaledLoss(huber(), std::max(wi, 1e-9), ceres::TAKE_OWNERSHIP), ceres::TAKE_OWNERSHIP);
           }
-          solve(problem, 20);
+          // Each round moves on from the last weights' solution, damped as Ceres damps by default:
+          // with Gauss-Newton steps (the large first radius) a round jumps to a basin the weights
+          // of the next do not lead out of (in the Outliers test, seed 7: an ATE of 16.2 m against
+          // 0.50 m without false loops, 57 loops rejected where 35 were false).
+          solve(problem, 20, kCeresDefaultRadius);
           const bool binary = std::all_of(w.begin(), w.end(), [](double x) { return x < 1e-3 || x > 1 - 1e-3; });
           if (binary && !changed) break;
           mu *= 1.4;
@@ -299,7 +305,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
           loop_losses[i]->Reset(huber(), ceres::TAKE_OWNERSHIP);
         }
       }
-      if (!stats.rejected.empty() || max_r2 > c2) solve(problem, options.max_iterations);
+      if (!stats.rejected.empty() || max_r2 > c2) solve(problem, options.max_iterations, options.initial_trust_region_radius);
     }
   }
 
@@ -317,7 +323,7 @@ SolveStats Solve(const PoseGraph& graph, const std::vector<std::size_t>& edge_id
       problem.AddResidualBlock(ChordalCost::Create(e.T_from_to, e.information), nullptr, p[a].data(), q[a].data(), p[b].data(),
                                q[b].data());
     }
-    solve(problem, options.max_iterations);
+    solve(problem, options.max_iterations, options.initial_trust_region_radius);
   }
 
   for (std::size_t k = 0; k < ids.size(); ++k) {

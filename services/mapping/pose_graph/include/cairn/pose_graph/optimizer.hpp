@@ -38,6 +38,12 @@ struct OptimizeOptions {
   bool chordal_initialization = true;  ///< one-shot only: else start from the graph's own poses
   int max_iterations = 100;            ///< Levenberg-Marquardt iterations per solve
   double function_tolerance = 1e-8;    ///< relative cost decrease that ends a solve
+  /// Levenberg-Marquardt's first trust-region radius (Ceres damps J'J by its diagonal over this).
+  /// Ceres' default, 1e4, damps a long chain's bending modes, whose eigenvalues lie near the
+  /// diagonal's over the chain's length squared: a warm-started team graph (1600 keyframes) took
+  /// 10 iterations after one new loop where Gauss-Newton needs 2, the radius tripling each time.
+  /// This large a radius starts as Gauss-Newton; a step that fails still shrinks it.
+  double initial_trust_region_radius = 1e12;
   double loop_huber = 0;               ///< Huber on loop closures at this whitened residual norm; 0 = none
   OutlierRejection outliers = OutlierRejection::kNone;
   ConsistencyOptions pcm;              ///< for kPcm, kPcmGnc
