@@ -10,6 +10,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "cairn/pose_graph/between.hpp"
 #include "cairn/pose_graph/g2o.hpp"
 #include "support/se3_expect.hpp"
 
@@ -222,6 +223,67 @@ TEST(PoseGraph, NearestPositiveDefiniteIsTheClampedEigendecomposition) {
   }
   const geometry::Matrix6d definite = 2 * geometry::Matrix6d::Identity();
   EXPECT_EQ(*NearestPositiveDefinite(definite), definite);
+}
+
+}  // namespace
+}  // namespace cairn::pose_graph
+
+namespace cairn::pose_graph {
+namespace {
+
+// The between factor's closed-form Jacobians against central differences: positions along each
+// axis, quaternions along the sphere (q Exp(delta), the manifold's own perturbation), at random
+// poses, measurements and information matrices; the residual is zero where T_b = T_a T_ab.
+TEST(Between, ClosedFormJacobiansAgreeWithCentralDifferences) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n01(0, 1);
+  auto rotation = [&] { return Eigen::Quaterniond(n01(rng), n01(rng), n01(rng), n01(rng)).normalized(); };
+  auto vec = [&](double s) { return Eigen::Vector3d(s * n01(rng), s * n01(rng), s * n01(rng)); };
+  // q Exp(delta) and its derivative at delta = 0: half of Left(q)'s vector columns.
+  auto perturbed = [](const Eigen::Quaterniond& q, const Eigen::Vector3d& delta) {
+    const double angle = delta.norm();
+    const Eigen::Quaterniond d = angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, delta / angle)) : Eigen::Quaterniond::Identity();
+    return Eigen::Quaterniond(q * d);
+  };
+  auto tangent = [](const Eigen::Quaterniond& q) {
+    Eigen::Matrix<double, 4, 3> T;  // d coeffs(q (0.5 delta, 1)) / d delta
+    const double x = q.x(), y = q.y(), z = q.z(), w = q.w();
+    T << w, -z, y, z, w, -x, -y, x, w, -x, -y, -z;
+    return Eigen::Matrix<double, 4, 3>(0.5 * T);
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Isometry3d T_ab = geometry::MakePose(vec(3), rotation());
+    Eigen::Matrix<double, 6, 6> A;
+    for (int i = 0; i < 36; ++i) A(i / 6, i % 6) = n01(rng);
+    const geometry::Matrix6d info = A * A.transpose() + 0.5 * geometry::Matrix6d::Identity();
+    const BetweenResidual residual(T_ab, info);
+    const Eigen::Vector3d pa = vec(10);
+    const Eigen::Quaterniond qa = rotation();
+    // b near a T_ab (a loop's error), or anywhere (the Jacobians hold everywhere on the sphere).
+    const Eigen::Isometry3d Tb = geometry::MakePose(pa, qa) * T_ab * geometry::MakePose(vec(0.2), perturbed(Eigen::Quaterniond::Identity(), vec(0.1)));
+    const Eigen::Vector3d pb = trial % 2 ? Eigen::Vector3d(Tb.translation()) : vec(10);
+    const Eigen::Quaterniond qb = trial % 2 ? Eigen::Quaterniond(Tb.linear()) : rotation();
+
+    BetweenJacobians J;
+    const Eigen::Matrix<double, 6, 1> r = residual(pa, qa, pb, qb, &J);
+    EXPECT_LT((r - residual(pa, qa, pb, qb)).norm(), 1e-12);
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
+      const Eigen::Matrix<double, 6, 1> d_pa = (residual(pa + e, qa, pb, qb) - residual(pa - e, qa, pb, qb)) / (2 * h);
+      const Eigen::Matrix<double, 6, 1> d_pb = (residual(pa, qa, pb + e, qb) - residual(pa, qa, pb - e, qb)) / (2 * h);
+      const Eigen::Matrix<double, 6, 1> d_qa = (residual(pa, perturbed(qa, e), pb, qb) - residual(pa, perturbed(qa, -e), pb, qb)) / (2 * h);
+      const Eigen::Matrix<double, 6, 1> d_qb = (residual(pa, qa, pb, perturbed(qb, e)) - residual(pa, qa, pb, perturbed(qb, -e))) / (2 * h);
+      const double scale = 1 + r.norm();
+      EXPECT_LT((J.pa.col(k) - d_pa).norm(), 1e-6 * scale) << "trial " << trial << ", pa axis " << k;
+      EXPECT_LT((J.pb.col(k) - d_pb).norm(), 1e-6 * scale) << "trial " << trial << ", pb axis " << k;
+      EXPECT_LT((J.qa * tangent(qa).col(k) - d_qa).norm(), 1e-6 * scale) << "trial " << trial << ", qa axis " << k;
+      EXPECT_LT((J.qb * tangent(qb).col(k) - d_qb).norm(), 1e-6 * scale) << "trial " << trial << ", qb axis " << k;
+    }
+    // Where b is exactly a T_ab the residual vanishes.
+    const Eigen::Isometry3d T_exact = geometry::MakePose(pa, qa) * T_ab;
+    EXPECT_LT(residual(pa, qa, T_exact.translation(), Eigen::Quaterniond(T_exact.linear())).norm(), 1e-9);
+  }
 }
 
 }  // namespace

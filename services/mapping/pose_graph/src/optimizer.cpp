@@ -11,45 +11,44 @@
 #include <unordered_map>
 #include <utility>
 
+#include "cairn/pose_graph/between.hpp"
+
 namespace cairn::pose_graph {
 namespace {
 
 using Steady = std::chrono::steady_clock;
 constexpr double kCeresDefaultRadius = 1e4;  ///< ceres::Solver::Options' initial_trust_region_radius
 
-// The residual of a relative-pose measurement T_ab between poses a and b, in the frame of the
-// measurement's end (g2o's EDGE_SE3:QUAT convention, and the tangent of a right perturbation
-// T_ab Exp(delta) that GICP's Hessian is expressed in):
-//   dT = T_ab^-1 (T_a^-1 T_b),  r = sqrt(Omega) [ t(dT) ; 2 vec(q(dT)) ]
-// translation first, as the information matrix is ordered; 2 vec(q) ~ the rotation vector for
-// small errors. Quaternions are Eigen's (x, y, z, w) storage, kept on the unit sphere by
-// EigenQuaternionManifold.
-struct BetweenCost {
-  BetweenCost(const Eigen::Isometry3d& T_ab, const geometry::Matrix6d& information)
-      : p_ab(T_ab.translation()), q_ab(T_ab.linear()), sqrt_info(information.llt().matrixL().transpose()) {}
+// The between factor (between.hpp) for Ceres, with its Jacobians in closed form. Automatic
+// differentiation (14 dual numbers through two quaternion products) gave the same costs and
+// iterations with solves 5-45 % slower (cairn pgo on 7 mapper graphs and 3 benchmark files).
+class BetweenCost final : public ceres::SizedCostFunction<6, 3, 4, 3, 4> {
+ public:
+  BetweenCost(const Eigen::Isometry3d& T_ab, const geometry::Matrix6d& information) : residual_(T_ab, information) {}
 
-  template <class T>
-  bool operator()(const T* pa_, const T* qa_, const T* pb_, const T* qb_, T* r_) const {
-    Eigen::Map<const Eigen::Matrix<T, 3, 1>> pa(pa_), pb(pb_);
-    Eigen::Map<const Eigen::Quaternion<T>> qa(qa_), qb(qb_);
-    const Eigen::Quaternion<T> qa_inv = qa.conjugate();
-    const Eigen::Quaternion<T> q_ab_inv = q_ab.conjugate().template cast<T>();
-    const Eigen::Quaternion<T> dq = q_ab_inv * (qa_inv * qb);
-    const Eigen::Matrix<T, 3, 1> dp = q_ab_inv * (qa_inv * (pb - pa) - p_ab.template cast<T>());
-    Eigen::Map<Eigen::Matrix<T, 6, 1>> r(r_);
-    r.template head<3>() = dp;
-    r.template tail<3>() = T(2.0) * dq.vec();
-    r.applyOnTheLeft(sqrt_info.template cast<T>());
+  bool Evaluate(double const* const* x, double* r, double** jacobians) const override {
+    using RowMajor63 = Eigen::Matrix<double, 6, 3, Eigen::RowMajor>;
+    using RowMajor64 = Eigen::Matrix<double, 6, 4, Eigen::RowMajor>;
+    const Eigen::Map<const Eigen::Vector3d> pa(x[0]), pb(x[2]);
+    const Eigen::Map<const Eigen::Quaterniond> qa(x[1]), qb(x[3]);
+    Eigen::Map<Eigen::Matrix<double, 6, 1>> out(r);
+    if (!jacobians) {
+      out = residual_(pa, qa, pb, qb);
+      return true;
+    }
+    BetweenJacobians J;
+    out = residual_(pa, qa, pb, qb, &J);
+    if (jacobians[0]) Eigen::Map<RowMajor63>{jacobians[0]} = J.pa;
+    if (jacobians[1]) Eigen::Map<RowMajor64>{jacobians[1]} = J.qa;
+    if (jacobians[2]) Eigen::Map<RowMajor63>{jacobians[2]} = J.pb;
+    if (jacobians[3]) Eigen::Map<RowMajor64>{jacobians[3]} = J.qb;
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Isometry3d& T_ab, const geometry::Matrix6d& info) {
-    return new ceres::AutoDiffCostFunction<BetweenCost, 6, 3, 4, 3, 4>(new BetweenCost(T_ab, info));
-  }
+  static ceres::CostFunction* Create(const Eigen::Isometry3d& T_ab, const geometry::Matrix6d& info) { return new BetweenCost(T_ab, info); }
 
-  Eigen::Vector3d p_ab;
-  Eigen::Quaterniond q_ab;
-  geometry::Matrix6d sqrt_info;
+ private:
+  BetweenResidual residual_;
 };
 
 // A gravity edge's residual: the world's up in the node's frame against the edge's,
@@ -142,12 +141,8 @@ double EdgeCost(const Edge& e, const Eigen::Isometry3d& Ta, const Eigen::Isometr
     cost(qa.coeffs().data(), r.data());
     return 0.5 * r.squaredNorm();
   }
-  const BetweenCost cost(e.T_from_to, e.information);
-  const Eigen::Quaterniond qa(Ta.linear()), qb(Tb.linear());
-  const Eigen::Vector3d pa = Ta.translation(), pb = Tb.translation();
-  Eigen::Matrix<double, 6, 1> r;
-  cost(pa.data(), qa.coeffs().data(), pb.data(), qb.coeffs().data(), r.data());
-  return 0.5 * r.squaredNorm();
+  const BetweenResidual residual(e.T_from_to, e.information);
+  return 0.5 * residual(Ta.translation(), Eigen::Quaterniond(Ta.linear()), Tb.translation(), Eigen::Quaterniond(Tb.linear())).squaredNorm();
 }
 
 double GraphCost(const PoseGraph& graph, const std::map<NodeId, Eigen::Isometry3d>& poses) {
