@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "cairn/frontier/frontier.hpp"
 #include "team_run.hpp"
@@ -323,6 +324,58 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
   EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
   EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
   EXPECT_TRUE(team.mapper(1).graph().MissingRanges().empty());
+}
+
+// The two robots of the ring drive it out of radio contact from 50 s to 90 s (nothing either
+// sends arrives), while their loops come. Each goes on closing loops alone, and with the other's keyframes it held
+// from before; when they hear each other again, each asks for the subgraph deltas it missed and
+// gets, with them, the loops the other made meanwhile: by the end both graphs hold the same loops.
+TEST(Mapper, LoopsMadeOutOfContactReachThePeerWithTheDeltasItAsksFor) {
+  MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}, config);
+  team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}}, {{-15, -15}, {-3, -15}}};
+  team.legs[1] = {{{-15, 15}, {-15, -15}, {15, -15}}, {{15, 15}, {15, 3}}};
+  bool cut = false;
+  std::size_t lost = 0;
+  team.deliver = [&](std::size_t, std::size_t, const mapper::Outgoing&) {
+    lost += cut;
+    return !cut;
+  };
+  auto loops = [](const Mapper& m) {
+    std::set<std::pair<pose_graph::NodeId, pose_graph::NodeId>> out;
+    for (const auto& e : m.pose_graph().edges) {
+      if (e.kind == pose_graph::EdgeKind::kLoop) out.insert({e.from, e.to});
+    }
+    return out;
+  };
+  ASSERT_TRUE(team.Run(95).ok());
+  cut = true;
+  ASSERT_TRUE(team.Run(30).ok());
+  const std::size_t a_cut = loops(team.mapper(0)).size(), b_cut = loops(team.mapper(1)).size();
+  // Each made loops the other has not heard of.
+  {
+    const auto in_a = loops(team.mapper(0)), in_b = loops(team.mapper(1));
+    std::size_t only_a = 0, only_b = 0;
+    for (const auto& l : in_a) only_a += !in_b.count(l);
+    for (const auto& l : in_b) only_b += !in_a.count(l);
+    std::printf("out of contact: loops only a holds %zu, only b %zu\n", only_a, only_b);
+    EXPECT_GT(only_a, 0u);
+    EXPECT_GT(only_b, 0u);
+  }
+  cut = false;
+  ASSERT_TRUE(team.Run(40).ok());
+  const Mapper& a = team.mapper(0);
+  const Mapper& b = team.mapper(1);
+  std::printf("lost %zu messages; loops a %zu -> %zu, b %zu -> %zu; resent by a %zu, by b %zu\n", lost, a_cut, loops(a).size(), b_cut, loops(b).size(),
+              a.stats().loops_resent, b.stats().loops_resent);
+  EXPECT_GT(lost, 100u);
+  EXPECT_GT(a.stats().loops_resent + b.stats().loops_resent, 0u);
+  // The loops made while cut off, and any other: each graph holds the other's.
+  const auto in_a = loops(a), in_b = loops(b);
+  for (const auto& l : in_a) EXPECT_TRUE(in_b.count(l)) << "a's loop " << (l.first >> 32) << ":" << (l.first & 0xffffffff) << " - " << (l.second >> 32) << ":" << (l.second & 0xffffffff) << " is not in b's graph";
+  for (const auto& l : in_b) EXPECT_TRUE(in_a.count(l)) << "b's loop " << (l.first >> 32) << ":" << (l.first & 0xffffffff) << " - " << (l.second >> 32) << ":" << (l.second & 0xffffffff) << " is not in a's graph";
+  EXPECT_GT(in_a.size(), a_cut);
 }
 
 // Odometry that climbs some centimetres per metre on flat ground: without the ground lock the keyframes rise

@@ -301,6 +301,7 @@ void MappingNode::UpdateCounters() {
       {"loops_intra", static_cast<double>(s.loops_intra)},
       {"loops_inter_verified", static_cast<double>(s.loops_inter_verified)},
       {"loops_received", static_cast<double>(s.loops_received)},
+      {"loops_resent", static_cast<double>(s.loops_resent)},
       {"loop_candidates", static_cast<double>(s.candidates)},
       {"cloud_requests_sent", static_cast<double>(s.requests_sent)},
       {"cloud_requests_answered", static_cast<double>(s.requests_answered)},

@@ -553,6 +553,7 @@ void Mapper::TryIntraLoop(std::uint32_t keyframe) {
   if (AddLoop(loop)) {
     ++stats_.loops_intra;
     records_.push_back(loop);
+    KeepOwnLoop(loop);
     Send(loop);
   }
 }
@@ -749,6 +750,7 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   if (AddLoop(loop)) {
     ++stats_.loops_inter_verified;
     records_.push_back(loop);
+    KeepOwnLoop(loop);
     Send(loop);
     Optimize();
     RetryPending();
@@ -986,12 +988,21 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   }
   // A peer that missed deltas (out of contact) missed the keyframe odometry they hang on too, and
   // a delta waits until its anchors are known: those keyframes go first (a repeat is ignored by
-  // whoever had them), then the deltas, on the same link in order.
+  // whoever had them), then the deltas, on the same link in order. It missed the loops we made
+  // meanwhile as well: they follow, with the odometry of our keyframes they join (a loop waits
+  // for both its keyframes; one onto a third robot's keyframe the peer lacks waits for that one).
   std::set<std::uint32_t> anchors;
   for (const auto& d : own_deltas_) {
     if (d.seq < m.from_seq || (m.to_seq != 0 && d.seq > m.to_seq)) continue;
     anchors.insert(d.keyframe);
     for (const auto& v : d.vertices) anchors.insert(v.anchor_keyframe);
+  }
+  std::vector<const LoopClosure*> loops;
+  for (const auto& [seq, loop] : own_loops_) {
+    if (seq + 1 < m.from_seq || (m.to_seq != 0 && seq > m.to_seq)) continue;
+    loops.push_back(&loop);
+    anchors.insert(loop.keyframe_a);
+    if (loop.robot_b == robot_) anchors.insert(loop.keyframe_b);
   }
   for (const std::uint32_t k : anchors) {
     if (k < own_.size()) Send(own_[k].odometry);
@@ -999,8 +1010,12 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   for (const auto& d : own_deltas_) {
     if (d.seq >= m.from_seq && (m.to_seq == 0 || d.seq <= m.to_seq)) Send(SubgraphUpdate{robot_, d});
   }
+  for (const LoopClosure* loop : loops) Send(*loop);
+  stats_.loops_resent += loops.size();
   return Ok();
 }
+
+void Mapper::KeepOwnLoop(const LoopClosure& loop) { own_loops_.emplace_back(own_deltas_.empty() ? 0 : own_deltas_.back().seq, loop); }
 
 Result<void> Mapper::Replay(const Record& r) {
   replaying_ = true;
@@ -1040,6 +1055,7 @@ Result<void> Mapper::Replay(const Record& r) {
       if (l->robot_a == robot_ && l->robot_b == robot_) ++stats_.loops_intra;
       else if (l->robot_a == robot_) ++stats_.loops_inter_verified;
       else ++stats_.loops_received;
+      if (l->robot_a == robot_) KeepOwnLoop(*l);
     }
     if (dirty_) Optimize();
   } else if (const auto* s = std::get_if<SubgraphUpdate>(&r)) {

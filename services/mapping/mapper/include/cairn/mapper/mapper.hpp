@@ -138,6 +138,7 @@ using Record = std::variant<KeyframeOdometry, KeyframeDescriptor, KeyframeCloud,
 struct MapperStats {
   std::size_t scans = 0, keyframes = 0;
   std::size_t loops_intra = 0, loops_inter_verified = 0, loops_received = 0;
+  std::size_t loops_resent = 0;                 ///< our loops sent again to a peer that asked for deltas it missed
   std::size_t candidates = 0, requests_sent = 0, requests_answered = 0;
   std::map<std::string, std::size_t> refused;   ///< verification failures by gate
   std::map<std::string, std::size_t> rejected;  ///< bad input by reason
@@ -358,6 +359,10 @@ class Mapper {
   topo::SubgraphBuilder builder_;
   topo::FusedGraph fused_;
   std::vector<topo::SubgraphDelta> own_deltas_;
+  /// The loops we verified, each with our last delta's sequence number when we made it: a peer
+  /// that asks for our deltas from s on missed the loops made at s - 1 or later too.
+  std::vector<std::pair<std::uint64_t, LoopClosure>> own_loops_;
+  void KeepOwnLoop(const LoopClosure& loop);
   std::optional<topo::TraversabilityGrid> grid_;
   std::vector<char> explored_;
   void UpdateExplored();
