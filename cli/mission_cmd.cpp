@@ -59,6 +59,12 @@ void PrintReport(const json& s) {
     std::cout << "\nFaults injected (sim time):\n";
     PrintTable(faults);
   }
+  if (s.contains("data_lost") && s["data_lost"].is_object()) {
+    const json& d = s["data_lost"];
+    auto n = [&](const char* key) { return Fixed(d.value(key, 0.0), 0); };
+    std::cout << "Not held at the end (the last tick's messages may be on their way): keyframes " << n("keyframes_not_held") << ", deltas "
+              << n("deltas_not_held") << ", loops " << n("loops_missing") << "; keyframes a store lost " << n("own_keyframes_lost") << "\n";
+  }
   if (s.contains("health") && !s["health"].empty()) {
     std::vector<std::vector<std::string>> health = {{"SERVICE", "HEALTH", "STATE", "FIRST CALL"}};
     for (const auto& h : s["health"]) {

@@ -3,6 +3,8 @@
 #include <signal.h>
 
 #include <algorithm>
+#include <map>
+#include <optional>
 
 namespace cairn::orchestration {
 
@@ -138,6 +140,52 @@ nlohmann::json FaultInjector::ToJson() const {
     if (!r.error.empty()) j["error"] = r.error;
     out.push_back(std::move(j));
   }
+  return out;
+}
+
+nlohmann::json DataLost(const nlohmann::json& services, const std::vector<std::string>& robots) {
+  std::map<std::string, const nlohmann::json*> counters;
+  nlohmann::json unknown = nlohmann::json::array();
+  for (const auto& r : robots) {
+    const auto s = services.find(r + "/mapping");
+    if (s == services.end() || !s->is_object() || !s->contains("counters") || !(*s)["counters"].is_object()) {
+      unknown.push_back(r);
+      continue;
+    }
+    counters[r] = &(*s)["counters"];
+  }
+  auto get = [](const nlohmann::json& c, const std::string& key) -> std::optional<double> {
+    const auto it = c.find(key);
+    if (it == c.end() || !it->is_number()) return std::nullopt;
+    return it->get<double>();
+  };
+  double most_loops = 0;
+  for (const auto& [r, c] : counters) most_loops = std::max(most_loops, get(*c, "loops_held").value_or(0));
+  nlohmann::json by_robot = nlohmann::json::object();
+  double keyframes = 0, own = 0, deltas = 0, loops = 0;
+  for (const auto& [maker, mc] : counters) {
+    const double made_kf = get(*mc, "keyframes").value_or(0), made_deltas = get(*mc, "subgraph_deltas").value_or(0);
+    double fewest_kf = made_kf, most_kf = made_kf, fewest_deltas = made_deltas;
+    for (const auto& [holder, hc] : counters) {
+      if (holder == maker) continue;
+      const double held = get(*hc, "keyframes_held_" + maker).value_or(0);
+      fewest_kf = std::min(fewest_kf, held);
+      most_kf = std::max(most_kf, held);
+      fewest_deltas = std::min(fewest_deltas, get(*hc, "deltas_applied_" + maker).value_or(0));
+    }
+    const nlohmann::json row = {{"keyframes_not_held", made_kf - fewest_kf},
+                                {"own_keyframes_lost", most_kf - made_kf},
+                                {"deltas_not_held", made_deltas - fewest_deltas},
+                                {"loops_missing", most_loops - get(*mc, "loops_held").value_or(0)}};
+    keyframes += row["keyframes_not_held"].get<double>();
+    own += row["own_keyframes_lost"].get<double>();
+    deltas += row["deltas_not_held"].get<double>();
+    loops += row["loops_missing"].get<double>();
+    by_robot[maker] = row;
+  }
+  nlohmann::json out = {{"keyframes_not_held", keyframes}, {"own_keyframes_lost", own}, {"deltas_not_held", deltas}, {"loops_missing", loops},
+                        {"by_robot", by_robot}};
+  if (!unknown.empty()) out["unknown"] = unknown;
   return out;
 }
 

@@ -54,4 +54,14 @@ class FaultInjector {
   radio::LinkConfig radio_;
 };
 
+/// What the team's mapping services do not hold at a mission's end, from their counters (`services`:
+/// metrics.json's, instance name -> {"counters": {...}}), per robot of `robots`:
+///   keyframes_not_held  its keyframes (`keyframes`) less the fewest any peer holds (`keyframes_held_<r>`);
+///   own_keyframes_lost  the most a peer holds of its keyframes less its own count (a store that lost some);
+///   deltas_not_held     its subgraph deltas (`subgraph_deltas`) less the fewest a peer applied (`deltas_applied_<r>`);
+///   loops_missing       the most loops any robot's graph holds (`loops_held`) less its own.
+/// Totals beside. The last tick's messages may still be on their way at the end (a few per robot).
+/// A robot without a mapping service's counters is left out and named in "unknown".
+nlohmann::json DataLost(const nlohmann::json& services, const std::vector<std::string>& robots);
+
 }  // namespace cairn::orchestration

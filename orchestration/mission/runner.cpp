@@ -402,12 +402,17 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
       {"health", health},
       {"files", recorder_files},
   };
-  if (!m.faults.empty()) {
-    summary["faults"] = faults.ToJson();
-    if (!metrics.is_discarded() && !metrics.is_null()) {
-      metrics["faults"] = summary["faults"];
-      std::ofstream(fs::path(m.out_dir) / "metrics.json") << metrics.dump(2) << "\n";
-    }
+  const bool have_metrics = !metrics.is_discarded() && !metrics.is_null();
+  if (have_metrics && metrics.contains("services")) {
+    std::vector<std::string> robot_ids;
+    for (const auto& r : m.robots) robot_ids.push_back(r.id);
+    summary["data_lost"] = DataLost(metrics["services"], robot_ids);
+  }
+  if (!m.faults.empty()) summary["faults"] = faults.ToJson();
+  if (have_metrics && (summary.contains("data_lost") || summary.contains("faults"))) {
+    if (summary.contains("faults")) metrics["faults"] = summary["faults"];
+    if (summary.contains("data_lost")) metrics["data_lost"] = summary["data_lost"];
+    std::ofstream(fs::path(m.out_dir) / "metrics.json") << metrics.dump(2) << "\n";
   }
   if (!metrics.is_discarded() && !metrics.is_null()) summary["metrics"] = metrics;
   std::ofstream(fs::path(m.out_dir) / "summary.json") << summary.dump(2) << "\n";

@@ -376,6 +376,11 @@ TEST(Mapper, LoopsMadeOutOfContactReachThePeerWithTheDeltasItAsksFor) {
   for (const auto& l : in_a) EXPECT_TRUE(in_b.count(l)) << "a's loop " << (l.first >> 32) << ":" << (l.first & 0xffffffff) << " - " << (l.second >> 32) << ":" << (l.second & 0xffffffff) << " is not in b's graph";
   for (const auto& l : in_b) EXPECT_TRUE(in_a.count(l)) << "b's loop " << (l.first >> 32) << ":" << (l.first & 0xffffffff) << " - " << (l.second >> 32) << ":" << (l.second & 0xffffffff) << " is not in a's graph";
   EXPECT_GT(in_a.size(), a_cut);
+  // And each holds the other's keyframes, those made out of contact included (but the newest, on
+  // its way: this run, b holds 139 of a's 140).
+  std::printf("keyframes: a made %u, b holds %zu; b made %u, a holds %zu\n", a.keyframe_count(), b.KeyframesHeld("a"), b.keyframe_count(), a.KeyframesHeld("b"));
+  EXPECT_GE(b.KeyframesHeld("a") + 1, a.keyframe_count());
+  EXPECT_GE(a.KeyframesHeld("b") + 1, b.keyframe_count());
 }
 
 // Odometry that climbs some centimetres per metre on flat ground: without the ground lock the keyframes rise

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include "mission/catalog.hpp"
+#include "mission/faults.hpp"
 #include "mission/mission.hpp"
 
 namespace cairn::orchestration {
@@ -167,6 +168,38 @@ TEST(MissionSchema, DocumentedExamplesLoad) {
     ++n;
   }
   EXPECT_EQ(n, 3);
+}
+
+// data_lost from the mapping services' counters: r2 made 10 keyframes and 6 deltas; r1 holds 10
+// and 6 of them, r3 8 and 4 (it was cut off). r3 made 5 keyframes, but r1 holds 7 of them: r3's
+// store lost 2. r1's graph holds 12 loops, r2's 12, r3's 9.
+TEST(DataLost, WhatTheFewestPeersHoldAgainstWhatTheMakerMade) {
+  auto mapping = [](double keyframes, double deltas, double loops, nlohmann::json held) {
+    held["keyframes"] = keyframes;
+    held["subgraph_deltas"] = deltas;
+    held["loops_held"] = loops;
+    return nlohmann::json{{"counters", held}};
+  };
+  nlohmann::json services = {
+      {"r1/mapping", mapping(4, 3, 12, {{"keyframes_held_r2", 10}, {"deltas_applied_r2", 6}, {"keyframes_held_r3", 7}, {"deltas_applied_r3", 2}})},
+      {"r2/mapping", mapping(10, 6, 12, {{"keyframes_held_r1", 4}, {"deltas_applied_r1", 3}, {"keyframes_held_r3", 5}, {"deltas_applied_r3", 2}})},
+      {"r3/mapping", mapping(5, 2, 9, {{"keyframes_held_r1", 4}, {"deltas_applied_r1", 3}, {"keyframes_held_r2", 8}, {"deltas_applied_r2", 4}})},
+      {"r1/allocator", {{"counters", {{"keyframes", 99}}}}},
+  };
+  const nlohmann::json lost = DataLost(services, {"r1", "r2", "r3", "r4"});
+  EXPECT_EQ(lost["by_robot"]["r2"]["keyframes_not_held"].get<double>(), 2);
+  EXPECT_EQ(lost["by_robot"]["r2"]["deltas_not_held"].get<double>(), 2);
+  EXPECT_EQ(lost["by_robot"]["r2"]["own_keyframes_lost"].get<double>(), 0);
+  EXPECT_EQ(lost["by_robot"]["r3"]["own_keyframes_lost"].get<double>(), 2);
+  EXPECT_EQ(lost["by_robot"]["r3"]["keyframes_not_held"].get<double>(), 0);
+  EXPECT_EQ(lost["by_robot"]["r1"]["keyframes_not_held"].get<double>(), 0);
+  EXPECT_EQ(lost["by_robot"]["r3"]["loops_missing"].get<double>(), 3);
+  EXPECT_EQ(lost["by_robot"]["r1"]["loops_missing"].get<double>(), 0);
+  EXPECT_EQ(lost["keyframes_not_held"].get<double>(), 2);
+  EXPECT_EQ(lost["own_keyframes_lost"].get<double>(), 2);
+  EXPECT_EQ(lost["deltas_not_held"].get<double>(), 2);
+  EXPECT_EQ(lost["loops_missing"].get<double>(), 3);
+  EXPECT_EQ(lost["unknown"], nlohmann::json::array({"r4"}));  // no mapping service counted
 }
 
 }  // namespace

@@ -172,6 +172,18 @@ TEST(MissionService, AKilledMappingServiceRestartsFromItsStoreAndTheMissionGoesO
   EXPECT_GT(std::stoi(text.substr(at + 10)), 10) << text.substr(at, 120);
   const double covered = a.summary["metrics"]["coverage"]["covered_m2"].get<double>();
   EXPECT_NEAR(b.summary["metrics"]["coverage"]["covered_m2"].get<double>(), covered, 0.05 * covered);
+  // Nothing lost: r2's store gave back every keyframe its peers hold of it, and they hold its
+  // keyframes, deltas and loops (but the last tick's, on their way).
+  const auto& lost = b.summary["data_lost"];
+  std::printf("data_lost %s\n", lost.dump().c_str());
+  EXPECT_EQ(b.summary["metrics"]["data_lost"], lost);
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    const auto& row = lost["by_robot"][robot];
+    EXPECT_EQ(row["own_keyframes_lost"].get<double>(), 0) << robot;
+    EXPECT_LE(row["keyframes_not_held"].get<double>(), 2) << robot;
+    EXPECT_LE(row["deltas_not_held"].get<double>(), 2) << robot;
+    EXPECT_LE(row["loops_missing"].get<double>(), 2) << robot;
+  }
 }
 
 // The radio's faults go through its Configure call at their tick boundaries and end on time; a
@@ -225,6 +237,16 @@ TEST(MissionService, ARobotCutOffCatchesUpOnThePeersSubgraphsWhenBack) {
       EXPECT_GE(held["deltas_applied_" + std::string(maker)].get<double>(), made - 2) << holder << " holding " << maker << "'s";
       EXPECT_GT(made, 10) << maker;
     }
+  }
+  // The same in the summary's data_lost, with the keyframes and loops beside.
+  const auto& lost = r.summary["data_lost"];
+  std::printf("data_lost %s\n", lost.dump().c_str());
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    const auto& row = lost["by_robot"][robot];
+    EXPECT_LE(row["deltas_not_held"].get<double>(), 2) << robot;
+    EXPECT_LE(row["keyframes_not_held"].get<double>(), 2) << robot;
+    EXPECT_EQ(row["own_keyframes_lost"].get<double>(), 0) << robot;
+    EXPECT_LE(row["loops_missing"].get<double>(), 2) << robot;
   }
 }
 

@@ -341,6 +341,9 @@ void MappingNode::UpdateCounters() {
   for (const auto& robot : mapper_.config().team) {
     if (robot != options_.robot) c.emplace_back("deltas_applied_" + robot, static_cast<double>(mapper_.graph().LastApplied(robot)));
   }
+  // What is held here of each robot's keyframes and of the team's loops (a mission's data_lost).
+  for (const auto& robot : mapper_.config().team) c.emplace_back("keyframes_held_" + robot, static_cast<double>(mapper_.KeyframesHeld(robot)));
+  c.emplace_back("loops_held", static_cast<double>(mapper_.loop_count()));
   std::lock_guard<std::mutex> lock(counters_mutex_);
   counters_ = std::move(c);
 }

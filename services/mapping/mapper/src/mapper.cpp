@@ -991,12 +991,18 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   // whoever had them), then the deltas, on the same link in order. It missed the loops we made
   // meanwhile as well: they follow, with the odometry of our keyframes they join (a loop waits
   // for both its keyframes; one onto a third robot's keyframe the peer lacks waits for that one).
+  // The keyframes we made while it missed those deltas go too (from the one after the last delta it
+  // has to the last it asks for), whether or not a delta hangs on them.
   std::set<std::uint32_t> anchors;
+  std::uint32_t first = 0, last = own_.empty() ? 0 : static_cast<std::uint32_t>(own_.size() - 1);
   for (const auto& d : own_deltas_) {
+    if (d.seq + 1 == m.from_seq) first = d.keyframe + 1;
+    if (m.to_seq != 0 && d.seq == m.to_seq) last = d.keyframe;
     if (d.seq < m.from_seq || (m.to_seq != 0 && d.seq > m.to_seq)) continue;
     anchors.insert(d.keyframe);
     for (const auto& v : d.vertices) anchors.insert(v.anchor_keyframe);
   }
+  for (std::uint32_t k = first; k <= last && k < own_.size(); ++k) anchors.insert(k);
   std::vector<const LoopClosure*> loops;
   for (const auto& [seq, loop] : own_loops_) {
     if (seq + 1 < m.from_seq || (m.to_seq != 0 && seq > m.to_seq)) continue;
@@ -1069,6 +1075,14 @@ Result<void> Mapper::Replay(const Record& r) {
   }
   replaying_ = false;
   return out;
+}
+
+std::size_t Mapper::KeyframesHeld(const std::string& robot) const {
+  const auto i = Index(robot);
+  if (!i.ok()) return 0;
+  if (*i == self_) return own_.size();
+  const auto p = peers_.find(*i);
+  return p == peers_.end() ? 0 : p->second.odometry.size();
 }
 
 std::vector<Mapper::KeyframePose> Mapper::KeyframePoses(const std::string& robot) const {

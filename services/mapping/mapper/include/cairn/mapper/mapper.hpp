@@ -266,6 +266,10 @@ class Mapper {
   bool LoopRejected(std::size_t edge) const { return optimizer_.rejected(edge); }
   const MapperStats& stats() const { return stats_; }
   std::uint32_t keyframe_count() const { return static_cast<std::uint32_t>(own_.size()); }
+  /// Keyframes of `robot` held here: ours, or the peer's whose odometry came (0 for a stranger).
+  std::size_t KeyframesHeld(const std::string& robot) const;
+  /// Loop edges in the team pose graph (ours, received and resent alike).
+  std::size_t loop_count() const { return loop_edges_.size(); }
   /// The odometry noise of an increment (the keyframe edges' covariance, body frame).
   geometry::Matrix6d OdometryCovariance(const Eigen::Isometry3d& T_increment) const;
 
