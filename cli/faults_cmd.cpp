@@ -1,6 +1,7 @@
 // cairn bench faults: a fixed schedule of faults, one per mission, on the same missions without
 // them (paired by seed): per fault kind the missions completed, the detection and recovery times,
-// and the coverage and ATE against the fault-free run.
+// what the team did not hold at the end (data_lost), and the coverage and ATE against the
+// fault-free run.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -53,6 +54,8 @@ struct Outcome {
   bool completed = false;
   double covered_m2 = 0, ate_m = 0;
   double detect_s = NAN, recover_s = NAN;  ///< after injection [s sim]
+  /// data_lost's totals: keyframes and deltas not held by a peer, loops missing, keyframes a store lost.
+  double lost_keyframes = 0, lost_deltas = 0, lost_loops = 0, lost_stored = 0;
   std::string error;
 };
 
@@ -69,6 +72,13 @@ Outcome Measure(const orchestration::MissionResult& r) {
     }
   }
   if (n > 0) o.ate_m /= n;
+  if (r.summary.contains("data_lost")) {
+    const json& d = r.summary["data_lost"];
+    o.lost_keyframes = d.value("keyframes_not_held", 0.0);
+    o.lost_deltas = d.value("deltas_not_held", 0.0);
+    o.lost_loops = d.value("loops_missing", 0.0);
+    o.lost_stored = d.value("own_keyframes_lost", 0.0);
+  }
   if (r.summary.contains("faults") && !r.summary["faults"].empty()) {
     const json& f = r.summary["faults"][0];
     if (f["injected_s"].is_number() && f["detected_s"].is_number()) o.detect_s = f["detected_s"].get<double>() - f["injected_s"].get<double>();
@@ -158,15 +168,17 @@ void AddBenchFaults(CLI::App& bench, Context& ctx) {
       }
     }
     std::vector<std::vector<std::string>> rows = {{"FAULT", "SPEC", "COMPLETED", "DETECTED mean / max", "RECOVERED mean / max",
-                                                   "COVERAGE vs none (mean, min..max)", "ATE vs none (mean)"}};
+                                                   "NOT HELD AT THE END kf / deltas / loops (store)", "COVERAGE vs none (mean, min..max)", "ATE vs none (mean)"}};
     json out_json = json::array();
     for (const auto& c : schedule) {
       const auto& runs = paired[c.name];
       int completed = 0;
       std::vector<double> detect, recover, coverage;
       double ate_diff = 0, lo = 1e9, hi = -1e9;
+      double lost_kf = 0, lost_deltas = 0, lost_loops = 0, lost_stored = 0;
       for (const auto& [clean, faulty] : runs) {
         completed += faulty.completed;
+        lost_kf += faulty.lost_keyframes, lost_deltas += faulty.lost_deltas, lost_loops += faulty.lost_loops, lost_stored += faulty.lost_stored;
         detect.push_back(faulty.detect_s);
         recover.push_back(faulty.recover_s);
         const double d = clean.covered_m2 > 0 ? 100.0 * (faulty.covered_m2 - clean.covered_m2) / clean.covered_m2 : 0.0;
@@ -180,9 +192,11 @@ void AddBenchFaults(CLI::App& bench, Context& ctx) {
       ate_diff /= static_cast<double>(std::max<std::size_t>(1, runs.size()));
       const std::string spec = Resolve(c.spec, duration / 3, duration);
       rows.push_back({c.name, spec, std::to_string(completed) + "/" + std::to_string(runs.size()), Seconds(detect), Seconds(recover),
+                      Fixed(lost_kf, 0) + " / " + Fixed(lost_deltas, 0) + " / " + Fixed(lost_loops, 0) + " (" + Fixed(lost_stored, 0) + ")",
                       Fixed(mean, 1) + " % (" + Fixed(lo, 1) + ".." + Fixed(hi, 1) + ")", (ate_diff >= 0 ? "+" : "") + Fixed(ate_diff, 3) + " m"});
       out_json.push_back({{"fault", c.name}, {"spec", spec}, {"completed", completed}, {"missions", runs.size()},
-                          {"coverage_diff_pct", coverage}, {"ate_diff_mean_m", ate_diff}, {"detect_s", detect}, {"recover_s", recover}});
+                          {"coverage_diff_pct", coverage}, {"ate_diff_mean_m", ate_diff}, {"detect_s", detect}, {"recover_s", recover},
+                          {"not_held", {{"keyframes", lost_kf}, {"deltas", lost_deltas}, {"loops", lost_loops}, {"store_keyframes", lost_stored}}}});
     }
     std::printf("cairn bench faults: %d robots, %s-%s, %g s per mission, seeds %llu..%llu (%.0f s wall)\n", robots, world.c_str(),
                 size.c_str(), duration, static_cast<unsigned long long>(first_seed),

@@ -254,6 +254,10 @@ TEST(CliFiles, BenchFaultsRunsAFaultBesideTheMissionWithoutIt) {
   EXPECT_EQ(j[0]["completed"], 1);
   ASSERT_EQ(j[0]["recover_s"].size(), 1u);
   EXPECT_LE(j[0]["recover_s"][0].get<double>(), 1.0) << j.dump();
+  // A killed allocator holds no map: nothing the team made is missing at the end but the last
+  // tick's messages.
+  for (const char* what : {"keyframes", "deltas", "loops"}) EXPECT_LE(j[0]["not_held"][what].get<double>(), 3) << what << ": " << j.dump();
+  EXPECT_EQ(j[0]["not_held"]["store_keyframes"].get<double>(), 0) << j.dump();
   ExpectUsageError(Cairn({"bench", "faults", "--only", "meteor"}), "--only");
   std::filesystem::remove_all(dir);
 }
