@@ -23,6 +23,18 @@ double Ate(const geometry::Trajectory& truth, const geometry::Trajectory& estima
   return r.ok() ? r->rmse : 1e9;
 }
 
+// Two robots drive the ring road in opposite directions from opposite corners, around and on.
+std::vector<sim::SimRobotSpec> OppositeRingRobots() { return {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}; }
+MapperConfig RingConfig() {
+  MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  return config;
+}
+void DriveOppositeWays(TeamRun& team) {
+  team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}}, {{-15, -15}, {-3, -15}}};
+  team.legs[1] = {{{-15, 15}, {-15, -15}, {15, -15}}, {{15, 15}, {15, 3}}};
+}
+
 // Two robots drive the ring road in opposite directions from opposite corners: each closes its
 // own loop, and every stretch of road is seen by both, so inter-robot loops are found, verified
 // and shared; both robots' trajectories end up better than their odometry, and the fused graph
@@ -39,11 +51,8 @@ TEST(Quantile, IsTheNearestRank) {
 }
 
 TEST(Mapper, TwoRobotsOnARingCloseLoopsAndFuseTheirGraphs) {
-  MapperConfig config;
-  config.subgraph.horizon_m = 30;
-  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}, config);
-  team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}}, {{-15, -15}, {-3, -15}}};
-  team.legs[1] = {{{-15, 15}, {-15, -15}, {15, -15}}, {{15, 15}, {15, 3}}};
+  TeamRun team(RingWorld(), OppositeRingRobots(), RingConfig());
+  DriveOppositeWays(team);
   const auto ran = team.Run(120);
   ASSERT_TRUE(ran.ok()) << ran.error();
   ASSERT_TRUE(team.AllArrived());
@@ -331,11 +340,8 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
 // from before; when they hear each other again, each asks for the subgraph deltas it missed and
 // gets, with them, the loops the other made meanwhile: by the end both graphs hold the same loops.
 TEST(Mapper, LoopsMadeOutOfContactReachThePeerWithTheDeltasItAsksFor) {
-  MapperConfig config;
-  config.subgraph.horizon_m = 30;
-  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 10), HeadingDriftRobot("b", {15, 15, M_PI}, 10)}, config);
-  team.legs[0] = {{{15, -15}, {15, 15}, {-15, 15}}, {{-15, -15}, {-3, -15}}};
-  team.legs[1] = {{{-15, 15}, {-15, -15}, {15, -15}}, {{15, 15}, {15, 3}}};
+  TeamRun team(RingWorld(), OppositeRingRobots(), RingConfig());
+  DriveOppositeWays(team);
   bool cut = false;
   std::size_t lost = 0;
   team.deliver = [&](std::size_t, std::size_t, const mapper::Outgoing&) {

@@ -25,6 +25,20 @@ std::string BinDir() {
   return radio.substr(0, radio.find_last_of('/'));
 }
 
+// data_lost of a 3-robot mission: every store gave back what its peers hold of it, and every robot
+// holds the others' keyframes, deltas and loops but the last tick's (on their way at the end).
+void ExpectNothingLost(const nlohmann::json& summary) {
+  const auto& lost = summary["data_lost"];
+  std::printf("data_lost %s\n", lost.dump().c_str());
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    const auto& row = lost["by_robot"][robot];
+    EXPECT_EQ(row["own_keyframes_lost"].get<double>(), 0) << robot;
+    EXPECT_LE(row["keyframes_not_held"].get<double>(), 2) << robot;
+    EXPECT_LE(row["deltas_not_held"].get<double>(), 2) << robot;
+    EXPECT_LE(row["loops_missing"].get<double>(), 2) << robot;
+  }
+}
+
 MissionSpec ShortMission(double limit_s) {
   MissionSpec m = DefaultMission(3);
   m.name = "test";
@@ -174,16 +188,8 @@ TEST(MissionService, AKilledMappingServiceRestartsFromItsStoreAndTheMissionGoesO
   EXPECT_NEAR(b.summary["metrics"]["coverage"]["covered_m2"].get<double>(), covered, 0.05 * covered);
   // Nothing lost: r2's store gave back every keyframe its peers hold of it, and they hold its
   // keyframes, deltas and loops (but the last tick's, on their way).
-  const auto& lost = b.summary["data_lost"];
-  std::printf("data_lost %s\n", lost.dump().c_str());
-  EXPECT_EQ(b.summary["metrics"]["data_lost"], lost);
-  for (const char* robot : {"r1", "r2", "r3"}) {
-    const auto& row = lost["by_robot"][robot];
-    EXPECT_EQ(row["own_keyframes_lost"].get<double>(), 0) << robot;
-    EXPECT_LE(row["keyframes_not_held"].get<double>(), 2) << robot;
-    EXPECT_LE(row["deltas_not_held"].get<double>(), 2) << robot;
-    EXPECT_LE(row["loops_missing"].get<double>(), 2) << robot;
-  }
+  EXPECT_EQ(b.summary["metrics"]["data_lost"], b.summary["data_lost"]);
+  ExpectNothingLost(b.summary);
 }
 
 // The radio's faults go through its Configure call at their tick boundaries and end on time; a
@@ -239,15 +245,7 @@ TEST(MissionService, ARobotCutOffCatchesUpOnThePeersSubgraphsWhenBack) {
     }
   }
   // The same in the summary's data_lost, with the keyframes and loops beside.
-  const auto& lost = r.summary["data_lost"];
-  std::printf("data_lost %s\n", lost.dump().c_str());
-  for (const char* robot : {"r1", "r2", "r3"}) {
-    const auto& row = lost["by_robot"][robot];
-    EXPECT_LE(row["deltas_not_held"].get<double>(), 2) << robot;
-    EXPECT_LE(row["keyframes_not_held"].get<double>(), 2) << robot;
-    EXPECT_EQ(row["own_keyframes_lost"].get<double>(), 0) << robot;
-    EXPECT_LE(row["loops_missing"].get<double>(), 2) << robot;
-  }
+  ExpectNothingLost(r.summary);
 }
 
 TEST(MissionService, StopFromOutsideEndsItCleanly) {
