@@ -964,14 +964,25 @@ Result<void> Mapper::Handle(const SubgraphUpdate& m) {
   }
   if (!replaying_) records_.push_back(m);
   fused_.Offer(m.robot, m.delta, Anchors(), EdgeChecker());
-  // Ask once per few keyframes for what a gap is missing.
+  // Ask for what a gap is missing, again every gap_retry_s of our scans' time while it stays open
+  // (the request or its answers may be lost too; a robot standing still makes no keyframes).
   for (const auto& [robot, range] : fused_.MissingRanges()) {
     const auto r = Index(robot);
     if (!r.ok()) continue;
-    auto& asked = gap_requested_[{*r, range.first}];
-    if (asked != 0 && asked + 5 > own_.size() + 1) continue;
-    asked = static_cast<std::uint32_t>(own_.size() + 1);
+    const auto [asked, first] = gap_requested_.try_emplace({*r, range.first}, last_stamp_ns_);
+    if (!first && static_cast<double>(last_stamp_ns_ - asked->second) < config_.gap_retry_s * 1e9) continue;
+    asked->second = last_stamp_ns_;
     Send(SubgraphRequest{robot_, robot, range.first, range.second});
+  }
+  // A delta that waits for its anchors this long lost their keyframe odometry on the way: asked
+  // for again, it comes back after them.
+  for (const auto& [robot, seq] : fused_.WaitingForAnchors()) {
+    const auto r = Index(robot);
+    if (!r.ok()) continue;
+    const auto [since, first] = anchor_wait_.try_emplace({*r, seq}, last_stamp_ns_);
+    if (first || static_cast<double>(last_stamp_ns_ - since->second) < config_.gap_retry_s * 1e9) continue;
+    since->second = last_stamp_ns_;
+    Send(SubgraphRequest{robot_, robot, seq, seq});
   }
   return Ok();
 }

@@ -85,6 +85,14 @@ std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> Fus
   return out;
 }
 
+std::vector<std::pair<std::string, std::uint64_t>> FusedGraph::WaitingForAnchors() const {
+  std::vector<std::pair<std::string, std::uint64_t>> out;
+  for (const auto& [robot, log] : logs_) {
+    if (!log.waiting.empty() && log.waiting.begin()->first == log.applied + 1) out.push_back({robot, log.applied + 1});
+  }
+  return out;
+}
+
 void FusedGraph::RemoveMember(int node, const std::string& robot, std::uint32_t vertex) {
   Node& n = nodes_[static_cast<std::size_t>(node)];
   const auto it = std::find_if(n.members.begin(), n.members.end(), [&](const Member& m) { return m.robot == robot && m.vertex.id == vertex; });

@@ -116,6 +116,12 @@ struct MapperConfig {
   /// ground the grid knows only from farther is open space for the frontiers. 0: any ground seen
   /// is explored (the frontier is the edge of the unknown).
   double explored_radius_m = 10.0;
+  /// A gap in a peer's subgraph deltas is asked for again this often while it stays open, and a
+  /// delta that waits this long for its anchors' keyframes is asked for again with them [s of our
+  /// scans' time]. With 30 % loss for a whole 30 s mission, 155 deltas over 4 missions were not
+  /// held at the end against 431 before (gaps asked for every 5 keyframes, anchors never;
+  /// docs/results/faults_urban_S_30s_4seeds; 2 s not tuned).
+  double gap_retry_s = 2.0;
   double reintegrate_m = 0.02;            ///< a corrected keyframe moved this much is re-placed in the map [m] ...
   double reintegrate_deg = 0.1;           ///< ... or turned this much [deg] ...
   double reintegrate_radius_m = 30.0;     ///< ... once it is this near the robot [m]
@@ -371,7 +377,8 @@ class Mapper {
   std::vector<char> explored_;
   void UpdateExplored();
   std::vector<frontier::Viewpoint> tasks_;
-  std::map<std::pair<int, std::uint64_t>, std::uint32_t> gap_requested_;  ///< (robot, from_seq) -> keyframe count when asked
+  std::map<std::pair<int, std::uint64_t>, std::int64_t> gap_requested_;  ///< (robot, from_seq) -> our last scan's stamp when asked [ns]
+  std::map<std::pair<int, std::uint64_t>, std::int64_t> anchor_wait_;    ///< (robot, seq) waiting for anchors -> since / last asked [ns]
   std::vector<Outgoing> outbox_;
   std::vector<Record> records_;
   bool replaying_ = false;
