@@ -335,6 +335,35 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
   EXPECT_TRUE(team.mapper(1).graph().MissingRanges().empty());
 }
 
+// The same, but what is lost is a's keyframe odometry: its deltas all come, in order, and wait for
+// the anchors they hang on. Asked for again after MapperConfig::gap_retry_s, they come back after
+// those keyframes (before, they waited for good: no gap in the sequence to ask for).
+TEST(Mapper, DeltasWaitingForLostAnchorsAreAskedForAgain) {
+  MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}, config);
+  team.legs[0] = {{{15, -15}}};
+  team.legs[1] = {{{15, -15}}};
+  bool outage = true;
+  std::size_t dropped = 0;
+  team.deliver = [&](std::size_t from, std::size_t, const mapper::Outgoing& m) {
+    const bool lost = outage && from == 0 && std::holds_alternative<KeyframeOdometry>(m);
+    dropped += lost;
+    return !lost;
+  };
+  ASSERT_TRUE(team.Run(8).ok());
+  const std::uint64_t applied_in_outage = team.mapper(1).graph().LastApplied("a");
+  outage = false;
+  ASSERT_TRUE(team.Run(12).ok());
+  std::printf("dropped %zu keyframe odometry messages; b applied a's deltas to %llu in the outage, %llu of %llu by the end\n", dropped,
+              static_cast<unsigned long long>(applied_in_outage), static_cast<unsigned long long>(team.mapper(1).graph().LastApplied("a")),
+              static_cast<unsigned long long>(team.mapper(0).subgraph().last_seq()));
+  EXPECT_GT(dropped, 3u);
+  EXPECT_LT(applied_in_outage, team.mapper(0).subgraph().last_seq());
+  EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
+  EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
+}
+
 // The two robots of the ring drive it out of radio contact from 50 s to 90 s (nothing either
 // sends arrives), while their loops come. Each goes on closing loops alone, and with the other's keyframes it held
 // from before; when they hear each other again, each asks for the subgraph deltas it missed and

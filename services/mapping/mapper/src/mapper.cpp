@@ -975,14 +975,14 @@ Result<void> Mapper::Handle(const SubgraphUpdate& m) {
     Send(SubgraphRequest{robot_, robot, range.first, range.second});
   }
   // A delta that waits for its anchors this long lost their keyframe odometry on the way: asked
-  // for again, it comes back after them.
-  for (const auto& [robot, seq] : fused_.WaitingForAnchors()) {
+  // for again with those waiting behind it, they come back after their anchors.
+  for (const auto& [robot, range] : fused_.WaitingForAnchors()) {
     const auto r = Index(robot);
     if (!r.ok()) continue;
-    const auto [since, first] = anchor_wait_.try_emplace({*r, seq}, last_stamp_ns_);
+    const auto [since, first] = anchor_wait_.try_emplace({*r, range.first}, last_stamp_ns_);
     if (first || static_cast<double>(last_stamp_ns_ - since->second) < config_.gap_retry_s * 1e9) continue;
     since->second = last_stamp_ns_;
-    Send(SubgraphRequest{robot_, robot, seq, seq});
+    Send(SubgraphRequest{robot_, robot, range.first, range.second});
   }
   return Ok();
 }

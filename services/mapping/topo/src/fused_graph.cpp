@@ -85,10 +85,16 @@ std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> Fus
   return out;
 }
 
-std::vector<std::pair<std::string, std::uint64_t>> FusedGraph::WaitingForAnchors() const {
-  std::vector<std::pair<std::string, std::uint64_t>> out;
+std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> FusedGraph::WaitingForAnchors() const {
+  std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> out;
   for (const auto& [robot, log] : logs_) {
-    if (!log.waiting.empty() && log.waiting.begin()->first == log.applied + 1) out.push_back({robot, log.applied + 1});
+    if (log.waiting.empty() || log.waiting.begin()->first != log.applied + 1) continue;
+    std::uint64_t last = log.applied;
+    for (const auto& [seq, d] : log.waiting) {
+      if (seq != last + 1) break;
+      last = seq;
+    }
+    out.push_back({robot, {log.applied + 1, last}});
   }
   return out;
 }

@@ -118,7 +118,7 @@ struct MapperConfig {
   double explored_radius_m = 10.0;
   /// A gap in a peer's subgraph deltas is asked for again this often while it stays open, and a
   /// delta that waits this long for its anchors' keyframes is asked for again with them [s of our
-  /// scans' time]. With 30 % loss for a whole 30 s mission, 155 deltas over 4 missions were not
+  /// scans' time]. With 30 % loss for a whole 30 s mission, 75 deltas over 4 missions were not
   /// held at the end against 431 before (gaps asked for every 5 keyframes, anchors never;
   /// docs/results/faults_urban_S_30s_4seeds; 2 s not tuned).
   double gap_retry_s = 2.0;

@@ -60,9 +60,9 @@ class FusedGraph {
 
   /// Per robot, the sequence ranges [from, to] it has not applied although later ones came.
   std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> MissingRanges() const;
-  /// Per robot whose next delta came but waits for its anchors' keyframes, that delta's sequence
-  /// number (every later one waits behind it).
-  std::vector<std::pair<std::string, std::uint64_t>> WaitingForAnchors() const;
+  /// Per robot whose next delta came but waits for its anchors' keyframes, the range [from, to] of
+  /// the deltas that came in sequence from it and wait (behind it, or for their own anchors).
+  std::vector<std::pair<std::string, std::pair<std::uint64_t, std::uint64_t>>> WaitingForAnchors() const;
   std::uint64_t LastApplied(const std::string& robot) const;
 
   int Nearest(const Eigen::Vector3d& p, double max_distance_m) const;  ///< node or -1
