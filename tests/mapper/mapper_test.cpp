@@ -310,24 +310,34 @@ TEST(Mapper, ATiedPeersKeyframeIsMatchedNearItsEstimateAndTheGateGrowsWithTheCha
   EXPECT_FALSE(a.PredictionCovariance("c", 0, "a", 0).ok());
 }
 
-// A link outage loses a's subgraph deltas to b; the next delta that gets through shows b the gap,
-// b asks for it, a sends it again, and b's fused graph ends with all of a's deltas.
-TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
-  MapperConfig config;
-  config.subgraph.horizon_m = 30;
-  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}, config);
+// Two robots a few metres apart drive the ring's bottom road. For the first 8 s what `lost` picks of
+// a's messages does not reach b; then 12 s more. Returns how many were lost and how far b had
+// applied a's deltas when the outage ended.
+std::pair<std::size_t, std::uint64_t> DriveThroughAnOutage(TeamRun& team, bool (*lost)(const mapper::Outgoing&)) {
   team.legs[0] = {{{15, -15}}};
   team.legs[1] = {{{15, -15}}};
   bool outage = true;
   std::size_t dropped = 0;
   team.deliver = [&](std::size_t from, std::size_t, const mapper::Outgoing& m) {
-    const bool lost = outage && from == 0 && std::holds_alternative<SubgraphUpdate>(m);
-    dropped += lost;
-    return !lost;
+    const bool gone = outage && from == 0 && lost(m);
+    dropped += gone;
+    return !gone;
   };
-  ASSERT_TRUE(team.Run(8).ok());
+  EXPECT_TRUE(team.Run(8).ok());
+  const std::uint64_t applied = team.mapper(1).graph().LastApplied("a");
   outage = false;
-  ASSERT_TRUE(team.Run(12).ok());
+  EXPECT_TRUE(team.Run(12).ok());
+  team.deliver = nullptr;
+  return {dropped, applied};
+}
+
+std::vector<sim::SimRobotSpec> BottomRoadPair() { return {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}; }
+
+// A link outage loses a's subgraph deltas to b; the next delta that gets through shows b the gap,
+// b asks for it, a sends it again, and b's fused graph ends with all of a's deltas.
+TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
+  TeamRun team(RingWorld(), BottomRoadPair(), RingConfig());
+  const auto [dropped, applied] = DriveThroughAnOutage(team, [](const mapper::Outgoing& m) { return std::holds_alternative<SubgraphUpdate>(m); });
   EXPECT_GT(dropped, 3u);
   EXPECT_TRUE(team.mapper(1).Tied("a"));
   EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
@@ -339,32 +349,18 @@ TEST(Mapper, MissedSubgraphDeltasAreAskedForAgain) {
 // the anchors they hang on. Asked for again after MapperConfig::gap_retry_s, they come back after
 // those keyframes (before, they waited for good: no gap in the sequence to ask for).
 TEST(Mapper, DeltasWaitingForLostAnchorsAreAskedForAgain) {
-  MapperConfig config;
-  config.subgraph.horizon_m = 30;
-  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}, config);
-  team.legs[0] = {{{15, -15}}};
-  team.legs[1] = {{{15, -15}}};
-  bool outage = true;
-  std::size_t dropped = 0;
-  team.deliver = [&](std::size_t from, std::size_t, const mapper::Outgoing& m) {
-    const bool lost = outage && from == 0 && std::holds_alternative<KeyframeOdometry>(m);
-    dropped += lost;
-    return !lost;
-  };
-  ASSERT_TRUE(team.Run(8).ok());
-  const std::uint64_t applied_in_outage = team.mapper(1).graph().LastApplied("a");
-  outage = false;
-  ASSERT_TRUE(team.Run(12).ok());
+  TeamRun team(RingWorld(), BottomRoadPair(), RingConfig());
+  const auto [dropped, applied] = DriveThroughAnOutage(team, [](const mapper::Outgoing& m) { return std::holds_alternative<KeyframeOdometry>(m); });
   std::printf("dropped %zu keyframe odometry messages; b applied a's deltas to %llu in the outage, %llu of %llu by the end\n", dropped,
-              static_cast<unsigned long long>(applied_in_outage), static_cast<unsigned long long>(team.mapper(1).graph().LastApplied("a")),
+              static_cast<unsigned long long>(applied), static_cast<unsigned long long>(team.mapper(1).graph().LastApplied("a")),
               static_cast<unsigned long long>(team.mapper(0).subgraph().last_seq()));
   EXPECT_GT(dropped, 3u);
-  EXPECT_LT(applied_in_outage, team.mapper(0).subgraph().last_seq());
+  EXPECT_LT(applied, team.mapper(0).subgraph().last_seq());
   EXPECT_EQ(team.mapper(1).graph().LastApplied("a"), team.mapper(0).subgraph().last_seq());
   EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
 }
 
-// The two robots of the ring drive it out of radio contact from 50 s to 90 s (nothing either
+// The two robots of the ring drive it out of radio contact from 95 s to 125 s (nothing either
 // sends arrives), while their loops come. Each goes on closing loops alone, and with the other's keyframes it held
 // from before; when they hear each other again, each asks for the subgraph deltas it missed and
 // gets, with them, the loops the other made meanwhile: by the end both graphs hold the same loops.
