@@ -966,25 +966,21 @@ Result<void> Mapper::Handle(const SubgraphUpdate& m) {
   fused_.Offer(m.robot, m.delta, Anchors(), EdgeChecker());
   // Ask for what a gap is missing, again every gap_retry_s of our scans' time while it stays open
   // (the request or its answers may be lost too; a robot standing still makes no keyframes).
-  for (const auto& [robot, range] : fused_.MissingRanges()) {
-    const auto r = Index(robot);
-    if (!r.ok()) continue;
-    const auto [asked, first] = gap_requested_.try_emplace({*r, range.first}, last_stamp_ns_);
-    if (!first && static_cast<double>(last_stamp_ns_ - asked->second) < config_.gap_retry_s * 1e9) continue;
-    asked->second = last_stamp_ns_;
-    Send(SubgraphRequest{robot_, robot, range.first, range.second});
-  }
+  for (const auto& [robot, range] : fused_.MissingRanges()) AskForDeltas(gap_requested_, robot, range, true);
   // A delta that waits for its anchors this long lost their keyframe odometry on the way: asked
   // for again with those waiting behind it, they come back after their anchors.
-  for (const auto& [robot, range] : fused_.WaitingForAnchors()) {
-    const auto r = Index(robot);
-    if (!r.ok()) continue;
-    const auto [since, first] = anchor_wait_.try_emplace({*r, range.first}, last_stamp_ns_);
-    if (first || static_cast<double>(last_stamp_ns_ - since->second) < config_.gap_retry_s * 1e9) continue;
-    since->second = last_stamp_ns_;
-    Send(SubgraphRequest{robot_, robot, range.first, range.second});
-  }
+  for (const auto& [robot, range] : fused_.WaitingForAnchors()) AskForDeltas(anchor_wait_, robot, range, false);
   return Ok();
+}
+
+void Mapper::AskForDeltas(std::map<std::pair<int, std::uint64_t>, std::int64_t>& asked, const std::string& robot,
+                          std::pair<std::uint64_t, std::uint64_t> range, bool at_once) {
+  const auto r = Index(robot);
+  if (!r.ok()) return;
+  const auto [last, first] = asked.try_emplace({*r, range.first}, last_stamp_ns_);
+  if ((first && !at_once) || (!first && static_cast<double>(last_stamp_ns_ - last->second) < config_.gap_retry_s * 1e9)) return;
+  last->second = last_stamp_ns_;
+  Send(SubgraphRequest{robot_, robot, range.first, range.second});
 }
 
 Result<void> Mapper::Handle(const SubgraphRequest& m) {

@@ -5,16 +5,10 @@
 namespace cairn::pose_graph {
 namespace {
 
-Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-
 // p (x) q = Left(p) q = Right(q) p, on coefficients (x, y, z, w).
 Eigen::Matrix4d Left(const Eigen::Quaterniond& p) {
   Eigen::Matrix4d L;
-  L.topLeftCorner<3, 3>() = p.w() * Eigen::Matrix3d::Identity() + Skew(p.vec());
+  L.topLeftCorner<3, 3>() = p.w() * Eigen::Matrix3d::Identity() + geometry::Hat(p.vec());
   L.topRightCorner<3, 1>() = p.vec();
   L.bottomLeftCorner<1, 3>() = -p.vec().transpose();
   L(3, 3) = p.w();
@@ -23,7 +17,7 @@ Eigen::Matrix4d Left(const Eigen::Quaterniond& p) {
 
 Eigen::Matrix4d Right(const Eigen::Quaterniond& q) {
   Eigen::Matrix4d R;
-  R.topLeftCorner<3, 3>() = q.w() * Eigen::Matrix3d::Identity() - Skew(q.vec());
+  R.topLeftCorner<3, 3>() = q.w() * Eigen::Matrix3d::Identity() - geometry::Hat(q.vec());
   R.topRightCorner<3, 1>() = q.vec();
   R.bottomLeftCorner<1, 3>() = -q.vec().transpose();
   R(3, 3) = q.w();
@@ -58,7 +52,7 @@ Eigen::Matrix<double, 6, 1> BetweenResidual::operator()(const Eigen::Vector3d& p
   const Eigen::Vector3d u = qa.vec();
   const double w = qa.w();
   Eigen::Matrix<double, 3, 4> d_rot_v;
-  d_rot_v.leftCols<3>() = 2.0 * (u * v.transpose() - v * u.transpose() + u.dot(v) * Eigen::Matrix3d::Identity() + w * Skew(v));
+  d_rot_v.leftCols<3>() = 2.0 * (u * v.transpose() - v * u.transpose() + u.dot(v) * Eigen::Matrix3d::Identity() + w * geometry::Hat(v));
   d_rot_v.col(3) = 2.0 * (w * v - u.cross(v));
   const Eigen::Matrix3d dt_dpb = R_ab_T_ * Ra_T;
 

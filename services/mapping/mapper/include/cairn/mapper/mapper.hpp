@@ -379,6 +379,11 @@ class Mapper {
   std::vector<frontier::Viewpoint> tasks_;
   std::map<std::pair<int, std::uint64_t>, std::int64_t> gap_requested_;  ///< (robot, from_seq) -> our last scan's stamp when asked [ns]
   std::map<std::pair<int, std::uint64_t>, std::int64_t> anchor_wait_;    ///< (robot, seq) waiting for anchors -> since / last asked [ns]
+  /// Sends a SubgraphRequest for `range` of `robot`'s deltas unless one for the same start went
+  /// within gap_retry_s (`asked` keeps when); a range seen for the first time is asked for at once
+  /// when `at_once`, else it is only noted.
+  void AskForDeltas(std::map<std::pair<int, std::uint64_t>, std::int64_t>& asked, const std::string& robot,
+                    std::pair<std::uint64_t, std::uint64_t> range, bool at_once);
   std::vector<Outgoing> outbox_;
   std::vector<Record> records_;
   bool replaying_ = false;
