@@ -54,7 +54,13 @@ void PrintReport(const json& s) {
     auto t = [](const json& v) { return v.is_number() ? Fixed(v.get<double>(), 1) + " s" : std::string("-"); };
     std::vector<std::vector<std::string>> faults = {{"FAULT", "INJECTED", "DETECTED", "RECOVERED", "NOTE"}};
     for (const auto& f : s["faults"]) {
-      faults.push_back({f.value("spec", ""), t(f["injected_s"]), t(f["detected_s"]), t(f["recovered_s"]), f.value("error", "")});
+      std::string note = f.value("error", "");
+      if (note.empty() && f.contains("noticed_by")) {
+        // A cut robot, as its peers saw it go: their timeout, and when its tasks were shared out.
+        note = "absent to " + std::to_string(f["noticed_by"].size()) + " peers from " + t(f["timeout_s"]) + ", its tasks shared out at " +
+               t(f["tasks_shared_s"]);
+      }
+      faults.push_back({f.value("spec", ""), t(f["injected_s"]), t(f["detected_s"]), t(f["recovered_s"]), note});
     }
     std::cout << "\nFaults injected (sim time):\n";
     PrintTable(faults);

@@ -189,4 +189,46 @@ nlohmann::json DataLost(const nlohmann::json& services, const std::vector<std::s
   return out;
 }
 
+void PeersNoticed(nlohmann::json& faults, const nlohmann::json& services, const std::vector<std::string>& robots) {
+  const auto counter = [&](const std::string& robot, const std::string& key) -> std::optional<double> {
+    const auto s = services.find(robot + "/mapping");
+    if (s == services.end() || !s->is_object() || !s->contains("counters")) return std::nullopt;
+    const auto& c = (*s)["counters"];
+    const auto it = c.find(key);
+    if (it == c.end() || !it->is_number()) return std::nullopt;
+    return it->get<double>();
+  };
+  for (auto& f : faults) {
+    if (f.value("kind", "") != "cut" || !f.contains("injected_s") || !f["injected_s"].is_number()) continue;
+    const std::string target = f.value("target", "");
+    const double from_s = f["injected_s"].get<double>();
+    const auto spec = ParseFault(f.value("spec", ""));
+    const double to_s = spec.ok() ? spec->at_s + spec->for_s : from_s;
+    std::optional<double> detected, timeout, shared;
+    bool all_shared = true;
+    nlohmann::json by = nlohmann::json::array();
+    for (const std::string& peer : robots) {
+      if (peer == target) continue;
+      const auto d = counter(peer, "absent_detected_s_" + target);
+      // A spell that began within the cut (its timeout may end after it).
+      const auto t = counter(peer, "absent_timeout_s_" + target);
+      if (!d || !t || *t + 1e-9 < from_s || *t > to_s + 1e-9) continue;
+      by.push_back(peer);
+      detected = std::min(detected.value_or(*d), *d);
+      timeout = std::min(timeout.value_or(*t), *t);
+      const auto s = counter(peer, "absent_shared_s_" + target);
+      if (!s || *s < 0) {
+        all_shared = false;
+      } else {
+        shared = std::max(shared.value_or(*s), *s);
+      }
+    }
+    if (by.empty()) continue;
+    f["detected_s"] = *detected;
+    f["timeout_s"] = *timeout;
+    f["tasks_shared_s"] = all_shared && shared ? nlohmann::json(*shared) : nlohmann::json(nullptr);
+    f["noticed_by"] = by;
+  }
+}
+
 }  // namespace cairn::orchestration

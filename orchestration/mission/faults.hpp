@@ -64,4 +64,14 @@ class FaultInjector {
 /// A robot without a mapping service's counters is left out and named in "unknown".
 nlohmann::json DataLost(const nlohmann::json& services, const std::vector<std::string>& robots);
 
+/// How the peers of a robot whose radio was cut saw it go (`faults`: FaultInjector::ToJson's, filled
+/// in place; `services` as for DataLost): per "cut" fault on a robot, from the other robots'
+/// counters of their latest spell of its absence (`absent_detected_s_<r>`, `absent_shared_s_<r>`,
+/// `absent_timeout_s_<r>`) where it began within the cut:
+///   detected_s      the first peer's tick that counted it absent;
+///   timeout_s       the earliest time its silence passed a peer's timeout;
+///   tasks_shared_s  the last of the peers' ticks that shared its tasks out (null while one has not);
+///   noticed_by      the peers that counted it absent.
+void PeersNoticed(nlohmann::json& faults, const nlohmann::json& services, const std::vector<std::string>& robots);
+
 }  // namespace cairn::orchestration

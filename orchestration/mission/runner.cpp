@@ -402,13 +402,15 @@ MissionResult Run(const MissionSpec& spec, mesh::Domain& domain, const RunOption
       {"health", health},
       {"files", recorder_files},
   };
-  const bool have_metrics = !metrics.is_discarded() && !metrics.is_null();
-  if (have_metrics && metrics.contains("services")) {
-    std::vector<std::string> robot_ids;
-    for (const auto& r : m.robots) robot_ids.push_back(r.id);
-    summary["data_lost"] = DataLost(metrics["services"], robot_ids);
+  const bool have_services = !metrics.is_discarded() && !metrics.is_null() && metrics.contains("services");
+  std::vector<std::string> robot_ids;
+  for (const auto& r : m.robots) robot_ids.push_back(r.id);
+  if (have_services) summary["data_lost"] = DataLost(metrics["services"], robot_ids);
+  if (!m.faults.empty()) {
+    summary["faults"] = faults.ToJson();
+    if (have_services) PeersNoticed(summary["faults"], metrics["services"], robot_ids);
   }
-  if (!m.faults.empty()) summary["faults"] = faults.ToJson();
+  const bool have_metrics = !metrics.is_discarded() && !metrics.is_null();
   if (have_metrics && (summary.contains("data_lost") || summary.contains("faults"))) {
     if (summary.contains("faults")) metrics["faults"] = summary["faults"];
     if (summary.contains("data_lost")) metrics["data_lost"] = summary["data_lost"];

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "cairn/explore/absence.hpp"
+#include "cairn/geometry/se3.hpp"
 #include "team_run.hpp"
 
 namespace cairn::explore {
@@ -321,6 +324,109 @@ TEST(Explorer, AWayOutThatLeadsNowhereIsNoPlan) {
   EXPECT_EQ(fallback->escaped_m, 0.0);
   ASSERT_GE(fallback->path.size(), 2u);
   EXPECT_GT(Length(fallback->path), 1.0) << "the global path's segment toward the goal, not the 5 cm to the way out";
+}
+
+// A peer that stopped answering is no depot: at the next tick the task it last told the team,
+// which went to it while it was there (it stood nearer), is on our route, and the watch records
+// the tick that shared it out; heard again, the spell ends.
+TEST(Explorer, AnAbsentPeersTasksGoToTheRestAtTheNextTick) {
+  mapper::MapperConfig config;
+  config.subgraph.horizon_m = 30;
+  config.loop_closure = false;
+  config.starts = {{"a", geometry::PlanarPose(-15, -15, 0)}, {"b", geometry::PlanarPose(-11, -15, 0)}};
+  TeamRun team(RingWorld(), {HeadingDriftRobot("a", {-15, -15, 0}, 1), HeadingDriftRobot("b", {-11, -15, 0}, 1)}, config);
+  team.legs[0] = {{{-8, -15}}};
+  team.legs[1] = {{{12, -15}}};
+  ASSERT_TRUE(team.Run(14).ok());
+  const mapper::Mapper& a = team.mapper(0);
+  ASSERT_TRUE(a.Tied("b"));
+  const auto node_near = [&](const Eigen::Vector3d& p) {
+    const int n = a.graph().NearestConnected(p, 1.5);
+    EXPECT_GE(n, 0) << "no graph node near " << p.transpose();
+    return n >= 0 ? a.graph().Position(n) : p;
+  };
+  // Our own task a few metres on; b's near where b stands, 20 m on (b's frame is its odometry's).
+  const Eigen::Vector3d ours = node_near(a.CurrentPose().translation() + Eigen::Vector3d(3, 0, 0));
+  const Eigen::Vector3d theirs = node_near(*a.LatestPose("b") * Eigen::Vector3d(-1, 0, 0));
+  TickInput input;
+  input.now_s = team.sim().time_s();
+  frontier::Viewpoint v;
+  v.position = ours;
+  v.gain_m3 = 50;
+  v.node = a.graph().Nearest(ours, 1.0);
+  input.own_tasks.push_back(v);
+  PeerReport report;
+  report.tasks.push_back({a.FrameOf("b")->inverse() * theirs, 50.0, "b"});
+  input.peers["b"] = report;
+  ExploreOptions o;
+  o.loop_aware = false;
+  LocalPlanners planners;
+  const auto on_route = [](const TickPlan& plan, const Eigen::Vector3d& p) {
+    return std::any_of(plan.route.begin(), plan.route.end(), [&](const Eigen::Vector3d& q) { return (q - p).head<2>().norm() < 0.5; });
+  };
+
+  Explorer with_b(o);
+  const auto present = with_b.Tick(a, input, planners);
+  ASSERT_TRUE(present.ok()) << present.error();
+  EXPECT_EQ(present->depots, (std::vector<std::string>{"a", "b"}));
+  EXPECT_TRUE(on_route(*present, ours));
+  EXPECT_FALSE(on_route(*present, theirs)) << "b stands nearer its own task";
+
+  AbsenceWatch watch;
+  const double timeout_s = input.now_s - 0.4;
+  watch.Tick(input.now_s - 1, {}, &*present);
+  EXPECT_TRUE(watch.spells().empty());
+  input.absent = {"b"};
+  Explorer without_b(o);
+  const auto absent = without_b.Tick(a, input, planners);
+  ASSERT_TRUE(absent.ok()) << absent.error();
+  EXPECT_EQ(absent->depots, (std::vector<std::string>{"a"}));
+  EXPECT_TRUE(on_route(*absent, ours));
+  EXPECT_TRUE(on_route(*absent, theirs)) << "b's task is ours now";
+  watch.Tick(input.now_s, {{"b", {timeout_s, {theirs}}}}, &*absent);
+  ASSERT_EQ(watch.spells().at("b").size(), 1u);
+  const Absence& spell = watch.spells().at("b")[0];
+  EXPECT_DOUBLE_EQ(spell.timeout_s, timeout_s);
+  EXPECT_DOUBLE_EQ(spell.detected_s, input.now_s);
+  EXPECT_EQ(spell.tasks, 1u);
+  ASSERT_TRUE(spell.shared_s.has_value());
+  EXPECT_DOUBLE_EQ(*spell.shared_s, input.now_s);
+  EXPECT_FALSE(spell.back_s.has_value());
+  watch.Tick(input.now_s + 1, {}, &*present);
+  ASSERT_TRUE(watch.spells().at("b")[0].back_s.has_value());
+  EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].back_s, input.now_s + 1);
+}
+
+// The watch alone: a plan that still counts the peer as a depot, or that failed, or whose tasks
+// lie elsewhere shares nothing; a second silence is a second spell.
+TEST(AbsenceWatch, SharedOnlyWhenTheAllocationLeavesThePeerOutAndTakesItsTasks) {
+  AbsenceWatch watch(2.0);
+  TickPlan with_peer;
+  with_peer.depots = {"a", "b"};
+  with_peer.tasks = {{10, 0, 0}};
+  TickPlan elsewhere;
+  elsewhere.depots = {"a"};
+  elsewhere.tasks = {{30, 0, 0}};
+  TickPlan taken = elsewhere;
+  taken.tasks.push_back({11.5, 0.5, 0});
+  const std::map<std::string, std::pair<double, std::vector<Eigen::Vector3d>>> silent = {{"b", {19.5, {{10, 0, 0}}}}};
+  watch.Tick(20, silent, &with_peer);
+  watch.Tick(21, silent, nullptr);
+  watch.Tick(22, silent, &elsewhere);
+  ASSERT_EQ(watch.spells().at("b").size(), 1u);
+  EXPECT_DOUBLE_EQ(watch.spells().at("b")[0].detected_s, 20);
+  EXPECT_FALSE(watch.spells().at("b")[0].shared_s.has_value());
+  watch.Tick(23, silent, &taken);
+  EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].shared_s, 23);
+  watch.Tick(24, silent, &taken);
+  EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].shared_s, 23) << "the first tick that shared them";
+  watch.Tick(25, {}, &taken);
+  // Silent again, with nothing to share: left out is shared.
+  watch.Tick(40, {{"b", {39.2, {}}}}, &elsewhere);
+  ASSERT_EQ(watch.spells().at("b").size(), 2u);
+  EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].back_s, 25);
+  EXPECT_DOUBLE_EQ(watch.spells().at("b")[1].timeout_s, 39.2);
+  EXPECT_DOUBLE_EQ(*watch.spells().at("b")[1].shared_s, 40);
 }
 
 }  // namespace

@@ -202,5 +202,39 @@ TEST(DataLost, WhatTheFewestPeersHoldAgainstWhatTheMakerMade) {
   EXPECT_EQ(lost["unknown"], nlohmann::json::array({"r4"}));  // no mapping service counted
 }
 
+// How the peers saw a cut robot go: r2 cut at 8 s for 12 s; r1 counted it absent at 13.1 s (its
+// timeout 12.1 s) and shared its tasks at 13.1 s, r3 at 14.1 s (timeout 12.6 s) and 15.1 s. A
+// spell of r3's from before the cut does not count for a second cut; r4 has no counters.
+TEST(PeersNoticed, TheFirstPeerToCountTheCutRobotAbsentAndTheLastToShareItsTasks) {
+  auto absent = [](double timeout_s, double detected_s, double shared_s) {
+    return nlohmann::json{{"absent_timeout_s_r2", timeout_s}, {"absent_detected_s_r2", detected_s}, {"absent_shared_s_r2", shared_s}};
+  };
+  const nlohmann::json services = {
+      {"r1/mapping", {{"counters", absent(12.1, 13.1, 13.1)}}},
+      {"r3/mapping", {{"counters", absent(12.6, 14.1, 15.1)}}},
+      {"r2/mapping", {{"counters", nlohmann::json::object()}}},
+  };
+  auto fault = [](const char* spec, const char* kind, const char* target, double injected_s) {
+    return nlohmann::json{{"spec", spec}, {"kind", kind}, {"target", target}, {"injected_s", injected_s}, {"detected_s", nullptr}};
+  };
+  nlohmann::json faults = {fault("cut:r2@8+12", "cut", "r2", 8), fault("cut:r2@30+5", "cut", "r2", 30), fault("kill:r2/mapping@3", "kill", "r2/mapping", 3)};
+  PeersNoticed(faults, services, {"r1", "r2", "r3", "r4"});
+  EXPECT_DOUBLE_EQ(faults[0]["detected_s"].get<double>(), 13.1);
+  EXPECT_DOUBLE_EQ(faults[0]["timeout_s"].get<double>(), 12.1);
+  EXPECT_DOUBLE_EQ(faults[0]["tasks_shared_s"].get<double>(), 15.1);
+  EXPECT_EQ(faults[0]["noticed_by"], nlohmann::json::array({"r1", "r3"}));
+  EXPECT_TRUE(faults[1]["detected_s"].is_null()) << "the spells began before this cut";
+  EXPECT_FALSE(faults[1].contains("noticed_by"));
+  EXPECT_FALSE(faults[2].contains("noticed_by"));
+
+  // A peer that has not shared the tasks yet: none shared.
+  nlohmann::json pending = services;
+  pending["r3/mapping"]["counters"]["absent_shared_s_r2"] = -1;
+  nlohmann::json one = nlohmann::json::array({faults[0]});
+  one[0].erase("noticed_by");
+  PeersNoticed(one, pending, {"r1", "r2", "r3"});
+  EXPECT_TRUE(one[0]["tasks_shared_s"].is_null());
+}
+
 }  // namespace
 }  // namespace cairn::orchestration

@@ -246,6 +246,28 @@ TEST(MissionService, ARobotCutOffCatchesUpOnThePeersSubgraphsWhenBack) {
   }
   // The same in the summary's data_lost, with the keyframes and loops beside.
   ExpectNothingLost(r.summary);
+  // Its peers counted it absent once its silence passed their 5 s, and shared its tasks out
+  // within 5 s of that (the dropout goal); it counted them absent too, and heard them again.
+  for (const char* peer : {"r1", "r3"}) {
+    const auto& c = services[std::string(peer) + "/mapping"]["counters"];
+    EXPECT_EQ(c["absences_r2"].get<double>(), 1.0) << peer;
+    const double timeout_s = c["absent_timeout_s_r2"].get<double>();
+    EXPECT_GE(timeout_s, 8.0 + 5.0 - 1.0) << peer << ": r2 last heard about a tick before the cut";
+    EXPECT_LE(timeout_s, 8.0 + 5.0 + 1e-6) << peer;
+    EXPECT_LE(c["absent_detected_s_r2"].get<double>() - timeout_s, 1.0 + 1e-6) << peer << ": at the next 1 Hz tick";
+    const double shared_s = c["absent_shared_s_r2"].get<double>();
+    EXPECT_GE(shared_s, timeout_s) << peer;
+    EXPECT_LE(shared_s - timeout_s, 5.0) << peer;
+    EXPECT_GE(c["absent_back_s_r2"].get<double>(), 20.0) << peer;
+    EXPECT_LE(c["absent_back_s_r2"].get<double>(), 22.0) << peer;
+    EXPECT_EQ(services["r2/mapping"]["counters"]["absences_" + std::string(peer)].get<double>(), 1.0);
+  }
+  const auto& cut = r.summary["faults"][0];
+  ASSERT_TRUE(cut["detected_s"].is_number()) << cut.dump();
+  EXPECT_LE(cut["detected_s"].get<double>() - cut["timeout_s"].get<double>(), 1.0 + 1e-6) << cut.dump();
+  ASSERT_TRUE(cut["tasks_shared_s"].is_number()) << cut.dump();
+  EXPECT_LE(cut["tasks_shared_s"].get<double>() - cut["timeout_s"].get<double>(), 5.0) << cut.dump();
+  EXPECT_EQ(cut["noticed_by"], nlohmann::json::array({"r1", "r3"}));
 }
 
 TEST(MissionService, StopFromOutsideEndsItCleanly) {

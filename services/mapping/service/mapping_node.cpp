@@ -344,6 +344,17 @@ void MappingNode::UpdateCounters() {
   // What is held here of each robot's keyframes and of the team's loops (a mission's data_lost).
   for (const auto& robot : mapper_.config().team) c.emplace_back("keyframes_held_" + robot, static_cast<double>(mapper_.KeyframesHeld(robot)));
   c.emplace_back("loops_held", static_cast<double>(mapper_.loop_count()));
+  // Each peer's spells of absence here, the latest one's times (-1: not yet): when its silence
+  // passed the timeout, when a tick counted it absent, when our allocation shared its tasks out.
+  for (const auto& [robot, spells] : absences_.spells()) {
+    const explore::Absence& a = spells.back();
+    c.emplace_back("absences_" + robot, static_cast<double>(spells.size()));
+    c.emplace_back("absent_timeout_s_" + robot, a.timeout_s);
+    c.emplace_back("absent_detected_s_" + robot, a.detected_s);
+    c.emplace_back("absent_tasks_" + robot, static_cast<double>(a.tasks));
+    c.emplace_back("absent_shared_s_" + robot, a.shared_s.value_or(-1.0));
+    c.emplace_back("absent_back_s_" + robot, a.back_s.value_or(-1.0));
+  }
   std::lock_guard<std::mutex> lock(counters_mutex_);
   counters_ = std::move(c);
 }
@@ -392,16 +403,27 @@ void MappingNode::Explore(std::int64_t now_ns) {
   in.now_s = static_cast<double>(now_ns) * 1e-9;
   in.own_tasks = own_tasks_;
   in.peers = peers_;
+  // Each absent peer with when its silence passed the timeout and its last tasks in our frame (a
+  // peer not tied to our frame has none we could take).
+  std::map<std::string, std::pair<double, std::vector<Eigen::Vector3d>>> absent;
   for (const std::string& r : mapper_.config().team) {
     const auto heard = heard_ns_.find(r);
     if (r == options_.robot || heard == heard_ns_.end()) continue;  // never heard: not tied either
-    if (static_cast<double>(now_ns - heard->second) * 1e-9 > options_.absent_after_s) in.absent.insert(r);
+    if (static_cast<double>(now_ns - heard->second) * 1e-9 <= options_.absent_after_s) continue;
+    in.absent.insert(r);
+    auto& [timeout_s, tasks] = absent[r];
+    timeout_s = static_cast<double>(heard->second) * 1e-9 + options_.absent_after_s;
+    const auto report = peers_.find(r);
+    const auto T = mapper_.FrameOf(r);
+    if (report == peers_.end() || !T) continue;
+    for (const auto& t : report->second.tasks) tasks.push_back(*T * t.position);
   }
   if (!planners_) {
     planners_ = std::make_unique<RpcPlanners>(host_.participant(), options_.robot,
                                               RpcPlanners::Instances{options_.allocator, options_.loop_selector, options_.refiner}, std::chrono::seconds(2));
   }
   auto plan = explorer_.Tick(mapper_, in, *planners_);
+  absences_.Tick(in.now_s, absent, plan ? &*plan : nullptr);
   if (!plan) return Count("explore", plan.error());
   mapper_.CutEdges(plan->blocked_edges);  // the next tick allocates around them
   planning_ms_total_ += plan->allocate_ms + plan->select_ms + plan->refine_ms;

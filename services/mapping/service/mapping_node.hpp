@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 
+#include "cairn/explore/absence.hpp"
 #include "cairn/explore/explorer.hpp"
 #include "cairn/mapper/mapper.hpp"
 #include "cairn/mesh/clock.hpp"
@@ -90,6 +91,7 @@ class MappingNode {
   std::map<std::string, std::int64_t> heard_ns_;  ///< each peer's last task message (sim time)
   std::unique_ptr<explore::Planners> planners_;
   explore::Explorer explorer_;
+  explore::AbsenceWatch absences_;  ///< peers counted absent, and when their tasks were shared out
   explore::TickPlan last_plan_;
   std::unique_ptr<mesh::Reader<cairn_sim_VehicleStatus>> vehicle_;  ///< the base's controller: refusals
   std::int64_t status_ns_ = -1;  ///< stamp of the latest vehicle status
