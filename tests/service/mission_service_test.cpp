@@ -220,19 +220,19 @@ TEST(MissionService, RadioFaultsBeginAndEndOnTimeAndUnknownTargetsAreRefused) {
   EXPECT_NE(refused.error.find("fault 'kill:r9/mapping@0.5': no process 'r9/mapping' in this mission"), std::string::npos) << refused.error;
 }
 
-// A robot out of radio contact for 12 s (beyond the 5 s after which its peers count it absent)
-// and back: by the end it holds its peers' subgraphs as far as they made them (the deltas it
+// A robot out of radio contact for 30 s (the dropout goal's case; its peers count it absent after
+// 5 s) and back: by the end it holds its peers' subgraphs as far as they made them (the deltas it
 // missed asked for again), and they hold its.
 TEST(MissionService, ARobotCutOffCatchesUpOnThePeersSubgraphsWhenBack) {
   setenv("CAIRN_LEASE_S", "2", 1);
-  MissionSpec m = ShortMission(30.0);
+  MissionSpec m = ShortMission(48.0);
   m.robot_services = {"mapping", "allocator", "loop_selector", "tsp_refiner"};
-  m.faults = {*ParseFault("cut:r2@8+12")};
+  m.faults = {*ParseFault("cut:r2@8+30")};
   RunOptions o;
   o.bin_dir = BinDir();
   const MissionResult r = RunMission(m, testing::TestDomain(), o);
   ASSERT_EQ(r.exit_code, 0) << r.error;
-  ASSERT_DOUBLE_EQ(r.summary["faults"][0]["recovered_s"].get<double>(), 20.0);
+  ASSERT_DOUBLE_EQ(r.summary["faults"][0]["recovered_s"].get<double>(), 38.0);
   const auto& services = r.summary["metrics"]["services"];
   for (const char* holder : {"r1", "r2", "r3"}) {
     for (const char* maker : {"r1", "r2", "r3"}) {
@@ -258,8 +258,8 @@ TEST(MissionService, ARobotCutOffCatchesUpOnThePeersSubgraphsWhenBack) {
     const double shared_s = c["absent_shared_s_r2"].get<double>();
     EXPECT_GE(shared_s, timeout_s) << peer;
     EXPECT_LE(shared_s - timeout_s, 5.0) << peer;
-    EXPECT_GE(c["absent_back_s_r2"].get<double>(), 20.0) << peer;
-    EXPECT_LE(c["absent_back_s_r2"].get<double>(), 22.0) << peer;
+    EXPECT_GE(c["absent_back_s_r2"].get<double>(), 38.0) << peer;
+    EXPECT_LE(c["absent_back_s_r2"].get<double>(), 40.0) << peer;
     EXPECT_EQ(services["r2/mapping"]["counters"]["absences_" + std::string(peer)].get<double>(), 1.0);
   }
   const auto& cut = r.summary["faults"][0];
