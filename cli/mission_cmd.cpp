@@ -105,9 +105,10 @@ void PrintReport(const json& s) {
                 << " inter / " << Fixed(x.value("loop_closures_intra", 0.0), 0) << " intra\n";
       std::vector<std::vector<std::string>> rob = {{"ROBOT", "DISTANCE", "OVERLAP", "ATE (ESTIMATE)", "ATE (ODOMETRY)"}};
       const json robots = x.value("robots", json::object());
-      for (const auto& [id, r] : robots.items()) {
+      for (const auto& item : robots.items()) {
+        const json& r = item.value();  // not a structured binding: the lambda captures it
         auto m_or = [&](const char* k) { return r.contains(k) ? Fixed(r[k].get<double>(), 3) + " m" : std::string("-"); };
-        rob.push_back({id, Fixed(r.value("distance_m", 0.0), 1) + " m", Fixed(r.value("overlap_m", 0.0), 1) + " m", m_or("ate_m"), m_or("ate_odom_m")});
+        rob.push_back({item.key(), Fixed(r.value("distance_m", 0.0), 1) + " m", Fixed(r.value("overlap_m", 0.0), 1) + " m", m_or("ate_m"), m_or("ate_odom_m")});
       }
       PrintTable(rob);
     }

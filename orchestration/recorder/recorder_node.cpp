@@ -95,7 +95,8 @@ RecorderNode::RecorderNode(mesh::ServiceHost& host, RecorderOptions options)
 }
 
 void RecorderNode::DrainTracks() {
-  for (auto& [robot, t] : tracks_) {
+  for (auto& entry : tracks_) {
+    auto& t = entry.second;  // a reference, not a structured binding: the lambdas capture it
     t.odom_reader->Take([&](const nav_msgs_msg_dds__Odometry_& o, const dds_sample_info_t&) {
       Append(t.odom, FromPose(Seconds(o.header.stamp), o.pose.pose));
     });
