@@ -27,7 +27,7 @@ void AddBenchCommands(CLI::App& app, Context& ctx) {
   rc->add_option("--method", o.methods, "sga, sc++, iris or an SGA variant: sga-range, sga-mixed, sga-single, sga-ringkey (repeatable)")
       ->capture_default_str()
       ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single", "sga-ringkey"}));
-  rc->add_option("--lidar", o.lidars, "vlp16, hdl32, hdl64 (repeatable)")->capture_default_str()->check(CLI::IsMember({"vlp16", "hdl32", "hdl64"}));
+  rc->add_option("--lidar", o.lidars, "vlp16, hdl32, hdl64, os0-128, os1-64, os1-128 or rows:fov_up_deg:fov_down_deg[:cols] (repeatable)")->capture_default_str()->check(LidarCheck());
   rc->add_option("--kitti-dir", o.kitti_dir, "folder with the KITTI poses 00.txt, 00_times.txt, 05.txt")->capture_default_str();
   rc->add_option("--radius", o.revisit_radius_m, "revisit radius [m]")->capture_default_str()->check(CLI::Range(0.5, 100.0));
   rc->add_option("--spacing", o.keyframe_spacing_m, "keyframe spacing [m]")->capture_default_str()->check(CLI::Range(0.2, 50.0));

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "cairn/mesh/config.hpp"
+#include "cairn/sim/lidar.hpp"
 
 namespace cairn::cli {
 
@@ -73,6 +74,15 @@ mesh::ServiceRecord Context::Resolve(const std::string& name, std::chrono::milli
   for (const auto& r : live) names += (names.empty() ? "" : ", ") + r.instance;
   throw Failure("no live service '" + name + "' on mesh tag '" + config().run_tag + "'" +
                 (names.empty() ? std::string(" (none is running)") : " (live: " + names + ")"));
+}
+
+CLI::Validator LidarCheck() {
+  return CLI::Validator(
+      [](std::string& value) {
+        const auto model = sim::LidarPreset(value);
+        return model.ok() ? std::string() : model.error();
+      },
+      "LIDAR");
 }
 
 std::string Dump(const nlohmann::json& j, int indent) {

@@ -57,6 +57,9 @@ class Context {
   std::unique_ptr<mesh::Participant> participant_;
 };
 
+/// A --lidar value: a preset or a rows:fov_up_deg:fov_down_deg[:cols] spec (sim::LidarPreset).
+CLI::Validator LidarCheck();
+
 /// JSON text for people and programs; invalid UTF-8 from the wire becomes U+FFFD instead of an error.
 std::string Dump(const nlohmann::json& j, int indent = 2);
 

@@ -287,12 +287,12 @@ void AddDescribe(CLI::App& app) {
   cmd->add_option("--method", method, "sga, sc++, iris or an SGA variant")
       ->capture_default_str()
       ->check(CLI::IsMember({"sga", "sc++", "iris", "sga-range", "sga-mixed", "sga-single", "sga-ringkey"}));
-  cmd->add_option("--lidar", lidar, "range-image geometry for unorganized clouds: vlp16, hdl32, hdl64")
+  cmd->add_option("--lidar", lidar, "range-image geometry for unorganized clouds: vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]")
       ->capture_default_str()
-      ->check(CLI::IsMember({"vlp16", "hdl32", "hdl64"}));
+      ->check(LidarCheck());
   cmd->add_flag("--json", json, "one JSON object instead of text");
   cmd->callback([] {
-    const sim::LidarModel model = *sim::LidarPreset(lidar);
+    const sim::LidarModel model = *sim::LidarPreset(lidar);  // checked by LidarCheck
     const auto m = place_recognition::MakeDescriptor(method);
     nlohmann::json j = {{"method", method}, {"wire_bytes", m->WireBytes()}};
     auto describe = [&](const std::string& path, const char* role) {

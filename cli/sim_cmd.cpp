@@ -170,7 +170,7 @@ void AddSimCommands(CLI::App& app, Context& ctx) {
   auto* scan = simc->add_subcommand("scan", "one LiDAR scan at a pose, as an organized PCD");
   AddWorldFlags(scan, sf);
   scan->add_option("--pose", pose, "x,y,yaw of the vehicle [m, m, rad]; the sensor sits --height above the ground")->capture_default_str();
-  scan->add_option("--lidar", lidar, "vlp16, hdl32 or hdl64")->capture_default_str();
+  scan->add_option("--lidar", lidar, "vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]")->capture_default_str();
   scan->add_option("--height", height, "sensor height above the ground [m]")->capture_default_str()->check(CLI::Range(0.1, 5.0));
   scan->add_flag("--no-noise", no_noise, "exact ranges, no dropouts");
   scan->add_option("-o,--out", scan_out, "PCD file")->capture_default_str();

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--robots", robots, "robot ids (comma separated)")->required()->delimiter(',');
   app.add_option("--starts", starts, "start poses 'x,y,yaw;x,y,yaw;...' (default: the world's deployment area)");
   app.add_option("--seed", seed, "seed of odometry drift and LiDAR noise")->capture_default_str();
-  app.add_option("--lidar", lidar, "vlp16, hdl32 or hdl64")->capture_default_str();
+  app.add_option("--lidar", lidar, "vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]")->capture_default_str();
   app.add_option("--scan-hz", scan_hz, "scans per second per robot")->capture_default_str()->check(CLI::Range(0.1, 100.0));
   app.add_option("--drift-scale", drift_scale, "odometry drift relative to the default (0 = perfect)")->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));

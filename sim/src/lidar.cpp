@@ -3,7 +3,9 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <string>
 
 #include "cairn/sim/rng.hpp"
 
@@ -22,9 +24,45 @@ std::vector<double> Linear(double top, double bottom, int n) {
 
 double LidarModel::Azimuth(int column) const { return kPi - 2 * kPi * (column + 0.5) / columns; }
 
-std::vector<std::string> LidarPresetNames() { return {"vlp16", "hdl32", "hdl64"}; }
+std::vector<std::string> LidarPresetNames() { return {"vlp16", "hdl32", "hdl64", "os0-128", "os1-64", "os1-128"}; }
+
+namespace {
+
+// "rows:fov_up_deg:fov_down_deg[:cols]": rows beams spread evenly over the field of view.
+Result<LidarModel> GenericLidar(const std::string& spec) {
+  std::vector<std::string> parts(1);
+  for (const char c : spec) {
+    if (c == ':') {
+      parts.emplace_back();
+    } else {
+      parts.back() += c;
+    }
+  }
+  const std::string form = "LiDAR '" + spec + "': expected rows:fov_up_deg:fov_down_deg[:cols]";
+  if (parts.size() < 3 || parts.size() > 4) return Error{form};
+  std::vector<double> v;
+  for (const std::string& p : parts) {
+    char* end = nullptr;
+    const double x = std::strtod(p.c_str(), &end);
+    if (p.empty() || *end != '\0' || !std::isfinite(x)) return Error{form + " ('" + p + "' is not a number)"};
+    v.push_back(x);
+  }
+  const auto whole = [](double x) { return x == std::floor(x); };
+  if (!whole(v[0]) || v[0] < 2 || v[0] > 512) return Error{"LiDAR '" + spec + "': rows must be a whole number in [2, 512]"};
+  if (v[1] > 90 || v[2] < -90 || v[1] <= v[2]) return Error{"LiDAR '" + spec + "': the field of view must run from up to down within [-90, 90] deg, up above down"};
+  if (parts.size() == 4 && (!whole(v[3]) || v[3] < 16 || v[3] > 8192)) return Error{"LiDAR '" + spec + "': cols must be a whole number in [16, 8192]"};
+  LidarModel m;
+  m.name = spec;
+  m.elevation_deg = Linear(v[1], v[2], static_cast<int>(v[0]));
+  m.columns = parts.size() == 4 ? static_cast<int>(v[3]) : 1800;
+  m.max_range_m = 120;
+  return m;
+}
+
+}  // namespace
 
 Result<LidarModel> LidarPreset(const std::string& name) {
+  if (name.find(':') != std::string::npos) return GenericLidar(name);
   LidarModel m;
   m.name = name;
   if (name == "vlp16") {
@@ -39,8 +77,16 @@ Result<LidarModel> LidarPreset(const std::string& name) {
     m.elevation_deg = Linear(2.0, -24.8, 64);
     m.columns = 900;
     m.max_range_m = 120;
+  } else if (name == "os0-128") {  // Ouster OS0: 90 deg vertical field, 1024 columns in 10 Hz mode
+    m.elevation_deg = Linear(45, -45, 128);
+    m.columns = 1024;
+    m.max_range_m = 50;
+  } else if (name == "os1-64" || name == "os1-128") {  // Ouster OS1: 45 deg vertical field
+    m.elevation_deg = Linear(22.5, -22.5, name == "os1-64" ? 64 : 128);
+    m.columns = 1024;
+    m.max_range_m = 120;
   } else {
-    return Error{"unknown LiDAR '" + name + "' (vlp16, hdl32, hdl64)"};
+    return Error{"unknown LiDAR '" + name + "' (vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols])"};
   }
   return m;
 }

@@ -190,9 +190,45 @@ TEST(Lidar, PresetsAndErrors) {
   EXPECT_EQ(LidarPreset("hdl64")->rows(), 64);
   EXPECT_NEAR(LidarPreset("hdl64")->elevation_deg.back(), -24.8, 1e-9);
   EXPECT_EQ(LidarPreset("hdl32")->rows(), 32);
+  EXPECT_EQ(LidarPreset("os0-128")->rows(), 128);
+  EXPECT_NEAR(LidarPreset("os0-128")->elevation_deg.front(), 45, 1e-9);
+  EXPECT_EQ(LidarPreset("os1-64")->columns, 1024);
+  EXPECT_NEAR(LidarPreset("os1-128")->elevation_deg.back(), -22.5, 1e-9);
+  for (const std::string& name : LidarPresetNames()) EXPECT_TRUE(LidarPreset(name).ok()) << name;
   auto bad = LidarPreset("ouster");
   ASSERT_FALSE(bad.ok());
-  EXPECT_EQ(bad.error(), "unknown LiDAR 'ouster' (vlp16, hdl32, hdl64)");
+  EXPECT_EQ(bad.error(), "unknown LiDAR 'ouster' (vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols])");
+}
+
+// Any spinning LiDAR by rows and field of view (and columns): beams evenly spaced from up to down;
+// every malformed spec is refused with what is wrong.
+TEST(Lidar, AGenericSpinningLidarFromRowsAndFieldOfView) {
+  const auto m = LidarPreset("32:15:-25:1024");
+  ASSERT_TRUE(m.ok()) << m.error();
+  EXPECT_EQ(m->rows(), 32);
+  EXPECT_EQ(m->columns, 1024);
+  EXPECT_NEAR(m->elevation_deg.front(), 15, 1e-12);
+  EXPECT_NEAR(m->elevation_deg.back(), -25, 1e-12);
+  EXPECT_NEAR(m->elevation_deg[1] - m->elevation_deg[0], -40.0 / 31, 1e-12);
+  EXPECT_EQ(LidarPreset("16:15:-15")->columns, 1800);
+  const std::pair<const char*, const char*> bad[] = {
+      {"16:15", "expected rows:fov_up_deg:fov_down_deg[:cols]"},
+      {"16:15:-15:900:1", "expected rows:fov_up_deg:fov_down_deg[:cols]"},
+      {"16:up:-15", "'up' is not a number"},
+      {"16:15:-15:", "'' is not a number"},
+      {"16.5:15:-15", "rows must be a whole number in [2, 512]"},
+      {"1:15:-15", "rows must be a whole number in [2, 512]"},
+      {"16:-15:15", "up above down"},
+      {"16:95:-15", "within [-90, 90] deg"},
+      {"16:15:-15:8", "cols must be a whole number in [16, 8192]"},
+      {"16:nan:-15", "'nan' is not a number"},
+  };
+  for (const auto& [spec, why] : bad) {
+    const auto r = LidarPreset(spec);
+    ASSERT_FALSE(r.ok()) << spec;
+    EXPECT_NE(r.error().find(why), std::string::npos) << spec << ": " << r.error();
+    EXPECT_NE(r.error().find(std::string("'") + spec + "'"), std::string::npos) << r.error();
+  }
 }
 
 }  // namespace

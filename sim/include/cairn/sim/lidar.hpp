@@ -33,7 +33,11 @@ struct LidarModel {
 };
 
 /// "vlp16" (16 beams, +-15 deg, 1800 columns, 10 Hz, like VLP-16 / Helios-16), "hdl32" (32 beams,
-/// +10.67 / -30.67 deg, 1800 columns), "hdl64" (64 beams, +2 / -24.8 deg, 900 columns).
+/// +10.67 / -30.67 deg, 1800 columns), "hdl64" (64 beams, +2 / -24.8 deg, 900 columns), "os0-128"
+/// (128 beams, +-45 deg, 1024 columns), "os1-64" and "os1-128" (64 / 128 beams, +-22.5 deg, 1024
+/// columns), or any spinning LiDAR as "rows:fov_up_deg:fov_down_deg[:cols]" (beams evenly spaced,
+/// 1800 columns by default). Beams are taken as evenly spaced in elevation; a real sensor's own
+/// table differs by fractions of a degree, which a projection by the points' elevation absorbs.
 Result<LidarModel> LidarPreset(const std::string& name);
 std::vector<std::string> LidarPresetNames();
 
