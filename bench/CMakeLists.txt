@@ -8,7 +8,7 @@ cairn_warnings(cairn-bench-sim)
 
 find_package(PCL 1.13 CONFIG REQUIRED COMPONENTS common filters registration)
 add_executable(cairn-bench-localization localization_bench.cpp)
-target_link_libraries(cairn-bench-localization PRIVATE cairn::registration cairn::pose_graph cairn::place_recognition cairn::sim cairn::cloud_io ${PCL_LIBRARIES}
+target_link_libraries(cairn-bench-localization PRIVATE cairn::mapper cairn::registration cairn::pose_graph cairn::place_recognition cairn::sim cairn::cloud_io ${PCL_LIBRARIES}
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_include_directories(cairn-bench-localization SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 cairn_warnings(cairn-bench-localization)

@@ -5,6 +5,7 @@
 //   retrieval   SGA database of 1k and 10k keyframes: incremental add, KD-tree query + re-rank,
 //               with the full descriptor and with the ring key as the KD-tree's key
 #include <CLI/CLI.hpp>
+#include <sstream>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
@@ -27,6 +28,7 @@
 #include "cairn/sim/lidar.hpp"
 #include "cairn/sim/navgrid.hpp"
 #include "cairn/sim/rng.hpp"
+#include "cairn/mapper/loop_check.hpp"
 #include "cairn/sim/scene.hpp"
 #include "cairn/sim/worldgen.hpp"
 
@@ -305,17 +307,117 @@ void BenchRetrieval(nlohmann::json& out) {
   }
 }
 
+// The loop pipeline on real sweeps (data/real_scans/kitti00: five HDL-64E sweeps of KITTI 00, 4.3 m
+// apart, not de-skewed): each neighbouring pair through mapper::CheckLoop (the descriptors' yaw,
+// GICP, every gate), against KITTI's ground truth, beside PCL's GICP on the same loop clouds from
+// the same start in the same two passes (the coarse voxel and correspondence distance, then the
+// fine), with the same k, iteration cap and 1e-4 stopping rule (PCL's transformation and rotation
+// epsilons).
+void BenchKitti(const std::string& data, nlohmann::json& out) {
+  const std::string dir = data + "/real_scans/kitti00/";
+  std::ifstream poses(dir + "poses_velodyne.txt");
+  std::vector<Eigen::Isometry3d> truth;
+  for (std::string line; std::getline(poses, line);) {
+    std::istringstream ss(line);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) ss >> T.matrix()(r, c);
+    }
+    truth.push_back(T);
+  }
+  const char* frames[] = {"000000", "000005", "000010", "000015", "000019"};
+  const sim::LidarModel lidar = *sim::LidarPreset("hdl64");
+  std::vector<place_recognition::OrganizedScan> scans;
+  std::vector<registration::Points> clouds;
+  mapper::MapperConfig config;
+  config.flip_untied_yaw = true;  // as `cairn loop` runs it
+  for (const char* f : frames) {
+    auto file = cloud_io::ReadKittiBin(dir + "velodyne/" + f + ".bin");
+    if (!file || truth.size() != 5) {
+      std::printf("kitti: skipped (%s)\n", !file ? file.error().c_str() : "poses_velodyne.txt needs 5 poses");
+      return;
+    }
+    scans.push_back(place_recognition::ProjectToBeams(file->points, lidar.rows(), lidar.columns, lidar.elevation_deg.front(), lidar.elevation_deg.back()));
+    registration::Points c;
+    for (const auto& p : mapper::LoopCloud(mapper::MapCloud(registration::Sanitize(file->points, config.min_range_m, config.max_range_m).points, config), config)) {
+      c.push_back(p.cast<double>());
+    }
+    clouds.push_back(std::move(c));
+  }
+  std::printf("kitti: real HDL-64E sweeps of KITTI 00, neighbouring pairs (4.3 m), loop clouds at %.1f m; error against the ground truth\n",
+              config.cloud_voxel_m);
+  std::printf("  %-15s %8s %8s %7s %9s %9s %8s %10s %10s %8s\n", "pair", "distance", "yaw deg", "loop", "err m", "err deg", "ms", "PCL err m",
+              "PCL err deg", "PCL ms");
+  for (int k = 0; k + 1 < 5; ++k) {
+    const auto t0 = Steady::now();
+    const auto check = mapper::CheckLoop(scans[static_cast<std::size_t>(k)], scans[static_cast<std::size_t>(k) + 1], config);
+    const double ms = Ms(t0);
+    if (!check) continue;
+    const Eigen::Isometry3d T_truth = truth[static_cast<std::size_t>(k)].inverse() * truth[static_cast<std::size_t>(k) + 1];
+    const auto e = geometry::Difference(T_truth, check->verdict.forward.T_target_source);
+    auto to_pcl = [](const registration::Points& pts, double voxel) {
+      pcl::PointCloud<pcl::PointXYZ>::Ptr raw(new pcl::PointCloud<pcl::PointXYZ>), c(new pcl::PointCloud<pcl::PointXYZ>);
+      for (const auto& p : pts) raw->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+      pcl::VoxelGrid<pcl::PointXYZ> vg;
+      vg.setLeafSize(static_cast<float>(voxel), static_cast<float>(voxel), static_cast<float>(voxel));
+      vg.setInputCloud(raw);
+      vg.filter(*c);
+      return c;
+    };
+    // Our two passes (registration::Align): coarse voxel and correspondence distance first, then fine.
+    const registration::GicpOptions& o = config.gicp;
+    const auto t1 = Steady::now();
+    Eigen::Matrix4f T = check->T_guess.matrix().cast<float>();
+    for (const auto& [voxel, reach] : {std::pair{o.coarse_voxel_m, o.coarse_correspondence_m}, std::pair{o.voxel_m, o.max_correspondence_m}}) {
+      if (voxel <= 0) continue;
+      pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
+      gicp.setInputSource(to_pcl(clouds[static_cast<std::size_t>(k) + 1], voxel));
+      gicp.setInputTarget(to_pcl(clouds[static_cast<std::size_t>(k)], voxel));
+      gicp.setCorrespondenceRandomness(o.covariance_neighbours);
+      gicp.setMaxCorrespondenceDistance(reach);
+      gicp.setMaximumIterations(o.max_iterations);
+      gicp.setTransformationEpsilon(o.translation_epsilon_m);
+      gicp.setRotationEpsilon(o.rotation_epsilon_rad);
+      pcl::PointCloud<pcl::PointXYZ> aligned;
+      gicp.align(aligned, T);
+      T = gicp.getFinalTransformation();
+    }
+    const double pcl_ms = Ms(t1);
+    Eigen::Isometry3d T_pcl;
+    T_pcl.matrix() = T.cast<double>();
+    const auto ep = geometry::Difference(T_truth, T_pcl);
+    const std::string pair = std::string(frames[k]) + "-" + frames[k + 1];
+    const double yaw_deg = check->yaw_rad ? *check->yaw_rad * 180 / M_PI : NAN;
+    std::printf("  %-15s %8.3f %8.1f %7s %9.3f %9.3f %8.0f %10.3f %10.3f %8.0f\n", pair.c_str(), check->descriptor_distance, yaw_deg,
+                check->verdict.accepted ? "closed" : registration::GateName(check->verdict.failed), e.translation, e.rotation * 180 / M_PI, ms,
+                ep.translation, ep.rotation * 180 / M_PI, pcl_ms);
+    out["kitti"].push_back({{"pair", pair},
+                            {"descriptor_distance", check->descriptor_distance},
+                            {"yaw_deg", yaw_deg},
+                            {"accepted", check->verdict.accepted},
+                            {"registrations", check->tries},
+                            {"error_m", e.translation},
+                            {"error_deg", e.rotation * 180 / M_PI},
+                            {"ms", ms},
+                            {"pcl_error_m", ep.translation},
+                            {"pcl_error_deg", ep.rotation * 180 / M_PI},
+                            {"pcl_ms", pcl_ms}});
+  }
+  std::printf("  the sweeps are not de-skewed: at about 8.6 m/s a 0.1 s sweep smears up to 0.9 m at its seam, so no scan-to-scan\n"
+              "  registration reaches the ground truth exactly\n\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cairn-bench-localization: descriptor, retrieval, GICP and pose-graph speed"};
-  std::vector<std::string> sections = {"descriptor", "retrieval", "gicp", "pgo"};
+  std::vector<std::string> sections = {"descriptor", "retrieval", "gicp", "kitti", "pgo"};
   std::string data = "data";
   std::string json_path;
   int repeats = 3;
   bool plain = true;
-  app.add_option("sections", sections, "descriptor, retrieval, gicp, pgo (default all)")
-      ->check(CLI::IsMember({"descriptor", "retrieval", "gicp", "pgo"}));
+  app.add_option("sections", sections, "descriptor, retrieval, gicp, kitti, pgo (default all)")
+      ->check(CLI::IsMember({"descriptor", "retrieval", "gicp", "kitti", "pgo"}));
   app.add_option("--data", data, "the benchmark data folder")->capture_default_str();
   app.add_option("--repeats", repeats, "best of this many runs")->capture_default_str()->check(CLI::Range(1, 100));
   app.add_flag("!--no-plain", plain, "skip the plain Ceres recipe on torus3D (about 40 s)");
@@ -327,6 +429,7 @@ int main(int argc, char** argv) {
     if (s == "descriptor") BenchDescriptor(repeats, out);
     if (s == "retrieval") BenchRetrieval(out);
     if (s == "gicp") BenchGicp(data, repeats, out);
+    if (s == "kitti") BenchKitti(data, out);
     if (s == "pgo") BenchPgo(data, plain, out);
   }
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";

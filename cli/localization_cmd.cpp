@@ -10,6 +10,7 @@
 
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/trajectory.hpp"
+#include "cairn/mapper/loop_check.hpp"
 #include "cairn/place_recognition/database.hpp"
 #include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/gicp.hpp"
@@ -257,8 +258,9 @@ void AddRegister(CLI::App& app) {
   });
 }
 
-// A scan file as an organized scan: organized PCDs as they are (rows x columns, NaN holes),
-// anything else projected into the LiDAR model's range image.
+// A scan file as an organized scan: organized PCDs as they are (rows x columns, NaN holes), a
+// cloud with a ring field by its rings, anything else projected into the LiDAR model's range
+// image by elevation.
 place_recognition::OrganizedScan LoadScan(const std::string& path, const sim::LidarModel& lidar) {
   auto file = cloud_io::ReadCloud(path);
   if (!file) throw Failure(file.error(), 2);
@@ -269,10 +271,12 @@ place_recognition::OrganizedScan LoadScan(const std::string& path, const sim::Li
     s.xyz = file->points;
     s.range.resize(s.xyz.size());
     for (std::size_t i = 0; i < s.xyz.size(); ++i) s.range[i] = s.xyz[i].allFinite() ? s.xyz[i].norm() : 0.0f;
+  } else if (!file->ring.empty()) {
+    auto by_ring = place_recognition::ProjectByRing(file->points, file->ring, lidar.rows(), lidar.columns);
+    if (!by_ring) throw Failure(path + ": " + by_ring.error() + " (--lidar " + lidar.name + ")", 2);
+    s = std::move(*by_ring);
   } else {
-    const double up = lidar.elevation_deg.front(), down = lidar.elevation_deg.back();
-    const double half = 0.5 * (up - down) / std::max(1, lidar.rows() - 1);
-    s = place_recognition::ProjectToRangeImage(file->points, lidar.rows(), lidar.columns, up + half, down - half);
+    s = place_recognition::ProjectToBeams(file->points, lidar.rows(), lidar.columns, lidar.elevation_deg.front(), lidar.elevation_deg.back());
   }
   if (auto ok = place_recognition::Validate(s); !ok) throw Failure(path + ": " + ok.error(), 2);
   return s;
@@ -336,6 +340,105 @@ void AddDescribe(CLI::App& app) {
   });
 }
 
+// Each gate of registration::VerifyLoop in its order, with what it measured and its limit: passed
+// before the gate that refused, that one failed, the rest not run.
+nlohmann::json Gates(const mapper::LoopCheck& c, const registration::VerificationOptions& o) {
+  using registration::Gate;
+  const registration::LoopVerdict& v = c.verdict;
+  const auto verdict = [&](Gate g) {
+    if (v.accepted || (v.failed != Gate::kNone && static_cast<int>(g) < static_cast<int>(v.failed))) return "pass";
+    return g == v.failed ? "fail" : "not run";
+  };
+  const bool registered = v.failed != Gate::kDescriptor && v.forward.iterations > 0;
+  const auto both = [&](auto field) {
+    nlohmann::json j = {{"forward", registered ? nlohmann::json(field(v.forward)) : nlohmann::json(nullptr)}};
+    j["backward"] = v.backward ? nlohmann::json(field(*v.backward)) : nlohmann::json(nullptr);
+    return j;
+  };
+  nlohmann::json gates = nlohmann::json::array();
+  gates.push_back({{"gate", "descriptor"}, {"value", c.descriptor_distance}, {"limit", o.max_descriptor_distance}, {"verdict", verdict(Gate::kDescriptor)}});
+  gates.push_back({{"gate", "converged"}, {"iterations", both([](const registration::RegistrationResult& r) { return r.iterations; })},
+                   {"value", both([](const registration::RegistrationResult& r) { return r.converged; })}, {"verdict", verdict(Gate::kConverged)}});
+  gates.push_back({{"gate", "inliers"}, {"value", both([](const registration::RegistrationResult& r) { return r.inlier_ratio; })},
+                   {"limit", o.min_inlier_ratio}, {"verdict", verdict(Gate::kInliers)}});
+  gates.push_back({{"gate", "fitness"}, {"value", both([](const registration::RegistrationResult& r) { return r.fitness; })},
+                   {"limit", o.max_fitness_m2}, {"verdict", verdict(Gate::kFitness)}});
+  const bool ran5 = v.backward && (v.accepted || v.failed == Gate::kBidirectional || v.failed == Gate::kOdometry);
+  gates.push_back({{"gate", "bidirectional"},
+                   {"value", ran5 ? nlohmann::json({{"m", v.disagreement_m}, {"deg", v.disagreement_deg}}) : nlohmann::json(nullptr)},
+                   {"limit", {{"m", o.max_disagreement_m}, {"deg", o.max_disagreement_deg}}},
+                   {"verdict", o.bidirectional ? verdict(Gate::kBidirectional) : "not run"}});
+  gates.push_back({{"gate", "odometry"}, {"value", nullptr}, {"limit", o.max_odometry_chi2}, {"verdict", "not run"},
+                   {"why", "no predicted relative pose: the two scans' frames are not tied"}});
+  return gates;
+}
+
+void AddLoop(CLI::App& app) {
+  static std::string query, candidate, method = "sga", lidar = "vlp16";
+  static bool json = false, no_flip = false;
+  auto* cmd = app.add_subcommand("loop", "the loop pipeline on two scans: descriptor distance and yaw, GICP from that yaw, every gate, the verdict");
+  cmd->add_option("QUERY", query, "organized PCD (cairn sim scan), or any cloud (.pcd, .ply, KITTI .bin) projected per --lidar")->required();
+  cmd->add_option("CANDIDATE", candidate, "the same kinds; the loop maps its points into QUERY's frame")->required();
+  cmd->add_option("--method", method, "sga, sc++, iris or an SGA variant (the yaw comes from SGA's alignment; the others start GICP at no rotation)")
+      ->capture_default_str()
+      ->check(CLI::IsMember(place_recognition::DescriptorNames()));
+  cmd->add_option("--lidar", lidar, "range-image geometry for unorganized clouds: vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]")
+      ->capture_default_str()
+      ->check(LidarCheck());
+  cmd->add_flag("--no-flip", no_flip, "register from the descriptors' yaw only, as the mapper does by default (else also from that yaw turned by 180 deg when the first is refused)");
+  cmd->add_flag("--json", json, "one JSON object instead of text");
+  cmd->callback([] {
+    const sim::LidarModel model = *sim::LidarPreset(lidar);  // checked by LidarCheck
+    const place_recognition::OrganizedScan q = LoadScan(query, model), c = LoadScan(candidate, model);
+    mapper::MapperConfig config;
+    config.descriptor = method;
+    config.flip_untied_yaw = !no_flip;
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto check = mapper::CheckLoop(q, c, config);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (!check) throw Failure(check.error(), 2);
+    const registration::LoopVerdict& v = check->verdict;
+    const Eigen::Matrix4d M = v.forward.T_target_source.matrix();
+    const double yaw_deg = check->yaw_rad ? *check->yaw_rad * 180 / M_PI : NAN;
+    if (json) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (int i = 0; i < 4; ++i) rows.push_back({M(i, 0), M(i, 1), M(i, 2), M(i, 3)});
+      const nlohmann::json j = {{"accepted", v.accepted},
+                                {"method", method},
+                                {"T_query_candidate", rows},
+                                {"descriptor_distance", check->descriptor_distance},
+                                {"yaw_deg", check->yaw_rad ? nlohmann::json(yaw_deg) : nlohmann::json(nullptr)},
+                                {"registrations", check->tries},
+                                {"flipped", check->tries > 1},
+                                {"gates", Gates(*check, config.verify)},
+                                {"failed_gate", v.accepted ? nlohmann::json(nullptr) : nlohmann::json(registration::GateName(v.failed))},
+                                {"reason", v.reason},
+                                {"query", {{"file", query}, {"returns", q.returns()}, {"points", check->query_points}}},
+                                {"candidate", {{"file", candidate}, {"returns", c.returns()}, {"points", check->candidate_points}}},
+                                {"milliseconds", ms}};
+      std::cout << Dump(j) << "\n";
+      return;
+    }
+    std::printf("%s: %zu returns, %zu points to register\n", query.c_str(), q.returns(), check->query_points);
+    std::printf("%s: %zu returns, %zu points to register\n", candidate.c_str(), c.returns(), check->candidate_points);
+    std::printf("%s distance %.4f (gate %.2f)", method.c_str(), check->descriptor_distance, config.verify.max_descriptor_distance);
+    if (check->yaw_rad) std::printf(", yaw from the alignment %.1f deg", yaw_deg);
+    if (check->tries > 1) std::printf("; refused from it, registered again from it turned by 180 deg");
+    std::printf("\n");
+    if (v.failed != registration::Gate::kDescriptor) {
+      std::printf("T_query_candidate =\n");
+      for (int i = 0; i < 4; ++i) std::printf("  %12.8f %12.8f %12.8f %12.8f\n", M(i, 0), M(i, 1), M(i, 2), M(i, 3));
+      std::printf("GICP %s after %d iterations; fitness %.4f m^2; inlier ratio %.2f\n", v.forward.converged ? "converged" : "did NOT converge",
+                  v.forward.iterations, v.forward.fitness, v.forward.inlier_ratio);
+    }
+    if (v.accepted) {
+      std::printf("loop accepted (forward and backward agree within %.3f m, %.2f deg); %.0f ms\n", v.disagreement_m, v.disagreement_deg, ms);
+    } else {
+      std::printf("loop refused at the %s gate: %s; %.0f ms\n", registration::GateName(v.failed), v.reason.c_str(), ms);
+    }
+  });
+}
+
 }  // namespace
 
 void AddLocalizationCommands(CLI::App& app, Context&) {
@@ -343,6 +446,7 @@ void AddLocalizationCommands(CLI::App& app, Context&) {
   AddAte(app);
   AddRegister(app);
   AddDescribe(app);
+  AddLoop(app);
 }
 
 }  // namespace cairn::cli

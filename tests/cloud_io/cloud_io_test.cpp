@@ -74,12 +74,21 @@ TEST(Pcd, ExtraFieldsPaddingAndDoubleCoordinates) {
     EXPECT_EQ(c->points[i], Eigen::Vector3f(1.0f * i, 2, -3)) << i;
     EXPECT_EQ(c->intensity[i], 10.0f + i) << i;
   }
+  EXPECT_EQ(c->ring, (std::vector<int>{0, 0, 1, 1})) << "the driver's laser numbers";
   const auto doubles = Temp("double.pcd", "VERSION 0.7\nFIELDS x y z rgb\nSIZE 8 8 8 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 1\nPOINTS 1\n"
                                           "DATA ascii\n1.5 2.5 3.5 4294967295\n");
   const auto d = ReadPcd(doubles);
   ASSERT_TRUE(d.ok()) << d.error();
   EXPECT_EQ(d->points[0], Eigen::Vector3f(1.5f, 2.5f, 3.5f));
   EXPECT_TRUE(d->intensity.empty());
+  EXPECT_TRUE(d->ring.empty());
+  const auto half_ring = Temp("ring.pcd", "VERSION 0.7\nFIELDS x y z ring\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 2\nPOINTS 2\n"
+                                          "DATA ascii\n1 2 3 4\n1 2 3 1.5\n");
+  const auto r = ReadPcd(half_ring);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("point 1: ring 1.5"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("is not a laser number"), std::string::npos) << r.error();
+  std::filesystem::remove(half_ring);
   std::filesystem::remove(ouster);
   std::filesystem::remove(doubles);
 }

@@ -25,6 +25,46 @@ TEST(Scan, ProjectionFollowsTheSpinningLidarLayout) {
   EXPECT_TRUE(Validate(s).ok());
 }
 
+// Rows centred on the beams: 4 beams at +15, +5, -5, -15 deg; a point on each beam lands in its
+// row (the plain projection over +-15 deg would put the outer beams on the image's edges).
+TEST(Scan, ProjectionToBeamsCentresTheRowsOnTheBeams) {
+  std::vector<Eigen::Vector3f> pts;
+  for (const double deg : {15.0, 5.0, -5.0, -15.0}) pts.push_back({10, 0.1f, static_cast<float>(10 * std::tan(deg * M_PI / 180))});
+  const OrganizedScan s = ProjectToBeams(pts, 4, 8, 15, -15);
+  ASSERT_EQ(s.returns(), 4u);
+  for (int row = 0; row < 4; ++row) EXPECT_GT(s.Range(row, 3), 0) << row;
+}
+
+// A cloud with the driver's laser numbers: the ring is the row whichever way the rings count
+// (Velodyne from the lowest beam, Ouster from the highest), the same image either way.
+TEST(Scan, ProjectionByRingTakesTheRingAsTheRowEitherWayItCounts) {
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<int> up, down;  // ring 0 the lowest beam / the highest
+  for (int beam = 0; beam < 4; ++beam) {  // beam 0 the highest: +15, +5, -5, -15 deg
+    const double elevation = (15.0 - 10.0 * beam) * M_PI / 180;
+    for (int c = 0; c < 8; ++c) {
+      const double azimuth = M_PI - 2 * M_PI * (c + 0.5) / 8;
+      const double r = 5 + beam + 0.1 * c;
+      pts.push_back(Eigen::Vector3d(r * std::cos(elevation) * std::cos(azimuth), r * std::cos(elevation) * std::sin(azimuth), r * std::sin(elevation)).cast<float>());
+      up.push_back(3 - beam);
+      down.push_back(beam);
+    }
+  }
+  const auto a = ProjectByRing(pts, up, 4, 8), b = ProjectByRing(pts, down, 4, 8);
+  ASSERT_TRUE(a.ok()) << a.error();
+  ASSERT_TRUE(b.ok()) << b.error();
+  for (int row = 0; row < 4; ++row) {
+    for (int c = 0; c < 8; ++c) {
+      EXPECT_NEAR(a->Range(row, c), 5 + row + 0.1 * c, 1e-4) << row << " " << c;
+      EXPECT_EQ(a->Range(row, c), b->Range(row, c));
+    }
+  }
+  up[5] = 4;
+  EXPECT_EQ(ProjectByRing(pts, up, 4, 8).error(), "point 5: ring 4 outside the LiDAR's 4 rows");
+  up.pop_back();
+  EXPECT_EQ(ProjectByRing(pts, up, 4, 8).error(), "31 ring numbers for 32 points");
+}
+
 TEST(Scan, ValidateNamesTheProblem) {
   OrganizedScan s;
   EXPECT_EQ(Validate(s).error(), "scan is 0 x 0 (needs at least 2 rows and 8 columns)");

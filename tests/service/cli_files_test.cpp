@@ -1,4 +1,4 @@
-// The `cairn` verbs that work on files (pgo, ate, register, describe): their output, and bad input as one-line errors.
+// The `cairn` verbs that work on files (pgo, ate, register, describe, loop): their output, and bad input as one-line errors.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -182,6 +182,50 @@ TEST(CliFiles, DescribePrintsTheDescriptorAndTheDistance) {
   ExpectUsageError(Cairn({"describe", a, "--method", "netvlad"}), "--method");
   ExpectUsageError(Cairn({"describe", "/nonexistent.pcd"}), "/nonexistent.pcd");
   for (const auto& f : {a, b, c}) std::filesystem::remove(f);
+}
+
+// `cairn loop` on two simulated scans of a reverse revisit (2 m apart, turned half a way round):
+// closed with no guess, T_query_candidate the truth; on two real KITTI sweeps 16 m apart, refused
+// at a gate with exit code 0; the gates listed in order, each with its verdict.
+TEST(CliFiles, LoopClosesAReverseRevisitAndListsEveryGate) {
+  const std::string a = Temp("la.pcd"), b = Temp("lb.pcd");
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--pose", "0,0,0", "-o", a}).exit_code, 0);
+  ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--pose", "2,0.5,3.14159265", "-o", b}).exit_code, 0);
+  const auto r = Cairn({"loop", a, b, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_TRUE(j["accepted"].get<bool>()) << j.dump();
+  EXPECT_GT(std::abs(j["yaw_deg"].get<double>()), 170.0);
+  const auto& T = j["T_query_candidate"];
+  EXPECT_NEAR(T[0][3].get<double>(), 2.0, 0.1);
+  EXPECT_NEAR(T[1][3].get<double>(), 0.5, 0.1);
+  EXPECT_NEAR(T[0][0].get<double>(), -1.0, 1e-3);
+  std::vector<std::string> names;
+  for (const auto& g : j["gates"]) names.push_back(g["gate"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"descriptor", "converged", "inliers", "fitness", "bidirectional", "odometry"}));
+  EXPECT_EQ(j["gates"][4]["verdict"], "pass");
+  EXPECT_EQ(j["gates"][5]["verdict"], "not run");
+  EXPECT_LE(j["descriptor_distance"].get<double>(), j["gates"][0]["limit"].get<double>());
+  const auto text = Cairn({"loop", a, b});
+  EXPECT_NE(text.out.find("loop accepted"), std::string::npos) << text.out;
+
+  const std::string kitti = std::string(CAIRN_SOURCE_DIR) + "/data/real_scans/kitti00/velodyne/";
+  const auto far = Cairn({"loop", kitti + "000000.bin", kitti + "000019.bin", "--lidar", "hdl64", "--json"});
+  ASSERT_EQ(far.exit_code, 0) << far.err;
+  const json f = json::parse(far.out);
+  EXPECT_FALSE(f["accepted"].get<bool>());
+  EXPECT_GT(f["query"]["returns"].get<int>(), 30000) << "of the 64 x 900 image";
+  int failed = 0, not_run = 0;
+  for (const auto& g : f["gates"]) {
+    failed += g["verdict"] == "fail";
+    not_run += g["verdict"] == "not run";
+  }
+  EXPECT_EQ(failed, 1) << f.dump();
+  EXPECT_GE(not_run, 2);
+  EXPECT_FALSE(f["reason"].get<std::string>().empty());
+  ExpectUsageError(Cairn({"loop", a, b, "--lidar", "16:15"}), "expected rows:fov_up_deg:fov_down_deg[:cols]");
+  ExpectUsageError(Cairn({"loop", a, "/nonexistent.pcd"}), "/nonexistent.pcd");
+  for (const auto& p : {a, b}) std::filesystem::remove(p);
 }
 
 TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {

@@ -141,7 +141,7 @@ Result<CloudFile> ReadPcd(const std::string& path) {
     // What follows the header bounds every allocation below: a header cannot promise more than
     // the file holds (a corrupt or hostile one would otherwise allocate gigabytes).
     const std::size_t body = BytesLeft(in);
-    int ix = -1, iy = -1, iz = -1, ii = -1;
+    int ix = -1, iy = -1, iz = -1, ii = -1, ir = -1;
     std::size_t stride = 0, values = 0;
     for (std::size_t i = 0; i < fields.size(); ++i) {
       Field& f = fields[i];
@@ -149,6 +149,7 @@ Result<CloudFile> ReadPcd(const std::string& path) {
       if (f.name == "y") iy = static_cast<int>(i);
       if (f.name == "z") iz = static_cast<int>(i);
       if (f.name == "intensity") ii = static_cast<int>(i);
+      if (f.name == "ring") ir = static_cast<int>(i);
       f.offset = data == "ascii" ? values : stride;
       stride += f.size * f.count;
       values += f.count;
@@ -162,6 +163,12 @@ Result<CloudFile> ReadPcd(const std::string& path) {
     const std::size_t room = data == "ascii" ? std::min(points, body / (2 * values)) : std::min(points, body / stride);
     c.points.reserve(room);
     if (ii >= 0) c.intensity.reserve(room);
+    if (ir >= 0) c.ring.reserve(room);
+    // A ring is a laser's number: whole and at least 0.
+    const auto add_ring = [&](double v, std::size_t p) {
+      if (!(v >= 0 && v <= 65535 && v == std::floor(v))) fail("point " + std::to_string(p) + ": ring " + std::to_string(v) + " is not a laser number");
+      c.ring.push_back(static_cast<int>(v));
+    };
     if (data == "ascii") {
       std::vector<double> v(values);
       for (std::size_t p = 0; p < points; ++p) {
@@ -175,6 +182,7 @@ Result<CloudFile> ReadPcd(const std::string& path) {
         c.points.emplace_back(static_cast<float>(v[fields[ix].offset]), static_cast<float>(v[fields[iy].offset]),
                               static_cast<float>(v[fields[iz].offset]));
         if (ii >= 0) c.intensity.push_back(static_cast<float>(v[fields[ii].offset]));
+        if (ir >= 0) add_ring(v[fields[ir].offset], p);
       }
       return c;
     }
@@ -196,6 +204,7 @@ Result<CloudFile> ReadPcd(const std::string& path) {
                               static_cast<float>(Value(fields[iy], row + fields[iy].offset)),
                               static_cast<float>(Value(fields[iz], row + fields[iz].offset)));
         if (ii >= 0) c.intensity.push_back(static_cast<float>(Value(fields[ii], row + fields[ii].offset)));
+        if (ir >= 0) add_ring(Value(fields[ir], row + fields[ir].offset), p);
       }
     } else if (data == "binary_compressed") {
       std::uint32_t sizes[2];
@@ -216,6 +225,7 @@ Result<CloudFile> ReadPcd(const std::string& path) {
       for (std::size_t p = 0; p < points; ++p) {
         c.points.emplace_back(static_cast<float>(at(ix, p)), static_cast<float>(at(iy, p)), static_cast<float>(at(iz, p)));
         if (ii >= 0) c.intensity.push_back(static_cast<float>(at(ii, p)));
+        if (ir >= 0) add_ring(at(ir, p), p);
       }
     } else {
       fail("DATA '" + data + "' (expected ascii, binary or binary_compressed)");

@@ -73,6 +73,25 @@ topo::EdgeCheck EdgeCheckerFor(const topo::VoxelMap& map, const collision::Robot
 
 }  // namespace
 
+std::vector<Eigen::Vector3f> MapCloud(const registration::Points& returns, const MapperConfig& config) {
+  return AsFloat(registration::VoxelDownsample(returns, config.map_cloud_voxel_m));
+}
+
+std::vector<Eigen::Vector3f> LoopCloud(const std::vector<Eigen::Vector3f>& map_cloud, const MapperConfig& config) {
+  return AsFloat(registration::VoxelDownsample(AsDouble(map_cloud), config.cloud_voxel_m));
+}
+
+std::vector<Eigen::Isometry3d> UntiedGuesses(double yaw_rad, const MapperConfig& config) {
+  std::vector<Eigen::Isometry3d> guesses(1, Eigen::Isometry3d::Identity());
+  if (!std::isfinite(yaw_rad)) return guesses;
+  guesses[0].linear() = Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (config.flip_untied_yaw) {
+    guesses.push_back(Eigen::Isometry3d::Identity());
+    guesses[1].linear() = Eigen::AngleAxisd(yaw_rad + M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  }
+  return guesses;
+}
+
 void SetVehicleLimits(MapperConfig& config, double max_step_m, double max_slope_deg, double radius_m, double height_m) {
   // Ground heights are the means of the hits in 0.2 m cells: a step the vehicle cannot climb
   // shows across the cell that straddles it as two half steps, so the step test takes half the
@@ -242,11 +261,11 @@ Result<bool> Mapper::AddScan(std::int64_t stamp_ns, const place_recognition::Org
   kf.odometry.keyframe = static_cast<std::uint32_t>(own_.size());
   kf.odometry.stamp_ns = stamp_ns;
   kf.odometry.T_odom_keyframe = T_odom_now_;
-  kf.map_cloud = AsFloat(registration::VoxelDownsample(clean.points, config_.map_cloud_voxel_m));
+  kf.map_cloud = MapCloud(clean.points, config_);
   kf.odometry.T_previous_keyframe = own_.empty() ? Eigen::Isometry3d::Identity() : GroundLocked(Normalized(T_odom_last_kf_.inverse() * T_odom_now_), kf.map_cloud);
   kf.odometry.covariance = OdometryCovariance(kf.odometry.T_previous_keyframe);
   kf.descriptor = method_->Describe(scan);
-  kf.cloud = AsFloat(registration::VoxelDownsample(AsDouble(kf.map_cloud), config_.cloud_voxel_m));  // as a replay makes it
+  kf.cloud = LoopCloud(kf.map_cloud, config_);  // as a replay makes it
   records_.push_back(kf.odometry);
   records_.push_back(KeyframeDescriptor{robot_, kf.odometry.keyframe, kf.descriptor});
   records_.push_back(KeyframeCloud{robot_, "", kf.odometry.keyframe, 0, config_.map_cloud_voxel_m, kf.map_cloud});
@@ -731,17 +750,24 @@ void Mapper::Verify(std::uint32_t own_keyframe, int peer, std::uint32_t peer_key
   c.descriptor_distance = distance;
   const auto T_own = Estimate(self_, own_keyframe);
   const auto T_peer = Estimate(peer, peer_keyframe);
-  if (T_own && T_peer && Tied(config_.team[static_cast<std::size_t>(peer)])) {
-    c.T_guess = T_own->inverse() * *T_peer;
-    c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, own_keyframe, peer, peer_keyframe)};
-  } else if (const auto* sga = dynamic_cast<const place_recognition::SgaDescriptor*>(method_.get()); sga && peer_descriptor) {
-    const double yaw = sga->RelativeYaw(own_[own_keyframe].descriptor, *peer_descriptor);
-    if (std::isfinite(yaw)) c.T_guess.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  }
   // Both clouds are in their sensor frames; the loop is between the keyframes' base frames.
-  c.T_guess = config_.T_base_sensor.inverse() * c.T_guess * config_.T_base_sensor;
-  if (c.prediction) c.prediction->T_target_source = c.T_guess;
-  const registration::LoopVerdict v = TimedVerify(*Prepared(own_keyframe), source, c);
+  const auto in_sensor_frames = [&](const Eigen::Isometry3d& T_base) { return config_.T_base_sensor.inverse() * T_base * config_.T_base_sensor; };
+  std::vector<Eigen::Isometry3d> guesses;
+  if (T_own && T_peer && Tied(config_.team[static_cast<std::size_t>(peer)])) {
+    c.T_guess = in_sensor_frames(T_own->inverse() * *T_peer);
+    c.prediction = registration::LoopPrediction{c.T_guess, PredictionCovariance(self_, own_keyframe, peer, peer_keyframe)};
+    guesses.push_back(c.T_guess);
+  } else {
+    const auto* sga = dynamic_cast<const place_recognition::SgaDescriptor*>(method_.get());
+    const double yaw = sga && peer_descriptor ? sga->RelativeYaw(own_[own_keyframe].descriptor, *peer_descriptor) : NAN;
+    for (const Eigen::Isometry3d& g : UntiedGuesses(yaw, config_)) guesses.push_back(in_sensor_frames(g));
+  }
+  registration::LoopVerdict v;
+  for (const Eigen::Isometry3d& guess : guesses) {
+    c.T_guess = guess;
+    v = TimedVerify(*Prepared(own_keyframe), source, c);
+    if (v.accepted || v.failed == registration::Gate::kDescriptor) break;
+  }
   if (!v.accepted) return;
   const Eigen::Isometry3d T_a_b = config_.T_base_sensor * v.forward.T_target_source * config_.T_base_sensor.inverse();
   LoopClosure loop{robot_, config_.team[static_cast<std::size_t>(peer)], own_keyframe, peer_keyframe, T_a_b,
@@ -1059,7 +1085,7 @@ Result<void> Mapper::Replay(const Record& r) {
         OwnKeyframe kf = std::move(own_.back());
         own_.pop_back();
         kf.map_cloud = c->points;
-        kf.cloud = AsFloat(registration::VoxelDownsample(AsDouble(c->points), config_.cloud_voxel_m));
+        kf.cloud = LoopCloud(c->points, config_);
         AddKeyframe(std::move(kf), true);
       }
     }

@@ -1,6 +1,9 @@
 #include "cairn/place_recognition/scan.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 namespace cairn::place_recognition {
 
@@ -47,6 +50,53 @@ OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, in
     if (s.range[i] == 0 || r < s.range[i]) {
       s.range[i] = static_cast<float>(r);
       s.xyz[i] = p;
+    }
+  }
+  return s;
+}
+
+OrganizedScan ProjectToBeams(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double top_beam_deg, double bottom_beam_deg) {
+  const double half = rows > 1 ? 0.5 * (top_beam_deg - bottom_beam_deg) / (rows - 1) : 0.5;
+  return ProjectToRangeImage(points, rows, cols, top_beam_deg + half, bottom_beam_deg - half);
+}
+
+Result<OrganizedScan> ProjectByRing(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& ring, int rows, int cols) {
+  if (ring.size() != points.size()) return Error{std::to_string(ring.size()) + " ring numbers for " + std::to_string(points.size()) + " points"};
+  if (rows < 2 || cols < 8) return Error{"a range image of " + std::to_string(rows) + " x " + std::to_string(cols) + " (at least 2 x 8)"};
+  // Which way the rings count: by the mean elevation of the lowest and the highest ring seen.
+  int lo = rows, hi = -1;
+  std::vector<double> sum(static_cast<std::size_t>(rows), 0.0);
+  std::vector<int> n(static_cast<std::size_t>(rows), 0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (ring[i] < 0 || ring[i] >= rows) return Error{"point " + std::to_string(i) + ": ring " + std::to_string(ring[i]) + " outside the LiDAR's " + std::to_string(rows) + " rows"};
+    const Eigen::Vector3f& p = points[i];
+    const double r = p.norm();
+    if (!p.allFinite() || r < 1e-3) continue;
+    sum[static_cast<std::size_t>(ring[i])] += std::asin(p.z() / r);
+    ++n[static_cast<std::size_t>(ring[i])];
+    lo = std::min(lo, ring[i]);
+    hi = std::max(hi, ring[i]);
+  }
+  if (hi < 0) return Error{"no finite point"};
+  const auto mean = [&](int k) { return sum[static_cast<std::size_t>(k)] / n[static_cast<std::size_t>(k)]; };
+  const bool ring0_on_top = lo == hi || mean(lo) > mean(hi);  // row 0 is the highest beam
+  OrganizedScan s;
+  s.rows = rows;
+  s.cols = cols;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  s.xyz.assign(static_cast<std::size_t>(rows) * cols, Eigen::Vector3f(nan, nan, nan));
+  s.range.assign(s.xyz.size(), 0.0f);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f& p = points[i];
+    const double r = p.norm();
+    if (!p.allFinite() || r < 1e-3) continue;
+    const int row = ring0_on_top ? ring[i] : rows - 1 - ring[i];
+    int col = static_cast<int>(std::lround((M_PI - std::atan2(p.y(), p.x())) / (2 * M_PI) * cols - 0.5));
+    col = ((col % cols) + cols) % cols;
+    const std::size_t k = static_cast<std::size_t>(row) * cols + col;
+    if (s.range[k] == 0 || r < s.range[k]) {
+      s.range[k] = static_cast<float>(r);
+      s.xyz[k] = p;
     }
   }
   return s;

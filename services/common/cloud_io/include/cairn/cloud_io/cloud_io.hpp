@@ -14,6 +14,7 @@ namespace cairn::cloud_io {
 struct CloudFile {
   std::vector<Eigen::Vector3f> points;     ///< in file order; organized clouds keep NaN holes
   std::vector<float> intensity;            ///< empty when the file has none
+  std::vector<int> ring;                   ///< the laser of each point (a PCD "ring" field, as drivers write it); empty when none
   std::vector<Eigen::Vector3i> triangles;  ///< PLY faces (fans split into triangles)
   int width = 0, height = 1;               ///< PCD organization (height > 1: an organized scan)
 };

@@ -130,8 +130,21 @@ struct MapperConfig {
   /// no second-long keyframe). 0: all.
   int reintegrate_max = 0;
   double peer_exclusion_radius_m = 0.8;   ///< points this close to a tied peer's position are the peer [m]
+  /// A candidate between untied frames refused from the descriptors' yaw is registered again from
+  /// that yaw turned by 180 deg: a spectral alignment confuses front and back on a straight road
+  /// (two KITTI 00 sweeps 1.5 m apart put their saliency peaks half a turn apart). Off: one try.
+  bool flip_untied_yaw = false;
   bool dense_baseline = false;            ///< also broadcast every keyframe cloud (DCL-SLAM style)
 };
+
+/// A keyframe's clouds as the mapper keeps them (sensor frame): from a scan's returns within range
+/// (registration::Sanitize at min_range_m, max_range_m), the map cloud at map_cloud_voxel_m (its
+/// rays re-placed in the map), and from that the loop cloud at cloud_voxel_m (registration, the wire).
+std::vector<Eigen::Vector3f> MapCloud(const registration::Points& returns, const MapperConfig& config);
+std::vector<Eigen::Vector3f> LoopCloud(const std::vector<Eigen::Vector3f>& map_cloud, const MapperConfig& config);
+/// Where registration starts for a candidate between untied frames, in order: the descriptors'
+/// yaw (NaN: no rotation), then, with flip_untied_yaw, that yaw turned by 180 deg.
+std::vector<Eigen::Isometry3d> UntiedGuesses(double yaw_rad, const MapperConfig& config);
 
 /// The vehicle's limits as the robot model: what is traversable (steps tested at half the
 /// vehicle's: a step splits over two map cells) and which graph edges pass the FCL check (the

@@ -42,4 +42,14 @@ Result<void> Validate(const OrganizedScan& scan);
 OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double fov_up_deg,
                                   double fov_down_deg);
 
+/// The same with the rows centred on a LiDAR's beams: `rows` beams evenly spaced from
+/// top_beam_deg down to bottom_beam_deg (the image spans half a beam spacing beyond each).
+OrganizedScan ProjectToBeams(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double top_beam_deg, double bottom_beam_deg);
+
+/// Bins a cloud whose points say which laser they came from (a driver's `ring` field): the ring
+/// is the row, whichever way the driver counts (Velodyne's ring 0 is the lowest beam, Ouster's the
+/// highest: decided by the rings' mean elevations), the azimuth the column; the nearest point per
+/// cell. An error names a ring outside [0, rows) or a ring list that does not match the points.
+Result<OrganizedScan> ProjectByRing(const std::vector<Eigen::Vector3f>& points, const std::vector<int>& ring, int rows, int cols);
+
 }  // namespace cairn::place_recognition
