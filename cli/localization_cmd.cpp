@@ -4,13 +4,17 @@
 #include <cstdlib>
 #include <iostream>
 
+#include <algorithm>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <sstream>
 
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/trajectory.hpp"
 #include "cairn/mapper/loop_check.hpp"
+#include "recall.hpp"
 #include "cairn/place_recognition/database.hpp"
 #include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/gicp.hpp"
@@ -439,6 +443,97 @@ void AddLoop(CLI::App& app) {
   });
 }
 
+// The scans of a sequence folder (its velodyne/ subfolder where it has one, as KITTI's do): every
+// .bin, .pcd and .ply file, in name order.
+std::vector<std::string> SequenceScans(const std::string& dir) {
+  namespace fs = std::filesystem;
+  fs::path folder = dir;
+  if (fs::is_directory(folder / "velodyne")) folder /= "velodyne";
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) throw Failure(dir + ": not a folder", 2);
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(folder)) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".bin" || ext == ".pcd" || ext == ".ply")) files.push_back(e.path().string());
+  }
+  std::sort(files.begin(), files.end());
+  if (files.empty()) throw Failure(folder.string() + ": no scans (.bin, .pcd, .ply)", 2);
+  return files;
+}
+
+void AddRecall(CLI::App& app) {
+  static std::string dir, poses_path, times_path, lidar = "vlp16", svg;
+  static std::vector<std::string> methods;
+  static double radius = 10, exclusion = 30, rate_hz = 10;
+  static bool json = false;
+  auto* cmd = app.add_subcommand("recall", "AR@1 / AR@1% of the place descriptors on a folder of scans with KITTI-format poses (one session, KITTI style)");
+  cmd->add_option("SEQUENCE_DIR", dir, "the scans (.bin, .pcd, .ply; in its velodyne/ subfolder if it has one), in name order")->required();
+  cmd->add_option("--poses", poses_path, "KITTI poses, a 3x4 [R|t] per line, one per scan (default: SEQUENCE_DIR/poses.txt)");
+  cmd->add_option("--times", times_path, "a time per scan [s], one per line (default: the scans --rate apart)");
+  cmd->add_option("--rate", rate_hz, "scans per second when there is no --times file")->capture_default_str()->check(CLI::Range(0.01, 1000.0));
+  cmd->add_option("--lidar", lidar, "range-image geometry for unorganized clouds: vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]")
+      ->capture_default_str()
+      ->check(LidarCheck());
+  cmd->add_option("--method", methods, "descriptors to run (repeatable; default: every one, the mapper's default among them)")
+      ->check(CLI::IsMember(place_recognition::DescriptorNames()));
+  cmd->add_option("--radius", radius, "a revisit lies within this of the query [m]")->capture_default_str()->check(CLI::Range(0.1, 1000.0));
+  cmd->add_option("--exclusion", exclusion, "a revisit is at least this much older than the query [s]")->capture_default_str()->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--svg", svg, "also write an AR@1 chart (SVG)");
+  cmd->add_flag("--json", json, R"(one JSON object: {"default", "queries", "methods": {NAME: {"ar1", "ar1_pct"}}})");
+  cmd->callback([] {
+    const sim::LidarModel model = *sim::LidarPreset(lidar);  // checked by LidarCheck
+    const std::vector<std::string> files = SequenceScans(dir);
+    const std::string poses_file = poses_path.empty() ? (std::filesystem::path(dir) / "poses.txt").string() : poses_path;
+    const auto poses = geometry::ReadKittiPoses(poses_file);
+    if (!poses) throw Failure("--poses: " + poses.error(), 2);
+    if (poses->size() != files.size()) {
+      throw Failure(poses_file + ": " + std::to_string(poses->size()) + " poses for " + std::to_string(files.size()) + " scans", 2);
+    }
+    std::vector<double> stamps;
+    if (!times_path.empty()) {
+      std::ifstream in(times_path);
+      if (!in) throw Failure("--times " + times_path + ": cannot open", 2);
+      for (std::string token; in >> token;) {
+        char* end = nullptr;
+        const double t = std::strtod(token.c_str(), &end);
+        if (*end != '\0' || !std::isfinite(t)) throw Failure("--times " + times_path + ": '" + token + "' is not a time", 2);
+        stamps.push_back(t);
+      }
+      if (stamps.size() != files.size()) {
+        throw Failure("--times " + times_path + ": " + std::to_string(stamps.size()) + " times for " + std::to_string(files.size()) + " scans", 2);
+      }
+    } else {
+      for (std::size_t i = 0; i < files.size(); ++i) stamps.push_back(static_cast<double>(i) / rate_hz);
+    }
+    std::vector<place_recognition::OrganizedScan> scans;
+    std::vector<Eigen::Vector3d> positions;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+      scans.push_back(LoadScan(files[i], model));
+      positions.push_back((*poses)[i].translation());
+      if (!json && (i + 1) % 100 == 0) std::fprintf(stderr, "recall: %zu of %zu scans read\n", i + 1, files.size());
+    }
+    recall::RecallOptions o;
+    o.methods = methods.empty() ? place_recognition::DescriptorNames() : methods;
+    o.revisit_radius_m = radius;
+    o.exclusion_s = exclusion;
+    const std::string fallback = mapper::MapperConfig{}.descriptor;
+    const auto report = recall::RecallOnSequence(scans, positions, stamps, lidar, o);
+    if (!report) throw Failure(report.error(), 2);
+    if (!svg.empty()) std::ofstream(svg) << recall::RecallChart(*report);
+    if (json) {
+      nlohmann::json by = nlohmann::json::object();
+      for (const auto& row : report->rows) by[row.method] = {{"ar1", row.ar1}, {"ar1_pct", row.ar1pct}};
+      const std::size_t queries = report->rows.empty() ? 0 : report->rows.front().queries;
+      std::cout << Dump({{"default", fallback}, {"queries", queries}, {"scans", scans.size()}, {"methods", by}}) << "\n";
+      return;
+    }
+    std::printf("%zu scans, %zu queries with a revisit (within %.1f m, at least %.0f s older)\n", scans.size(),
+                report->rows.empty() ? 0 : report->rows.front().queries, radius, exclusion);
+    std::printf("%s", recall::FormatTable(*report).c_str());
+    std::printf("(the mapper's descriptor: %s)\n", fallback.c_str());
+  });
+}
+
 }  // namespace
 
 void AddLocalizationCommands(CLI::App& app, Context&) {
@@ -447,6 +542,7 @@ void AddLocalizationCommands(CLI::App& app, Context&) {
   AddRegister(app);
   AddDescribe(app);
   AddLoop(app);
+  AddRecall(app);
 }
 
 }  // namespace cairn::cli

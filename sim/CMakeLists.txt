@@ -8,7 +8,7 @@ cairn_library(sim
   SOURCES src/world.cpp src/worldgen.cpp src/world_file.cpp src/scene.cpp src/lidar.cpp src/navgrid.cpp
           src/vehicle.cpp src/odometry.cpp src/simulator.cpp src/render.cpp
   DEPS cairn::proto Eigen3::Eigen
-  PRIVATE_DEPS cairn::cloud_io cairn::yaml embree TBB::tbb yaml-cpp PNG::PNG)
+  PRIVATE_DEPS cairn::cloud_io cairn::geometry cairn::yaml embree TBB::tbb yaml-cpp PNG::PNG)
 target_link_libraries(cairn_sim PUBLIC TBB::tbb)
 
 add_executable(cairn-sim service/main.cpp service/sim_node.cpp)

@@ -28,7 +28,7 @@ namespace pr = place_recognition;
 
 struct Keyframe {
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
-  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  Eigen::Vector3d place = Eigen::Vector3d::Zero();  ///< where revisits are measured: (x, y, 0) in a world, the pose's position from a file
   double stamp = 0;
   std::vector<sim::RobotBody> others;  ///< other robots in view (dynamic occlusion)
 };
@@ -44,7 +44,7 @@ const std::vector<std::string> kScenarios = {"kitti00", "kitti05", "lateral", "r
 
 Keyframe At(const sim::World& w, double x, double y, double yaw, double stamp, double height) {
   Keyframe k;
-  k.xy = Eigen::Vector2d(x, y);
+  k.place = Eigen::Vector3d(x, y, 0);
   k.stamp = stamp;
   k.T_world_sensor.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   k.T_world_sensor.translation() = Eigen::Vector3d(x, y, w.terrain.Height(x, y) + height);
@@ -284,7 +284,7 @@ RecallRow Evaluate(const Scenario& s, const std::string& lidar, const std::strin
     for (const Keyframe& k : s.db) {
       if (k.stamp >= cutoff) continue;
       ++admissible;
-      revisit = revisit || (k.xy - q.xy).squaredNorm() <= r2;
+      revisit = revisit || (k.place - q.place).squaredNorm() <= r2;
     }
     if (!revisit) return;
     has[qi] = 1;
@@ -293,7 +293,7 @@ RecallRow Evaluate(const Scenario& s, const std::string& lidar, const std::strin
     const auto matches = db.Query(q_desc[qi], top, [&](const pr::PlaceEntry& e) { return e.stamp < cutoff; });
     qms[qi] = std::chrono::duration<double, std::milli>(Steady::now() - t0).count();
     for (std::size_t m = 0; m < matches.size(); ++m) {
-      const bool ok = (s.db[db.entry(matches[m].entry).keyframe].xy - q.xy).squaredNorm() <= r2;
+      const bool ok = (s.db[db.entry(matches[m].entry).keyframe].place - q.place).squaredNorm() <= r2;
       if (ok && m == 0) hit1[qi] = 1;
       if (ok) hitp[qi] = 1;
     }
@@ -354,6 +354,31 @@ Result<RecallReport> RunRecall(const RecallOptions& o) {
       }
     }
   }
+  return report;
+}
+
+Result<RecallReport> RecallOnSequence(const std::vector<pr::OrganizedScan>& scans, const std::vector<Eigen::Vector3d>& positions,
+                                      const std::vector<double>& stamps, const std::string& lidar, const RecallOptions& o) {
+  if (scans.size() != positions.size() || scans.size() != stamps.size()) {
+    return Error{std::to_string(scans.size()) + " scans, " + std::to_string(positions.size()) + " poses and " + std::to_string(stamps.size()) +
+                 " times: one of each per scan"};
+  }
+  for (const auto& m : o.methods) {
+    if (!pr::MakeDescriptor(m)) return Error{"unknown descriptor '" + m + "'"};
+  }
+  Scenario s;
+  s.name = "sequence";
+  s.single_session = true;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    Keyframe k;
+    k.place = positions[i];
+    k.stamp = stamps[i];
+    s.db.push_back(k);
+  }
+  s.queries = s.db;
+  RecallReport report;
+  report.revisit_radius_m = o.revisit_radius_m;
+  for (const auto& m : o.methods) report.rows.push_back(Evaluate(s, lidar, m, scans, scans, o));
   return report;
 }
 

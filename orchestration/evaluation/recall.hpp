@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
+#include "cairn/place_recognition/scan.hpp"
 #include "cairn/result.hpp"
 
 namespace cairn::recall {
@@ -48,6 +51,13 @@ struct RecallReport {
 
 std::vector<std::string> ScenarioNames();
 Result<RecallReport> RunRecall(const RecallOptions& options);
+
+/// AR@1 / AR@1% on a recorded sequence (KITTI style, one session): every scan is a database
+/// keyframe and a query matched against those at least exclusion_s older; a query has a true
+/// revisit where such a keyframe lies within revisit_radius_m of it (3-D distance between the
+/// positions). One row per method of `options.methods`, scenario "sequence".
+Result<RecallReport> RecallOnSequence(const std::vector<place_recognition::OrganizedScan>& scans, const std::vector<Eigen::Vector3d>& positions,
+                                      const std::vector<double>& stamps, const std::string& lidar, const RecallOptions& options);
 
 /// The table: one row per scenario and LiDAR, AR@1 / AR@1% per method, then the means.
 std::string FormatTable(const RecallReport& report);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cairn/geometry/trajectory.hpp"
 #include "cairn/sim/rng.hpp"
 #include "cairn/sim/world_file.hpp"
 
@@ -614,23 +615,14 @@ double SizeMetres(char size) {
 }
 
 Result<std::vector<Pose2>> LoadKittiRoute(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Error{path + ": cannot open the KITTI poses file"};
+  const auto poses = geometry::ReadKittiPoses(path);
+  if (!poses) return Error{poses.error()};
   std::vector<Pose2> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream ss(line);
-    double v[12];
-    for (double& x : v) {
-      if (!(ss >> x)) return Error{path + ":" + std::to_string(n) + ": expected 12 numbers (a 3x4 pose)"};
-    }
+  for (const Eigen::Isometry3d& T : *poses) {
     // Camera frame: x right, y down, z forward; the ground plane is camera x-z, yaw about camera y.
     // World: X = cam z, Y = -cam x. The camera's forward axis is its third column.
-    const double fx = v[2], fz = v[10];  // R * (0, 0, 1): forward in the frame of camera 0
-    out.push_back({v[11], -v[3], std::atan2(-fx, fz)});
+    const Eigen::Vector3d forward = T.linear().col(2);  // R * (0, 0, 1): forward in the frame of camera 0
+    out.push_back({T.translation().z(), -T.translation().x(), std::atan2(-forward.x(), forward.z())});
   }
   if (out.size() < 2) return Error{path + ": fewer than two poses"};
   return out;

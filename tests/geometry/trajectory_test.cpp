@@ -111,6 +111,28 @@ TEST(Ate, AssociatesByNearestTimestampWithinMaxDiff) {
   EXPECT_NE(none.error().find("only 0 poses associate"), std::string::npos);
 }
 
+// KITTI poses: 3x4 [R|t] rows, blank lines skipped; a short, long or non-finite line named.
+TEST(KittiPoses, ReadsTheRowsAndNamesABadLine) {
+  const auto good = ReadKittiPoses(TempFile("k.txt", "1 0 0 1.5 0 1 0 -2 0 0 1 0.25\n\n0 -1 0 3 1 0 0 4 0 0 1 5\n"));
+  ASSERT_TRUE(good.ok()) << good.error();
+  ASSERT_EQ(good->size(), 2u);
+  EXPECT_EQ((*good)[0].translation(), Eigen::Vector3d(1.5, -2, 0.25));
+  EXPECT_EQ((*good)[1].linear()(0, 1), -1);
+  EXPECT_EQ((*good)[1].translation(), Eigen::Vector3d(3, 4, 5));
+  const std::pair<const char*, const char*> bad[] = {
+      {"1 0 0 1 0 1 0 2 0 0 1\n", ":1: expected 12 numbers (a 3x4 pose)"},
+      {"1 0 0 1 0 1 0 2 0 0 1 3\n1 0 0 1 0 1 0 2 0 0 1 3 7\n", ":2: expected 12 numbers (a 3x4 pose), found more"},
+      {"1 0 0 nan 0 1 0 2 0 0 1 3\n", ":1: expected 12 numbers"},
+      {"\n", ": no pose"},
+  };
+  for (const auto& [text, why] : bad) {
+    const auto r = ReadKittiPoses(TempFile("kb.txt", text));
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_NE(r.error().find(why), std::string::npos) << r.error();
+  }
+  EXPECT_NE(ReadKittiPoses("/nonexistent.txt").error().find("cannot open"), std::string::npos);
+}
+
 TEST(Tum, RoundTripsAndRejectsBadFiles) {
   Trajectory t;
   for (int i = 0; i < 5; ++i) {

@@ -1,4 +1,4 @@
-// The `cairn` verbs that work on files (pgo, ate, register, describe, loop): their output, and bad input as one-line errors.
+// The `cairn` verbs that work on files (pgo, ate, register, describe, loop, recall): their output, and bad input as one-line errors.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -226,6 +226,56 @@ TEST(CliFiles, LoopClosesAReverseRevisitAndListsEveryGate) {
   ExpectUsageError(Cairn({"loop", a, b, "--lidar", "16:15"}), "expected rows:fov_up_deg:fov_down_deg[:cols]");
   ExpectUsageError(Cairn({"loop", a, "/nonexistent.pcd"}), "/nonexistent.pcd");
   for (const auto& p : {a, b}) std::filesystem::remove(p);
+}
+
+// `cairn recall` on a folder of scans: out along a street and back, 5 s apart (the way back's
+// queries revisit the way out, at least 30 s older); every descriptor by default, the mapper's
+// named as the default; the counts of poses and times checked against the scans.
+TEST(CliFiles, RecallOnAFolderOfScansWithKittiPoses) {
+  namespace fs = std::filesystem;
+  const fs::path dir = Temp("sequence");
+  fs::create_directories(dir / "velodyne");
+  std::ofstream poses(dir / "poses.txt");
+  int i = 0;
+  for (int leg = 0; leg < 2; ++leg) {
+    for (int k = 0; k < 9; ++k, ++i) {
+      const double x = leg == 0 ? -16 + 4 * k : 16 - 4 * k, yaw = leg == 0 ? 0 : M_PI, c = std::cos(yaw), s = std::sin(yaw);
+      char name[16];
+      std::snprintf(name, sizeof name, "%04d.pcd", i);
+      const std::string pose = std::to_string(x) + ",0," + std::to_string(yaw);
+      ASSERT_EQ(Cairn({"sim", "scan", "--world", "urban", "--pose", pose, "-o", (dir / "velodyne" / name).string()}).exit_code, 0);
+      poses << c << " " << -s << " 0 " << x << " " << s << " " << c << " 0 0 0 0 1 0\n";
+    }
+  }
+  poses.close();
+  const auto r = Cairn({"recall", dir.string(), "--rate", "0.2", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["default"], "sga");
+  EXPECT_EQ(j["scans"].get<int>(), 18);
+  EXPECT_GE(j["queries"].get<int>(), 5);
+  for (const char* m : {"sga", "sc++", "iris"}) {
+    ASSERT_TRUE(j["methods"].contains(m)) << j.dump();
+    EXPECT_GE(j["methods"][m]["ar1"].get<double>(), 0.0);
+    EXPECT_LE(j["methods"][m]["ar1"].get<double>(), j["methods"][m]["ar1_pct"].get<double>());
+  }
+  EXPECT_GE(j["methods"]["sga"]["ar1"].get<double>(), 0.5) << "reverse revisits of the same street";
+  // 1 Hz: no scan is 30 s older than another, so no query.
+  EXPECT_EQ(json::parse(Cairn({"recall", dir.string(), "--json", "--method", "sga", "--rate", "1"}).out)["queries"].get<int>(), 0);
+  const auto text = Cairn({"recall", dir.string(), "--rate", "0.2", "--method", "sga"});
+  EXPECT_NE(text.out.find("sequence"), std::string::npos) << text.out;
+  {
+    std::ofstream times(dir / "times.txt");
+    times << "0\n5\nten\n";
+  }
+  ExpectUsageError(Cairn({"recall", dir.string(), "--times", (dir / "times.txt").string()}), "'ten' is not a time");
+  {
+    std::ofstream short_poses(dir / "short.txt");
+    short_poses << "1 0 0 0 0 1 0 0 0 0 1 0\n";
+  }
+  ExpectUsageError(Cairn({"recall", dir.string(), "--poses", (dir / "short.txt").string()}), "1 poses for 18 scans");
+  ExpectUsageError(Cairn({"recall", "/nonexistent"}), "/nonexistent: not a folder");
+  fs::remove_all(dir);
 }
 
 TEST(CliFiles, BenchRecallPrintsTheTableAndWritesJsonAndSvg) {

@@ -36,6 +36,33 @@ Result<Eigen::Isometry3d> ReadTransform(const std::string& path) {
   return T;
 }
 
+Result<std::vector<Eigen::Isometry3d>> ReadKittiPoses(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open the KITTI poses file"};
+  std::vector<Eigen::Isometry3d> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::istringstream ss(line);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    std::string token;
+    for (int k = 0; k < 12; ++k) {
+      char* end = nullptr;
+      double x = 0;
+      if (!(ss >> token) || (x = std::strtod(token.c_str(), &end), *end != '\0') || !std::isfinite(x)) {
+        return Error{path + ":" + std::to_string(n) + ": expected 12 numbers (a 3x4 pose)"};
+      }
+      T.matrix()(k / 4, k % 4) = x;
+    }
+    if (ss >> token) return Error{path + ":" + std::to_string(n) + ": expected 12 numbers (a 3x4 pose), found more"};
+    out.push_back(T);
+  }
+  if (out.empty()) return Error{path + ": no pose"};
+  return out;
+}
+
 Result<Trajectory> ReadTum(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open the trajectory"};

@@ -27,6 +27,10 @@ Result<void> WriteTum(const std::string& path, const Trajectory& trajectory);
 /// not 0 0 0 1.
 Result<Eigen::Isometry3d> ReadTransform(const std::string& path);
 
+/// A KITTI poses file: a 3x4 [R|t] per line, row-major (12 numbers), blank lines skipped. An
+/// error names the line that is not 12 finite numbers, or a file with no pose.
+Result<std::vector<Eigen::Isometry3d>> ReadKittiPoses(const std::string& path);
+
 /// Rigid (and optionally scaled) alignment of point sets, Umeyama 1991: dst ~= s R src + t.
 struct Alignment {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
