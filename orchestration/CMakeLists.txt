@@ -38,7 +38,7 @@ find_package(TBB CONFIG REQUIRED)
 add_library(cairn_evaluation evaluation/recall.cpp)
 add_library(cairn::evaluation ALIAS cairn_evaluation)
 target_include_directories(cairn_evaluation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cairn_evaluation PUBLIC cairn::proto PRIVATE cairn::sim cairn::place_recognition cairn::report TBB::tbb)
+target_link_libraries(cairn_evaluation PUBLIC cairn::proto cairn::place_recognition PRIVATE cairn::sim cairn::report TBB::tbb)
 cairn_warnings(cairn_evaluation)
 
 # A scripted team mapping run (mapping tests, cairn-bench-mapping).
