@@ -10,6 +10,9 @@
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
 
+#include <tbb/parallel_for.h>
+
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -23,6 +26,7 @@
 #include "cairn/pose_graph/optimizer.hpp"
 #include "cairn/pose_graph/synthetic.hpp"
 #include "cairn/place_recognition/database.hpp"
+#include "cairn/place_recognition/scan.hpp"
 #include "cairn/place_recognition/sga.hpp"
 #include "cairn/registration/gicp.hpp"
 #include "cairn/sim/lidar.hpp"
@@ -404,7 +408,61 @@ void BenchKitti(const std::string& data, nlohmann::json& out) {
                             {"pcl_ms", pcl_ms}});
   }
   std::printf("  the sweeps are not de-skewed: at about 8.6 m/s a 0.1 s sweep smears up to 0.9 m at its seam, so no scan-to-scan\n"
-              "  registration reaches the ground truth exactly\n\n");
+              "  registration reaches the ground truth exactly\n");
+
+  // Where the real pairs' descriptor distances land against the simulator's: the kitti world
+  // (roads along KITTI 00's first kilometre), HDL-64E scans 1.73 m up as on the car, pairs 4.3 m
+  // apart along the route (positives, as the real neighbours) and pairs more than 50 m apart
+  // (negatives).
+  auto world = sim::MakeWorld({"kitti", 'S', 1, data + "/kitti_poses/00.txt"});
+  if (!world || world->routes.empty()) {
+    std::printf("  simulated distances: skipped (%s)\n\n", world ? "no route" : world.error().c_str());
+    return;
+  }
+  const sim::Scene scene(*world);
+  const sim::BeamTable beams = sim::MakeBeamTable(lidar);
+  const auto& route = world->routes[0];
+  std::vector<std::size_t> at;  // a route pose every 4.3 m, over the first 1000 m
+  double since = 0, total = 0;
+  for (std::size_t i = 1; i < route.size() && total < 1000; ++i) {
+    const double d = std::hypot(route[i].x - route[i - 1].x, route[i].y - route[i - 1].y);
+    since += d;
+    total += d;
+    if (since >= 4.3) {
+      since = 0;
+      at.push_back(i);
+    }
+  }
+  std::vector<place_recognition::OrganizedScan> sim_scans(at.size());
+  tbb::parallel_for(std::size_t{0}, at.size(), [&](std::size_t k) {
+    const sim::Pose2& p = route[at[k]];
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(p.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(p.x, p.y, world->terrain.Height(p.x, p.y) + 1.73);
+    sim_scans[k] = place_recognition::ToOrganizedScan(sim::CastScan(scene, lidar, beams, T, -1, 7000 + k));
+  });
+  const auto sga = place_recognition::MakeDescriptor("sga");
+  std::vector<place_recognition::Descriptor> d(sim_scans.size());
+  tbb::parallel_for(std::size_t{0}, sim_scans.size(), [&](std::size_t k) { d[k] = sga->Describe(sim_scans[k]); });
+  std::vector<double> positive, negative;
+  for (std::size_t k = 0; k + 1 < d.size(); ++k) positive.push_back(sga->Distance(d[k], d[k + 1]));
+  for (std::size_t k = 0; k < d.size(); k += 3) {
+    for (std::size_t j = k + 1; j < d.size(); j += 7) {
+      const sim::Pose2 &a = route[at[k]], &b = route[at[j]];
+      if (std::hypot(a.x - b.x, a.y - b.y) > 50) negative.push_back(sga->Distance(d[k], d[j]));
+    }
+  }
+  auto quantiles = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    auto q = [&](double f) { return v.empty() ? NAN : v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))]; };
+    return std::array<double, 5>{q(0.05), q(0.25), q(0.5), q(0.75), q(0.95)};
+  };
+  const auto qp = quantiles(positive), qn = quantiles(negative);
+  std::printf("  SGA distance, simulated kitti world (HDL-64E 1.73 m up), quantiles 5 / 25 / 50 / 75 / 95 %%:\n");
+  std::printf("    4.3 m apart (%3zu pairs): %.3f / %.3f / %.3f / %.3f / %.3f\n", positive.size(), qp[0], qp[1], qp[2], qp[3], qp[4]);
+  std::printf("    > 50 m apart (%3zu pairs): %.3f / %.3f / %.3f / %.3f / %.3f\n", negative.size(), qn[0], qn[1], qn[2], qn[3], qn[4]);
+  std::printf("    the real neighbours above: the 'distance' column; the gate is %.2f\n\n", config.verify.max_descriptor_distance);
+  out["kitti_sim_distances"] = {{"positive_quantiles", qp}, {"negative_quantiles", qn}, {"positives", positive.size()}, {"negatives", negative.size()}};
 }
 
 }  // namespace
