@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "cairn/wire/sample.hpp"
@@ -107,6 +108,64 @@ TEST(TaskViewpoints, APlaceThatIsNotFiniteIsRefusedByName) {
   wire::Owned<cairn_team_TaskViewpoints> m;
   ToWire("r1", {}, std::nullopt, graph, *m, {{1, 1, 0}, {std::nan(""), 0, 0}});
   EXPECT_EQ(FromWire(*m, "r1").error(), "spent place 1 is not finite");
+}
+
+// A sweep as a driver writes it: x y z (float32) and ring (uint16), 4 beams at +15, +5, -5, -15
+// deg, 16 columns. Organized (height 4) or flattened (height 1, the points in any order).
+void Sweep(sensor_msgs_msg_dds__PointCloud2_& c, bool flat, bool with_ring) {
+  const int rows = 4, cols = 16;
+  c.height = flat ? 1 : rows;
+  c.width = flat ? rows * cols : cols;
+  const char* names[] = {"x", "y", "z", "ring"};
+  auto f = wire::Resize(c.fields, with_ring ? 4 : 3);
+  for (std::uint32_t i = 0; i < f.size(); ++i) {
+    wire::SetString(f[i].name, names[i]);
+    f[i].offset = 4 * i;
+    f[i].datatype = i < 3 ? 7 : 4;
+    f[i].count = 1;
+  }
+  c.point_step = 16;
+  c.row_step = c.point_step * c.width;
+  auto data = wire::Resize(c.data, c.row_step * c.height);
+  for (int k = 0; k < rows * cols; ++k) {
+    const int slot = flat ? (k * 7) % (rows * cols) : k;  // flattened: shuffled
+    const int r = k / cols, col = k % cols;
+    const double elevation = (15.0 - 10.0 * r) * std::numbers::pi / 180, azimuth = std::numbers::pi - 2 * std::numbers::pi * (col + 0.5) / cols;
+    const double range = 5 + r + 0.1 * col;
+    const float xyz[3] = {static_cast<float>(range * std::cos(elevation) * std::cos(azimuth)), static_cast<float>(range * std::cos(elevation) * std::sin(azimuth)),
+                          static_cast<float>(range * std::sin(elevation))};
+    std::memcpy(data.data() + 16 * slot, xyz, 12);
+    const std::uint16_t ring = static_cast<std::uint16_t>(3 - r);  // Velodyne's way: ring 0 the lowest beam
+    std::memcpy(data.data() + 16 * slot + 12, &ring, 2);
+  }
+}
+
+// The same sweep organized, flattened with its rings, and flattened without them comes out as the
+// same range image; flattened with no layout it is refused, naming --lidar.
+TEST(PointCloud2, AnUnorganizedSweepIsBinnedByRingOrElevation) {
+  wire::Owned<sensor_msgs_msg_dds__PointCloud2_> organized, by_ring, by_elevation;
+  Sweep(*organized, false, true);
+  Sweep(*by_ring, true, true);
+  Sweep(*by_elevation, true, false);
+  const place_recognition::BeamLayout layout{4, 16, 15, -15};
+  const auto a = FromPointCloud2(*organized);
+  ASSERT_TRUE(a.ok()) << a.error();
+  for (const auto* c : {&*by_ring, &*by_elevation}) {
+    const auto b = FromPointCloud2(*c, &layout);
+    ASSERT_TRUE(b.ok()) << b.error();
+    ASSERT_EQ(b->rows, 4);
+    ASSERT_EQ(b->cols, 16);
+    for (int r = 0; r < 4; ++r) {
+      for (int col = 0; col < 16; ++col) EXPECT_NEAR(b->Range(r, col), a->Range(r, col), 1e-5) << r << " " << col;
+    }
+  }
+  const auto refused = FromPointCloud2(*by_ring);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("needs the LiDAR's layout: --lidar"), std::string::npos) << refused.error();
+  const place_recognition::BeamLayout fewer{2, 16, 15, -15};
+  const auto outside = FromPointCloud2(*by_ring, &fewer);
+  ASSERT_FALSE(outside.ok());
+  EXPECT_NE(outside.error().find("outside the LiDAR's 2 rows"), std::string::npos) << outside.error();
 }
 
 }  // namespace

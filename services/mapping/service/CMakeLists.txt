@@ -8,5 +8,5 @@ target_include_directories(cairn_planner_client PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cairn_planner_client PUBLIC cairn::explore cairn::mesh cairn::proto)
 cairn_warnings(cairn_planner_client)
 add_executable(cairn-mapping main.cpp mapping_node.cpp)
-target_link_libraries(cairn-mapping PRIVATE cairn_mapping_convert cairn_planner_client cairn::mesh spdlog::spdlog CLI11::CLI11)
+target_link_libraries(cairn-mapping PRIVATE cairn_mapping_convert cairn_planner_client cairn::mesh cairn::sim spdlog::spdlog CLI11::CLI11)
 cairn_warnings(cairn-mapping)

@@ -371,11 +371,12 @@ Result<mapper::Record> Decode(std::string_view channel, std::span<const std::uin
   return Error{"unknown record channel '" + std::string(channel) + "'"};
 }
 
-Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_dds__PointCloud2_& c) {
-  int ox = -1, oy = -1, oz = -1;
+Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_dds__PointCloud2_& c, const place_recognition::BeamLayout* unorganized) {
+  int ox = -1, oy = -1, oz = -1, oring = -1;
   for (const auto& f : wire::Elements(c.fields)) {
     const std::string_view name = wire::View(f.name);
     const int off = static_cast<int>(f.offset);
+    if (name == "ring" && f.datatype == 4 /* UINT16 */) oring = off;
     if (f.datatype != 7 /* FLOAT32 */) continue;
     if (name == "x") ox = off;
     if (name == "y") oy = off;
@@ -383,37 +384,56 @@ Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_d
   }
   if (ox < 0 || oy < 0 || oz < 0) return Error{"points: no float32 x, y and z fields"};
   if (c.is_bigendian) return Error{"points: big-endian clouds are not supported"};
-  if (c.height < 2 || c.width < 8 || static_cast<std::size_t>(c.height) * c.width > 2'000'000) {
-    return Error{"points: " + N(c.height) + " x " + N(c.width) + " is not an organized scan of at most 2M points"};
+  const bool organized = c.height >= 2;
+  if (!organized && !unorganized) {
+    return Error{"points: " + N(c.height) + " x " + N(c.width) + " is not an organized scan (an unorganized one needs the LiDAR's layout: --lidar)"};
   }
-  const int top = std::max({ox, oy, oz}) + 4;
+  if (c.height < 1 || c.width < 8 || static_cast<std::size_t>(c.height) * c.width > 2'000'000) {
+    return Error{"points: " + N(c.height) + " x " + N(c.width) + " is not a scan of at most 2M points"};
+  }
+  const int top = std::max({ox + 4, oy + 4, oz + 4, oring >= 0 ? oring + 2 : 0});  // the end of the last field read
   if (c.point_step < static_cast<std::uint32_t>(top) || c.row_step < c.point_step * c.width ||
       c.data._length < static_cast<std::size_t>(c.row_step) * c.height) {
     return Error{"points: data (" + N(c.data._length) + " bytes) does not hold " + N(c.height) + " rows of " + N(c.row_step) + " bytes"};
+  }
+  const std::uint8_t* base = c.data._buffer;
+  // A point as a return: inf or huge values are bad returns, a hole like NaN.
+  const auto point = [&](std::uint32_t r, std::uint32_t col) {
+    const std::uint8_t* p = base + static_cast<std::size_t>(r) * c.row_step + static_cast<std::size_t>(col) * c.point_step;
+    float v[3];
+    std::memcpy(&v[0], p + ox, 4);
+    std::memcpy(&v[1], p + oy, 4);
+    std::memcpy(&v[2], p + oz, 4);
+    const Eigen::Vector3f q(v[0], v[1], v[2]);
+    return q.allFinite() && q.norm() < 1e4f ? q : Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
+  };
+  if (!organized) {
+    std::vector<Eigen::Vector3f> points(c.width);
+    std::vector<int> ring;
+    for (std::uint32_t i = 0; i < c.width; ++i) points[i] = point(0, i);
+    if (oring >= 0) {
+      ring.resize(c.width);
+      for (std::uint32_t i = 0; i < c.width; ++i) {
+        std::uint16_t r = 0;
+        std::memcpy(&r, base + static_cast<std::size_t>(i) * c.point_step + oring, 2);
+        ring[i] = r;
+      }
+      auto s = place_recognition::ProjectByRing(points, ring, unorganized->rows, unorganized->cols);
+      if (!s) return Error{"points: " + s.error()};
+      return s;
+    }
+    return place_recognition::ProjectToBeams(points, unorganized->rows, unorganized->cols, unorganized->top_beam_deg, unorganized->bottom_beam_deg);
   }
   place_recognition::OrganizedScan s;
   s.rows = static_cast<int>(c.height);
   s.cols = static_cast<int>(c.width);
   s.xyz.resize(static_cast<std::size_t>(s.rows) * s.cols);
   s.range.resize(s.xyz.size());
-  const std::uint8_t* base = c.data._buffer;
   for (int r = 0; r < s.rows; ++r) {
     for (int col = 0; col < s.cols; ++col) {
-      const std::uint8_t* p = base + static_cast<std::size_t>(r) * c.row_step + static_cast<std::size_t>(col) * c.point_step;
-      float v[3];
-      std::memcpy(&v[0], p + ox, 4);
-      std::memcpy(&v[1], p + oy, 4);
-      std::memcpy(&v[2], p + oz, 4);
       const std::size_t i = static_cast<std::size_t>(r) * s.cols + col;
-      const Eigen::Vector3f q(v[0], v[1], v[2]);
-      // Inf or huge values are bad returns: a hole, like NaN.
-      if (q.allFinite() && q.norm() < 1e4f) {
-        s.xyz[i] = q;
-        s.range[i] = q.norm();
-      } else {
-        s.xyz[i] = Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-        s.range[i] = 0;
-      }
+      s.xyz[i] = point(static_cast<std::uint32_t>(r), static_cast<std::uint32_t>(col));
+      s.range[i] = s.xyz[i].allFinite() ? s.xyz[i].norm() : 0.0f;
     }
   }
   return s;

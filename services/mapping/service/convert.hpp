@@ -75,7 +75,11 @@ Result<mapper::Record> Decode(std::string_view channel, std::span<const std::uin
 
 /// An organized scan from the simulator's (or a driver's) PointCloud2: float32 x, y, z fields,
 /// height = rows, width = columns, NaN where nothing returned.
-Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_dds__PointCloud2_& cloud);
+/// An organized cloud (height > 1) as it is; with a layout, also an unorganized one (height 1, as
+/// a driver writes a sweep): by its `ring` field (uint16, as Velodyne and Ouster drivers write it)
+/// where it has one, else by elevation into the layout's range image.
+Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_dds__PointCloud2_& cloud,
+                                                         const place_recognition::BeamLayout* unorganized = nullptr);
 /// The base pose of an Odometry message.
 Result<Eigen::Isometry3d> FromOdometry(const nav_msgs_msg_dds__Odometry_& odom);
 

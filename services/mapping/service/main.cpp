@@ -5,6 +5,7 @@
 
 #include "cairn/geometry/se3.hpp"
 #include "cairn/mesh/names.hpp"
+#include "cairn/sim/lidar.hpp"
 #include "mapping_node.hpp"
 
 int main(int argc, char** argv) {
@@ -46,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-loop-detour", x.max_loop_detour_m, "metres a loop waypoint may add to the drive (0: any)")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
   app.add_option("--region", x.region_half_m, "half side of the local planning region R_p [m]")->capture_default_str()->check(CLI::Range(3.0, 100.0));
   app.add_option("--allocator-iterations", x.allocator_iterations, "the allocator's ruin-and-recreate rounds (no clock)")->capture_default_str()->check(CLI::Range(1, 100000));
+  std::string lidar;
+  app.add_option("--lidar", lidar, "take unorganized scans too (a driver's PointCloud2 of height 1), binned by ring or elevation into this LiDAR's range image: vlp16, hdl32, hdl64, os0-128, os1-64, os1-128, or rows:fov_up_deg:fov_down_deg[:cols]");
   app.add_option("--absent-after", options.absent_after_s, "a peer silent this long [s] has its tasks shared out")->capture_default_str()->check(CLI::Range(1.0, 3600.0));
   app.add_option("--allocator", options.allocator, "allocator instance to call (default <robot>/allocator)");
   app.add_option("--loop-selector", options.loop_selector, "loop selector instance to call (default <robot>/loop_selector)");
@@ -61,6 +64,11 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   return cairn::mesh::ServiceMain("mapping", [&](cairn::mesh::Domain& domain) {
     if (auto ok = cairn::mesh::ValidateRobotIds(team); !ok) throw ConfigError("--team: " + ok.error());
+    if (!lidar.empty()) {
+      const auto model = cairn::sim::LidarPreset(lidar);
+      if (!model) throw ConfigError("--lidar: " + model.error());
+      options.lidar = cairn::place_recognition::BeamLayout{model->rows(), model->columns, model->elevation_deg.front(), model->elevation_deg.back()};
+    }
     if (std::find(team.begin(), team.end(), options.robot) == team.end()) throw ConfigError("--robot '" + options.robot + "' is not in --team");
     config.team = team;
     config.loop_closure = !no_loop_closure;

@@ -158,7 +158,7 @@ void MappingNode::DrainSensors() {
     while (odometry_.size() > kOdometryKept) odometry_.erase(odometry_.begin());
   });
   points_.Take([&](const sensor_msgs_msg_dds__PointCloud2_& c, const dds_sample_info_t&) {
-    auto scan = FromPointCloud2(c);
+    auto scan = FromPointCloud2(c, options_.lidar ? &*options_.lidar : nullptr);
     if (!scan) return Count("scan", scan.error());
     const std::int64_t stamp = Nanoseconds(c.header.stamp);
     if (last_scan_ns_ >= 0 && stamp > last_scan_ns_) scan_period_ns_ = scan_period_ns_ > 0 ? std::min(scan_period_ns_, stamp - last_scan_ns_) : stamp - last_scan_ns_;

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -39,6 +40,9 @@ struct NodeOptions {
   std::string refiner;
   explore::ExploreOptions exploration;
   double absent_after_s = 5.0;  ///< a peer silent this long (sim time) leaves the allocation; its tasks are shared out
+  /// Unorganized scans (a driver's PointCloud2 of height 1) binned into this range image; none:
+  /// only organized scans are taken (the simulator's).
+  std::optional<place_recognition::BeamLayout> lidar;
 };
 
 struct RecoveryStats {

@@ -46,6 +46,13 @@ OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, in
 /// top_beam_deg down to bottom_beam_deg (the image spans half a beam spacing beyond each).
 OrganizedScan ProjectToBeams(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double top_beam_deg, double bottom_beam_deg);
 
+/// A spinning LiDAR's range image for clouds that come unorganized: rows beams evenly spaced from
+/// top_beam_deg down to bottom_beam_deg, cols columns.
+struct BeamLayout {
+  int rows = 16, cols = 1800;
+  double top_beam_deg = 15, bottom_beam_deg = -15;
+};
+
 /// Bins a cloud whose points say which laser they came from (a driver's `ring` field): the ring
 /// is the row, whichever way the driver counts (Velodyne's ring 0 is the lowest beam, Ouster's the
 /// highest: decided by the rings' mean elevations), the azimuth the column; the nearest point per
