@@ -319,16 +319,8 @@ void BenchRetrieval(nlohmann::json& out) {
 // epsilons).
 void BenchKitti(const std::string& data, nlohmann::json& out) {
   const std::string dir = data + "/real_scans/kitti00/";
-  std::ifstream poses(dir + "poses_velodyne.txt");
-  std::vector<Eigen::Isometry3d> truth;
-  for (std::string line; std::getline(poses, line);) {
-    std::istringstream ss(line);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 4; ++c) ss >> T.matrix()(r, c);
-    }
-    truth.push_back(T);
-  }
+  const auto poses = geometry::ReadKittiPoses(dir + "poses_velodyne.txt");
+  const std::vector<Eigen::Isometry3d> truth = poses ? *poses : std::vector<Eigen::Isometry3d>{};
   const char* frames[] = {"000000", "000005", "000010", "000015", "000019"};
   const sim::LidarModel lidar = *sim::LidarPreset("hdl64");
   std::vector<place_recognition::OrganizedScan> scans;

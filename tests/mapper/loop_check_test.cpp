@@ -4,13 +4,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cairn/cloud_io/cloud_io.hpp"
 #include "cairn/geometry/se3.hpp"
+#include "cairn/geometry/trajectory.hpp"
 #include "cairn/place_recognition/scan.hpp"
 
 namespace cairn::mapper {
@@ -30,17 +29,9 @@ place_recognition::OrganizedScan Kitti(int k, const Eigen::Isometry3d& T = Eigen
 }
 
 std::vector<Eigen::Isometry3d> KittiTruth() {
-  std::ifstream in(kKitti + "poses_velodyne.txt");
-  std::vector<Eigen::Isometry3d> poses;
-  for (std::string line; std::getline(in, line);) {
-    std::istringstream ss(line);
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 4; ++c) ss >> T.matrix()(r, c);
-    }
-    poses.push_back(T);
-  }
-  return poses;
+  const auto poses = geometry::ReadKittiPoses(kKitti + "poses_velodyne.txt");
+  EXPECT_TRUE(poses.ok()) << poses.error();
+  return poses.ok() ? *poses : std::vector<Eigen::Isometry3d>{};
 }
 
 // Each neighbouring pair closes as the mapper would close it between two robots that know nothing

@@ -28,29 +28,43 @@ Result<void> Validate(const OrganizedScan& s) {
   return Ok();
 }
 
-OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double fov_up_deg, double fov_down_deg) {
+namespace {
+
+// An empty rows x cols image: no returns.
+OrganizedScan Empty(int rows, int cols) {
   OrganizedScan s;
   s.rows = rows;
   s.cols = cols;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   s.xyz.assign(static_cast<std::size_t>(rows) * cols, Eigen::Vector3f(nan, nan, nan));
   s.range.assign(s.xyz.size(), 0.0f);
+  return s;
+}
+
+// Point p (range r) into `row` at its azimuth's column, where it is the nearest so far:
+// azimuth = pi - 2 pi (c + 0.5) / cols  =>  c = (pi - azimuth) / (2 pi) cols - 0.5.
+void Keep(OrganizedScan& s, int row, const Eigen::Vector3f& p, double r) {
+  int col = static_cast<int>(std::lround((M_PI - std::atan2(p.y(), p.x())) / (2 * M_PI) * s.cols - 0.5));
+  col = ((col % s.cols) + s.cols) % s.cols;
+  const std::size_t i = static_cast<std::size_t>(row) * s.cols + col;
+  if (s.range[i] == 0 || r < s.range[i]) {
+    s.range[i] = static_cast<float>(r);
+    s.xyz[i] = p;
+  }
+}
+
+}  // namespace
+
+OrganizedScan ProjectToRangeImage(const std::vector<Eigen::Vector3f>& points, int rows, int cols, double fov_up_deg, double fov_down_deg) {
+  OrganizedScan s = Empty(rows, cols);
   const double up = fov_up_deg * M_PI / 180, down = fov_down_deg * M_PI / 180;
   for (const auto& p : points) {
     if (!p.allFinite()) continue;
     const double r = p.norm();
     if (r < 1e-3) continue;
-    const double elevation = std::asin(p.z() / r), azimuth = std::atan2(p.y(), p.x());
-    const int row = static_cast<int>(std::floor((up - elevation) / (up - down) * rows));
-    // azimuth = pi - 2 pi (c + 0.5) / cols  =>  c = (pi - azimuth) / (2 pi) cols - 0.5
-    int col = static_cast<int>(std::lround((M_PI - azimuth) / (2 * M_PI) * cols - 0.5));
-    col = ((col % cols) + cols) % cols;
+    const int row = static_cast<int>(std::floor((up - std::asin(p.z() / r)) / (up - down) * rows));
     if (row < 0 || row >= rows) continue;
-    const std::size_t i = static_cast<std::size_t>(row) * cols + col;
-    if (s.range[i] == 0 || r < s.range[i]) {
-      s.range[i] = static_cast<float>(r);
-      s.xyz[i] = p;
-    }
+    Keep(s, row, p, r);
   }
   return s;
 }
@@ -80,24 +94,12 @@ Result<OrganizedScan> ProjectByRing(const std::vector<Eigen::Vector3f>& points, 
   if (hi < 0) return Error{"no finite point"};
   const auto mean = [&](int k) { return sum[static_cast<std::size_t>(k)] / n[static_cast<std::size_t>(k)]; };
   const bool ring0_on_top = lo == hi || mean(lo) > mean(hi);  // row 0 is the highest beam
-  OrganizedScan s;
-  s.rows = rows;
-  s.cols = cols;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  s.xyz.assign(static_cast<std::size_t>(rows) * cols, Eigen::Vector3f(nan, nan, nan));
-  s.range.assign(s.xyz.size(), 0.0f);
+  OrganizedScan s = Empty(rows, cols);
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3f& p = points[i];
     const double r = p.norm();
     if (!p.allFinite() || r < 1e-3) continue;
-    const int row = ring0_on_top ? ring[i] : rows - 1 - ring[i];
-    int col = static_cast<int>(std::lround((M_PI - std::atan2(p.y(), p.x())) / (2 * M_PI) * cols - 0.5));
-    col = ((col % cols) + cols) % cols;
-    const std::size_t k = static_cast<std::size_t>(row) * cols + col;
-    if (s.range[k] == 0 || r < s.range[k]) {
-      s.range[k] = static_cast<float>(r);
-      s.xyz[k] = p;
-    }
+    Keep(s, ring0_on_top ? ring[i] : rows - 1 - ring[i], p, r);
   }
   return s;
 }
