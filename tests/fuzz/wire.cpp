@@ -73,7 +73,12 @@ void Team(std::span<const std::uint8_t> bytes, auto&& from_wire) {
     case 5: return Team<cairn_team_SubgraphDelta>(rest, plain);
     case 6: return Team<cairn_team_SubgraphRequest>(rest, plain);
     case 7: return Team<cairn_team_TaskViewpoints>(rest, [](const auto& w) { return m::FromWire(w, "r9"); });
-    case 8: return Team<sensor_msgs_msg_dds__PointCloud2_>(rest, [](const auto& w) { return m::FromPointCloud2(w); });
+    case 8: return Team<sensor_msgs_msg_dds__PointCloud2_>(rest, [](const auto& w) {
+      // Organized as the simulator writes them, and unorganized as a driver does (by ring or elevation).
+      static const cairn::place_recognition::BeamLayout layout{16, 1800, 15, -15};
+      (void)m::FromPointCloud2(w);
+      return m::FromPointCloud2(w, &layout);
+    });
     case 9: return Team<nav_msgs_msg_dds__Odometry_>(rest, [](const auto& w) { return m::FromOdometry(w); });
     default: {
       // A store record: the channel from the next byte, the bytes as the journal holds them.
