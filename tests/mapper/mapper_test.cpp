@@ -360,6 +360,22 @@ TEST(Mapper, DeltasWaitingForLostAnchorsAreAskedForAgain) {
   EXPECT_EQ(team.mapper(1).graph().stats().waiting, 0u);
 }
 
+// Everything a sends is lost for 8 s: b misses its deltas and the descriptors of the keyframes it
+// made meanwhile. Asked for the deltas, a sends those keyframes' descriptors again with them, and b
+// ends holding a descriptor of every keyframe a made (it seeks loops with them); without the
+// resend the outage's stay missing.
+TEST(Mapper, DescriptorsMadeOutOfContactComeWithTheDeltasThePeerAsksFor) {
+  TeamRun team(RingWorld(), BottomRoadPair(), RingConfig());
+  const auto [dropped, applied] = DriveThroughAnOutage(team, [](const mapper::Outgoing&) { return true; });
+  EXPECT_GT(dropped, 10u);
+  const Mapper &a = team.mapper(0), &b = team.mapper(1);
+  EXPECT_GT(a.stats().descriptors_resent, 3u);
+  EXPECT_EQ(b.DescriptorsHeard("a"), a.keyframe_count());
+  EXPECT_EQ(b.graph().LastApplied("a"), a.subgraph().last_seq());
+  EXPECT_EQ(b.DescriptorsHeard("b"), 0u);
+  EXPECT_EQ(b.DescriptorsHeard("nobody"), 0u);
+}
+
 // The two robots of the ring drive it out of radio contact from 95 s to 125 s (nothing either
 // sends arrives), while their loops come. Each goes on closing loops alone, and with the other's keyframes it held
 // from before; when they hear each other again, each asks for the subgraph deltas it missed and

@@ -302,6 +302,7 @@ void MappingNode::UpdateCounters() {
       {"loops_inter_verified", static_cast<double>(s.loops_inter_verified)},
       {"loops_received", static_cast<double>(s.loops_received)},
       {"loops_resent", static_cast<double>(s.loops_resent)},
+      {"descriptors_resent", static_cast<double>(s.descriptors_resent)},
       {"loop_candidates", static_cast<double>(s.candidates)},
       {"cloud_requests_sent", static_cast<double>(s.requests_sent)},
       {"cloud_requests_answered", static_cast<double>(s.requests_answered)},
@@ -343,6 +344,9 @@ void MappingNode::UpdateCounters() {
   }
   // What is held here of each robot's keyframes and of the team's loops (a mission's data_lost).
   for (const auto& robot : mapper_.config().team) c.emplace_back("keyframes_held_" + robot, static_cast<double>(mapper_.KeyframesHeld(robot)));
+  for (const auto& robot : mapper_.config().team) {
+    if (robot != options_.robot) c.emplace_back("descriptors_heard_" + robot, static_cast<double>(mapper_.DescriptorsHeard(robot)));
+  }
   c.emplace_back("loops_held", static_cast<double>(mapper_.loop_count()));
   // Each peer's spells of absence here, the latest one's times (-1: not yet): when its silence
   // passed the timeout, when a tick counted it absent, when our allocation shared its tasks out.

@@ -650,6 +650,7 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
     }
   }
   if (replaying_ || !config_.loop_closure) return Ok();
+  peers_[*peer].heard.insert(m.keyframe);
   // A tied peer's keyframe is matched only with ours that the estimate puts near it, as our own
   // loops are: scans farther apart do not register (urban-S, 90 s: of 332 clouds fetched, the 256
   // for keyframes over 15 m apart gave no loop; the accepted ones lay up to 14.6 m apart).
@@ -1025,7 +1026,8 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   // meanwhile as well: they follow, with the odometry of our keyframes they join (a loop waits
   // for both its keyframes; one onto a third robot's keyframe the peer lacks waits for that one).
   // The keyframes we made while it missed those deltas go too (from the one after the last delta it
-  // has to the last it asks for), whether or not a delta hangs on them.
+  // has to the last it asks for), whether or not a delta hangs on them, each with its descriptor:
+  // the peer seeks loops with what it missed as with what it heard (a repeat it tried is skipped).
   std::set<std::uint32_t> anchors;
   std::uint32_t first = 0, last = own_.empty() ? 0 : static_cast<std::uint32_t>(own_.size() - 1);
   for (const auto& d : own_deltas_) {
@@ -1045,6 +1047,12 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   }
   for (const std::uint32_t k : anchors) {
     if (k < own_.size()) Send(own_[k].odometry);
+  }
+  if (config_.loop_closure) {
+    for (std::uint32_t k = first; k <= last && k < own_.size(); ++k) {
+      Send(KeyframeDescriptor{robot_, k, own_[k].descriptor});
+      ++stats_.descriptors_resent;
+    }
   }
   for (const auto& d : own_deltas_) {
     if (d.seq >= m.from_seq && (m.to_seq == 0 || d.seq <= m.to_seq)) Send(SubgraphUpdate{robot_, d});
@@ -1116,6 +1124,13 @@ std::size_t Mapper::KeyframesHeld(const std::string& robot) const {
   if (*i == self_) return own_.size();
   const auto p = peers_.find(*i);
   return p == peers_.end() ? 0 : p->second.odometry.size();
+}
+
+std::size_t Mapper::DescriptorsHeard(const std::string& robot) const {
+  const auto i = Index(robot);
+  if (!i.ok() || *i == self_) return 0;
+  const auto p = peers_.find(*i);
+  return p == peers_.end() ? 0 : p->second.heard.size();
 }
 
 std::vector<Mapper::KeyframePose> Mapper::KeyframePoses(const std::string& robot) const {

@@ -158,6 +158,7 @@ struct MapperStats {
   std::size_t scans = 0, keyframes = 0;
   std::size_t loops_intra = 0, loops_inter_verified = 0, loops_received = 0;
   std::size_t loops_resent = 0;                 ///< our loops sent again to a peer that asked for deltas it missed
+  std::size_t descriptors_resent = 0;           ///< our keyframes' descriptors sent again with those deltas (the peer seeks loops with them)
   std::size_t candidates = 0, requests_sent = 0, requests_answered = 0;
   std::map<std::string, std::size_t> refused;   ///< verification failures by gate
   std::map<std::string, std::size_t> rejected;  ///< bad input by reason
@@ -287,6 +288,9 @@ class Mapper {
   std::uint32_t keyframe_count() const { return static_cast<std::uint32_t>(own_.size()); }
   /// Keyframes of `robot` held here: ours, or the peer's whose odometry came (0 for a stranger).
   std::size_t KeyframesHeld(const std::string& robot) const;
+  /// Keyframes of a peer whose descriptor came here (matched against ours for loops; 0 for us or
+  /// a stranger).
+  std::size_t DescriptorsHeard(const std::string& robot) const;
   /// Loop edges in the team pose graph (ours, received and resent alike).
   std::size_t loop_count() const { return loop_edges_.size(); }
   /// The odometry noise of an increment (the keyframe edges' covariance, body frame).
@@ -304,6 +308,7 @@ class Mapper {
   struct PeerState {
     std::map<std::uint32_t, KeyframeOdometry> odometry;
     std::map<std::uint32_t, place_recognition::Descriptor> descriptors;  ///< those awaiting a cloud
+    std::set<std::uint32_t> heard;  ///< keyframes whose descriptor came
     std::map<std::uint32_t, std::vector<Eigen::Vector3f>> clouds;        ///< broadcast ones (dense mode), bounded
   };
 
