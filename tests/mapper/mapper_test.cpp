@@ -411,7 +411,8 @@ TEST(Mapper, LoopsMadeOutOfContactReachThePeerWithTheDeltasItAsksFor) {
     EXPECT_GT(only_b, 0u);
   }
   cut = false;
-  ASSERT_TRUE(team.Run(40).ok());
+  const auto back = team.Run(40);
+  ASSERT_TRUE(back.ok()) << back.error();
   const Mapper& a = team.mapper(0);
   const Mapper& b = team.mapper(1);
   std::printf("lost %zu messages; loops a %zu -> %zu, b %zu -> %zu; resent by a %zu, by b %zu\n", lost, a_cut, loops(a).size(), b_cut, loops(b).size(),

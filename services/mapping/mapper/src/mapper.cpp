@@ -668,6 +668,9 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
   if (matches.empty()) return Ok();
   const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
   if (tried_.count({*peer, m.keyframe, own}) || NearAcceptedLoop(self_, own, *peer, m.keyframe)) return Ok();
+  // A descriptor heard again (resent with deltas we asked for) while its cloud is on its way: one
+  // request is enough (a second reply would find none waiting for it).
+  if (requested_.count({*peer, m.keyframe})) return Ok();
   ++stats_.candidates;
   PeerState& st = peers_[*peer];
   st.descriptors[m.keyframe] = m.descriptor;
@@ -1026,13 +1029,14 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   // meanwhile as well: they follow, with the odometry of our keyframes they join (a loop waits
   // for both its keyframes; one onto a third robot's keyframe the peer lacks waits for that one).
   // The keyframes we made while it missed those deltas go too (from the one after the last delta it
-  // has to the last it asks for), whether or not a delta hangs on them, each with its descriptor:
-  // the peer seeks loops with what it missed as with what it heard (a repeat it tried is skipped).
+  // has before the gap to that of the first it has after it: those made after the gap's last delta
+  // were missed as well), whether or not a delta hangs on them, each with its descriptor: the peer
+  // seeks loops with what it missed as with what it heard (a repeat it tried is skipped).
   std::set<std::uint32_t> anchors;
   std::uint32_t first = 0, last = own_.empty() ? 0 : static_cast<std::uint32_t>(own_.size() - 1);
   for (const auto& d : own_deltas_) {
     if (d.seq + 1 == m.from_seq) first = d.keyframe + 1;
-    if (m.to_seq != 0 && d.seq == m.to_seq) last = d.keyframe;
+    if (m.to_seq != 0 && d.seq == m.to_seq + 1) last = d.keyframe;
     if (d.seq < m.from_seq || (m.to_seq != 0 && d.seq > m.to_seq)) continue;
     anchors.insert(d.keyframe);
     for (const auto& v : d.vertices) anchors.insert(v.anchor_keyframe);
