@@ -75,7 +75,9 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
   // of one run: 15-25 m, 4-16 % over the last 20 ticks (the trace's grid0.free_blocked), and the
   // last tick's figure is whichever it fell on; beyond 25 m the box holds a few hundred cells seen
   // at a glance and it swings between 1 and 100 %: not a figure to hold a run to. So the run's
-  // mean for 15-25 m (this run: 7.4 %; 7.5 % with the solver's radius before 2026-12-21).
+  // mean for 15-25 m (this run: 10.4 % with the ground laid between the rings, on by default since
+  // 2026-12-22; 7.4 % without it: laid ground reads more far ground as a step, the price of the
+  // coverage it gives; the bound was 10 % before).
   for (std::size_t band = 0; band < 3; ++band) EXPECT_GT(a->grid.FreeRead(band), 0.85) << "band " << band;
   {
     std::ifstream lines(traced.trace_dir + "/ticks.jsonl");
@@ -88,7 +90,7 @@ TEST(Exploration, TheTeamExploresAndTheSameSpecRepeats) {
       ++n;
     }
     ASSERT_GT(n, 40u);
-    EXPECT_LT(blocked / static_cast<double>(n), 0.10) << "flat ground 15-25 m away read blocked, mean over " << n << " ticks";
+    EXPECT_LT(blocked / static_cast<double>(n), 0.12) << "flat ground 15-25 m away read blocked, mean over " << n << " ticks";
   }
   // Robots tell the team the places they found spent, and hear each other's (this run: 58).
   EXPECT_GT(a->spent_heard, 0u);

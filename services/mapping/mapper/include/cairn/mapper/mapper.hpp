@@ -100,13 +100,13 @@ struct MapperConfig {
   // Map, traversability, topological graph, frontiers.
   topo::VoxelMapConfig map;
   topo::TraversabilityConfig traversability;
-  /// Ground laid between a keyframe's rings where nothing stood between them. Off (max_gap_m 0)
-  /// by default: on 14 M cases it covers more (+6.6 points at 200 s, the walk of 413bd52), but in
-  /// the run of Exploration.TheTeamExploresAndTheSameSpecRepeats the grid reads 0.849 of the seen
-  /// free ground beyond 25 m as ground (the test asks 0.85), and more runs have a robot blocked or
-  /// without progress on over 5 % of its ticks (7 of 19 M runs, worst 50 %; without it 4 of 18,
-  /// worst 10 %); on urban-S 1 and 5 it covers 9.6-15.1 points less (docs/exploration.md, "Ground between the rings").
-  topo::RingGroundConfig ring_ground{.max_gap_m = 0};
+  /// Ground laid between a keyframe's rings where nothing stood between them (gaps up to 8 m; 0:
+  /// none). On since 2026-12-22: on the 14 M development cases at 200 s +3.9 points of coverage
+  /// [+0.5, +7.3], on held-out seeds 105 and 106 of every M world +9 points, with fewer runs in
+  /// which a robot stands idle or blocked (docs/exploration.md, "Ground between the rings, at
+  /// HEAD"); it reads more of the flat ground 15-25 m away as blocked (10.4 % against 7.4 % in the
+  /// exploration test's run).
+  topo::RingGroundConfig ring_ground;
   topo::GroundLockConfig ground_lock;     ///< new keyframes' ground laid on the map's (z drift)
   topo::SubgraphConfig subgraph;
   topo::FusionConfig fusion;
