@@ -162,6 +162,19 @@ TEST(PointCloud2, AnUnorganizedSweepIsBinnedByRingOrElevation) {
   const auto refused = FromPointCloud2(*by_ring);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().find("needs the LiDAR's layout: --lidar"), std::string::npos) << refused.error();
+  // Offsets and strides that would read past the data are refused, however they overflow 32 bits.
+  {
+    wire::Owned<sensor_msgs_msg_dds__PointCloud2_> far;
+    Sweep(*far, true, true);
+    wire::Elements(far->fields)[0].offset = 0x7ffffffe;  // x, 2 GB into a 16-byte point
+    EXPECT_FALSE(FromPointCloud2(*far, &layout).ok());
+    wire::Owned<sensor_msgs_msg_dds__PointCloud2_> wide;
+    Sweep(*wide, true, true);
+    wide->point_step = 65536;
+    wide->width = 65536;
+    wide->row_step = 0;  // 65536 x 65536 wraps to 0 in 32 bits
+    EXPECT_FALSE(FromPointCloud2(*wide, &layout).ok());
+  }
   const place_recognition::BeamLayout fewer{2, 16, 15, -15};
   const auto outside = FromPointCloud2(*by_ring, &fewer);
   ASSERT_FALSE(outside.ok());

@@ -372,10 +372,11 @@ Result<mapper::Record> Decode(std::string_view channel, std::span<const std::uin
 }
 
 Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_dds__PointCloud2_& c, const place_recognition::BeamLayout* unorganized) {
-  int ox = -1, oy = -1, oz = -1, oring = -1;
+  // Field offsets past any point this can hold are refused below (point_step is at most 2^32).
+  std::int64_t ox = -1, oy = -1, oz = -1, oring = -1;
   for (const auto& f : wire::Elements(c.fields)) {
     const std::string_view name = wire::View(f.name);
-    const int off = static_cast<int>(f.offset);
+    const std::int64_t off = f.offset;
     if (name == "ring" && f.datatype == 4 /* UINT16 */) oring = off;
     if (f.datatype != 7 /* FLOAT32 */) continue;
     if (name == "x") ox = off;
@@ -391,9 +392,9 @@ Result<place_recognition::OrganizedScan> FromPointCloud2(const sensor_msgs_msg_d
   if (c.height < 1 || c.width < 8 || static_cast<std::size_t>(c.height) * c.width > 2'000'000) {
     return Error{"points: " + N(c.height) + " x " + N(c.width) + " is not a scan of at most 2M points"};
   }
-  const int top = std::max({ox + 4, oy + 4, oz + 4, oring >= 0 ? oring + 2 : 0});  // the end of the last field read
-  if (c.point_step < static_cast<std::uint32_t>(top) || c.row_step < c.point_step * c.width ||
-      c.data._length < static_cast<std::size_t>(c.row_step) * c.height) {
+  const std::int64_t top = std::max({ox + 4, oy + 4, oz + 4, oring >= 0 ? oring + 2 : std::int64_t{0}});  // the end of the last field read
+  if (static_cast<std::int64_t>(c.point_step) < top || static_cast<std::uint64_t>(c.row_step) < static_cast<std::uint64_t>(c.point_step) * c.width ||
+      static_cast<std::uint64_t>(c.data._length) < static_cast<std::uint64_t>(c.row_step) * c.height) {
     return Error{"points: data (" + N(c.data._length) + " bytes) does not hold " + N(c.height) + " rows of " + N(c.row_step) + " bytes"};
   }
   const std::uint8_t* base = c.data._buffer;

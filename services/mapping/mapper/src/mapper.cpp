@@ -669,8 +669,10 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
   const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
   if (tried_.count({*peer, m.keyframe, own}) || NearAcceptedLoop(self_, own, *peer, m.keyframe)) return Ok();
   // A descriptor heard again (resent with deltas we asked for) while its cloud is on its way: one
-  // request is enough (a second reply would find none waiting for it).
-  if (requested_.count({*peer, m.keyframe})) return Ok();
+  // request is enough. One asked for more than gap_retry_s ago counts as lost (the request or the
+  // reply), and is asked for again; a late reply to it is then ignored.
+  const auto stale = [&](const CloudAsked& a) { return static_cast<double>(last_stamp_ns_ - a.asked_ns) >= config_.gap_retry_s * 1e9; };
+  if (const auto asked = requested_.find({*peer, m.keyframe}); asked != requested_.end() && !stale(asked->second)) return Ok();
   ++stats_.candidates;
   PeerState& st = peers_[*peer];
   st.descriptors[m.keyframe] = m.descriptor;
@@ -678,11 +680,12 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
     Verify(own, *peer, m.keyframe, c->second, &st.descriptors[m.keyframe], matches[0].distance);
     return Ok();
   }
+  if (requested_.size() >= config_.max_pending_requests) std::erase_if(requested_, [&](const auto& r) { return stale(r.second); });
   if (requested_.size() >= config_.max_pending_requests) {
     Reject("too many cloud requests in flight");
     return Ok();
   }
-  requested_[{*peer, m.keyframe}] = own;
+  requested_[{*peer, m.keyframe}] = CloudAsked{own, last_stamp_ns_};
   ++stats_.requests_sent;
   Send(CloudRequest{robot_, m.robot, m.keyframe, own, config_.cloud_voxel_m});
   return Ok();
@@ -721,7 +724,11 @@ Result<void> Mapper::Handle(const KeyframeCloud& m) {
   }
   if (m.requester != robot_) return Ok();
   const auto it = requested_.find({*peer, m.keyframe});
-  if (it == requested_.end() || it->second != m.query_keyframe || m.query_keyframe >= own_.size()) {
+  if (it == requested_.end() && tried_.count({*peer, m.keyframe, m.query_keyframe})) {
+    Reject("late cloud");  // a reply to a request asked again: the first answer was verified
+    return Ok();
+  }
+  if (it == requested_.end() || it->second.own != m.query_keyframe || m.query_keyframe >= own_.size()) {
     Reject("unrequested cloud");
     return Error{"keyframe cloud of " + m.owner + " " + std::to_string(m.keyframe) + " was not requested"};
   }
@@ -1034,12 +1041,20 @@ Result<void> Mapper::Handle(const SubgraphRequest& m) {
   // seeks loops with what it missed as with what it heard (a repeat it tried is skipped).
   std::set<std::uint32_t> anchors;
   std::uint32_t first = 0, last = own_.empty() ? 0 : static_cast<std::uint32_t>(own_.size() - 1);
+  std::optional<std::uint32_t> gap_end, after_gap;  // the keyframes of deltas to_seq and to_seq + 1
   for (const auto& d : own_deltas_) {
     if (d.seq + 1 == m.from_seq) first = d.keyframe + 1;
-    if (m.to_seq != 0 && d.seq == m.to_seq + 1) last = d.keyframe;
+    if (m.to_seq != 0 && d.seq == m.to_seq) gap_end = d.keyframe;
+    if (m.to_seq != 0 && d.seq == m.to_seq + 1) after_gap = d.keyframe;
     if (d.seq < m.from_seq || (m.to_seq != 0 && d.seq > m.to_seq)) continue;
     anchors.insert(d.keyframe);
     for (const auto& v : d.vertices) anchors.insert(v.anchor_keyframe);
+  }
+  // A range that ends at our newest delta (the peer waits for its anchors) ends at its keyframe.
+  if (after_gap) {
+    last = *after_gap;
+  } else if (gap_end) {
+    last = *gap_end;
   }
   for (std::uint32_t k = first; k <= last && k < own_.size(); ++k) anchors.insert(k);
   std::vector<const LoopClosure*> loops;

@@ -376,7 +376,11 @@ class Mapper {
   std::vector<std::size_t> loop_edges_;       ///< optimizer edge indices of loops
   std::vector<std::size_t> start_edges_;      ///< ... of start edges (never rejected)
   std::vector<char> start_tied_;              ///< per robot: its start edge is in the graph
-  std::map<std::pair<int, std::uint32_t>, std::uint32_t> requested_;  ///< (peer, keyframe) -> own keyframe
+  struct CloudAsked {
+    std::uint32_t own = 0;      ///< our keyframe it is matched with
+    std::int64_t asked_ns = 0;  ///< our last scan's stamp when asked: after gap_retry_s a request or reply counts as lost
+  };
+  std::map<std::pair<int, std::uint32_t>, CloudAsked> requested_;  ///< (peer, keyframe) whose cloud is asked for
   std::set<std::tuple<int, std::uint32_t, std::uint32_t>> tried_;    ///< (peer, peer kf, own kf) pairs verified
   std::map<std::uint32_t, std::shared_ptr<const registration::PreparedScan>> prepared_;  ///< own keyframes, a few recent
   std::deque<std::uint32_t> prepared_order_;
