@@ -383,7 +383,7 @@ TEST(Explorer, AnAbsentPeersTasksGoToTheRestAtTheNextTick) {
   EXPECT_EQ(absent->depots, (std::vector<std::string>{"a"}));
   EXPECT_TRUE(on_route(*absent, ours));
   EXPECT_TRUE(on_route(*absent, theirs)) << "b's task is ours now";
-  watch.Tick(input.now_s, {{"b", {timeout_s, {theirs}}}}, &*absent);
+  watch.Tick(input.now_s, {{"b", AbsentPeer{timeout_s, std::vector<Eigen::Vector3d>{theirs}}}}, &*absent);
   ASSERT_EQ(watch.spells().at("b").size(), 1u);
   const Absence& spell = watch.spells().at("b")[0];
   EXPECT_DOUBLE_EQ(spell.timeout_s, timeout_s);
@@ -409,7 +409,7 @@ TEST(AbsenceWatch, SharedOnlyWhenTheAllocationLeavesThePeerOutAndTakesItsTasks) 
   elsewhere.tasks = {{30, 0, 0}};
   TickPlan taken = elsewhere;
   taken.tasks.push_back({11.5, 0.5, 0});
-  const std::map<std::string, std::pair<double, std::vector<Eigen::Vector3d>>> silent = {{"b", {19.5, {{10, 0, 0}}}}};
+  const std::map<std::string, AbsentPeer> silent = {{"b", AbsentPeer{19.5, std::vector<Eigen::Vector3d>{{10, 0, 0}}}}};
   watch.Tick(20, silent, &with_peer);
   watch.Tick(21, silent, nullptr);
   watch.Tick(22, silent, &elsewhere);
@@ -422,11 +422,15 @@ TEST(AbsenceWatch, SharedOnlyWhenTheAllocationLeavesThePeerOutAndTakesItsTasks) 
   EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].shared_s, 23) << "the first tick that shared them";
   watch.Tick(25, {}, &taken);
   // Silent again, with nothing to share: left out is shared.
-  watch.Tick(40, {{"b", {39.2, {}}}}, &elsewhere);
+  watch.Tick(40, {{"b", AbsentPeer{39.2, std::vector<Eigen::Vector3d>{}}}}, &elsewhere);
   ASSERT_EQ(watch.spells().at("b").size(), 2u);
   EXPECT_DOUBLE_EQ(*watch.spells().at("b")[0].back_s, 25);
   EXPECT_DOUBLE_EQ(watch.spells().at("b")[1].timeout_s, 39.2);
   EXPECT_DOUBLE_EQ(*watch.spells().at("b")[1].shared_s, 40);
+  // A peer not tied to our frame: its absence is counted, its tasks are never ours to share.
+  watch.Tick(50, {{"c", AbsentPeer{49.0, std::nullopt}}}, &elsewhere);
+  ASSERT_EQ(watch.spells().at("c").size(), 1u);
+  EXPECT_FALSE(watch.spells().at("c")[0].shared_s.has_value());
 }
 
 }  // namespace

@@ -409,18 +409,20 @@ void MappingNode::Explore(std::int64_t now_ns) {
   in.peers = peers_;
   // Each absent peer with when its silence passed the timeout and its last tasks in our frame (a
   // peer not tied to our frame has none we could take).
-  std::map<std::string, std::pair<double, std::vector<Eigen::Vector3d>>> absent;
+  std::map<std::string, explore::AbsentPeer> absent;
   for (const std::string& r : mapper_.config().team) {
     const auto heard = heard_ns_.find(r);
     if (r == options_.robot || heard == heard_ns_.end()) continue;  // never heard: not tied either
     if (static_cast<double>(now_ns - heard->second) * 1e-9 <= options_.absent_after_s) continue;
     in.absent.insert(r);
-    auto& [timeout_s, tasks] = absent[r];
-    timeout_s = static_cast<double>(heard->second) * 1e-9 + options_.absent_after_s;
-    const auto report = peers_.find(r);
+    explore::AbsentPeer& a = absent[r];
+    a.timeout_s = static_cast<double>(heard->second) * 1e-9 + options_.absent_after_s;
     const auto T = mapper_.FrameOf(r);
-    if (report == peers_.end() || !T) continue;
-    for (const auto& t : report->second.tasks) tasks.push_back(*T * t.position);
+    if (!T) continue;  // not tied: nothing of it to share
+    a.tasks.emplace();
+    if (const auto report = peers_.find(r); report != peers_.end()) {
+      for (const auto& t : report->second.tasks) a.tasks->push_back(*T * t.position);
+    }
   }
   if (!planners_) {
     planners_ = std::make_unique<RpcPlanners>(host_.participant(), options_.robot,

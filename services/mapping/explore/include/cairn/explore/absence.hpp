@@ -19,9 +19,18 @@ struct Absence {
   double detected_s = 0;  ///< the tick that first counted it absent [s]
   std::size_t tasks = 0;  ///< the tasks it had last told the team then
   /// The first tick whose allocation left the peer out and took at least one of its tasks (or,
-  /// with no tasks to share, left it out) [s]; none while that has not happened.
+  /// with no tasks to share, left it out) [s]; none while that has not happened, and never for a
+  /// peer not tied to our frame.
   std::optional<double> shared_s;
   std::optional<double> back_s;  ///< heard again [s]
+};
+
+/// A peer absent at a tick, as the caller sees it.
+struct AbsentPeer {
+  double timeout_s = 0;  ///< when its silence passed the timeout [s]
+  /// Its last tasks in our frame; none when it is not tied to our frame (its tasks mean nothing
+  /// here and are never ours to share).
+  std::optional<std::vector<Eigen::Vector3d>> tasks;
 };
 
 class AbsenceWatch {
@@ -30,11 +39,8 @@ class AbsenceWatch {
   /// explorer merges tasks this close into one).
   explicit AbsenceWatch(double merge_radius_m = 2.0) : merge_radius_m_(merge_radius_m) {}
 
-  /// At a tick: the peers absent now, each with when its silence passed the timeout and its last
-  /// tasks in our frame; `plan` is the tick's (none: planning failed, nothing was shared).
-  void Tick(double now_s,
-            const std::map<std::string, std::pair<double, std::vector<Eigen::Vector3d>>>& absent,
-            const TickPlan* plan);
+  /// At a tick: the peers absent now; `plan` is the tick's (none: planning failed, nothing was shared).
+  void Tick(double now_s, const std::map<std::string, AbsentPeer>& absent, const TickPlan* plan);
 
   /// Every spell per peer, oldest first.
   const std::map<std::string, std::vector<Absence>>& spells() const { return spells_; }
@@ -42,8 +48,7 @@ class AbsenceWatch {
  private:
   double merge_radius_m_;
   std::map<std::string, std::vector<Absence>> spells_;
-  std::map<std::string, std::vector<Eigen::Vector3d>>
-      open_tasks_;  ///< the open spell's tasks, per peer
+  std::map<std::string, std::optional<std::vector<Eigen::Vector3d>>> open_tasks_;  ///< the open spell's tasks, per peer
 };
 
 }  // namespace cairn::explore
