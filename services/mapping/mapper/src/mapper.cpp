@@ -669,8 +669,10 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
   const auto own = static_cast<std::uint32_t>(db_->entry(matches[0].entry).keyframe);
   if (tried_.count({*peer, m.keyframe, own}) || NearAcceptedLoop(self_, own, *peer, m.keyframe)) return Ok();
   // A descriptor heard again (resent with deltas we asked for) while its cloud is on its way: one
-  // request is enough. One asked for more than gap_retry_s ago counts as lost (the request or the
-  // reply), and is asked for again; a late reply to it is then ignored.
+  // request is enough. One asked for more than gap_retry_s ago may be lost (the request or the
+  // reply) and is asked for again; whichever reply comes second is then ignored. (A request that
+  // stays unanswered still holds its slot of max_pending_requests: a reply may come late, over a
+  // slow radio, and must find it.)
   const auto stale = [&](const CloudAsked& a) { return static_cast<double>(last_stamp_ns_ - a.asked_ns) >= config_.gap_retry_s * 1e9; };
   if (const auto asked = requested_.find({*peer, m.keyframe}); asked != requested_.end() && !stale(asked->second)) return Ok();
   ++stats_.candidates;
@@ -680,7 +682,6 @@ Result<void> Mapper::Handle(const KeyframeDescriptor& m) {
     Verify(own, *peer, m.keyframe, c->second, &st.descriptors[m.keyframe], matches[0].distance);
     return Ok();
   }
-  if (requested_.size() >= config_.max_pending_requests) std::erase_if(requested_, [&](const auto& r) { return stale(r.second); });
   if (requested_.size() >= config_.max_pending_requests) {
     Reject("too many cloud requests in flight");
     return Ok();
@@ -724,11 +725,13 @@ Result<void> Mapper::Handle(const KeyframeCloud& m) {
   }
   if (m.requester != robot_) return Ok();
   const auto it = requested_.find({*peer, m.keyframe});
-  if (it == requested_.end() && tried_.count({*peer, m.keyframe, m.query_keyframe})) {
-    Reject("late cloud");  // a reply to a request asked again: the first answer was verified
+  // A reply to a request asked again: the other answer was verified, or is the one awaited now.
+  if ((it == requested_.end() && tried_.count({*peer, m.keyframe, m.query_keyframe})) ||
+      (it != requested_.end() && it->second.own != m.query_keyframe)) {
+    Reject("late cloud");
     return Ok();
   }
-  if (it == requested_.end() || it->second.own != m.query_keyframe || m.query_keyframe >= own_.size()) {
+  if (it == requested_.end() || m.query_keyframe >= own_.size()) {
     Reject("unrequested cloud");
     return Error{"keyframe cloud of " + m.owner + " " + std::to_string(m.keyframe) + " was not requested"};
   }
