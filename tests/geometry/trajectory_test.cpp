@@ -124,6 +124,8 @@ TEST(KittiPoses, ReadsTheRowsAndNamesABadLine) {
       {"1 0 0 1 0 1 0 2 0 0 1 3\n1 0 0 1 0 1 0 2 0 0 1 3 7\n", ":2: expected 12 numbers (a 3x4 pose), found more"},
       {"1 0 0 nan 0 1 0 2 0 0 1 3\n", ":1: expected 12 numbers"},
       {"\n", ": no pose"},
+      {"2 0 0 1 0 1 0 2 0 0 1 3\n", ":1: the 3x3 part is not a rotation"},
+      {"-1 0 0 1 0 1 0 2 0 0 1 3\n", ":1: the 3x3 part is not a rotation"},
   };
   for (const auto& [text, why] : bad) {
     const auto r = ReadKittiPoses(TempFile("kb.txt", text));

@@ -57,6 +57,11 @@ Result<std::vector<Eigen::Isometry3d>> ReadKittiPoses(const std::string& path) {
       T.matrix()(k / 4, k % 4) = x;
     }
     if (ss >> token) return Error{path + ":" + std::to_string(n) + ": expected 12 numbers (a 3x4 pose), found more"};
+    // KITTI's files hold R to about 1e-7 (printed to 9 digits); 1e-3 refuses what is no rotation.
+    const Eigen::Matrix3d R = T.linear();
+    if ((R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 || R.determinant() < 0) {
+      return Error{path + ":" + std::to_string(n) + ": the 3x3 part is not a rotation"};
+    }
     out.push_back(T);
   }
   if (out.empty()) return Error{path + ": no pose"};

@@ -28,7 +28,8 @@ Result<void> WriteTum(const std::string& path, const Trajectory& trajectory);
 Result<Eigen::Isometry3d> ReadTransform(const std::string& path);
 
 /// A KITTI poses file: a 3x4 [R|t] per line, row-major (12 numbers), blank lines skipped. An
-/// error names the line that is not 12 finite numbers, or a file with no pose.
+/// error names the line that is not 12 finite numbers or whose R is no rotation (to 1e-3), or a
+/// file with no pose.
 Result<std::vector<Eigen::Isometry3d>> ReadKittiPoses(const std::string& path);
 
 /// Rigid (and optionally scaled) alignment of point sets, Umeyama 1991: dst ~= s R src + t.
