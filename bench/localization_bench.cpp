@@ -334,11 +334,8 @@ void BenchKitti(const std::string& data, nlohmann::json& out) {
       return;
     }
     scans.push_back(place_recognition::ProjectToBeams(file->points, lidar.rows(), lidar.columns, lidar.elevation_deg.front(), lidar.elevation_deg.back()));
-    registration::Points c;
-    for (const auto& p : mapper::LoopCloud(mapper::MapCloud(registration::Sanitize(file->points, config.min_range_m, config.max_range_m).points, config), config)) {
-      c.push_back(p.cast<double>());
-    }
-    clouds.push_back(std::move(c));
+    auto c = mapper::ScanLoopCloud(scans.back(), config);  // the very cloud CheckLoop registers
+    clouds.push_back(c ? std::move(*c) : registration::Points{});
   }
   std::printf("kitti: real HDL-64E sweeps of KITTI 00, neighbouring pairs (4.3 m), loop clouds at %.1f m; error against the ground truth\n",
               config.cloud_voxel_m);

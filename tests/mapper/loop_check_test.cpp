@@ -37,7 +37,7 @@ std::vector<Eigen::Isometry3d> KittiTruth() {
 // Each neighbouring pair closes as the mapper would close it between two robots that know nothing
 // of each other, and lands within the sweeps' smear of the ground truth: raw KITTI sweeps are not
 // de-skewed, and at about 8.6 m/s a 0.1 s sweep smears up to 0.9 m at its seam (measured: 0.75,
-// 0.37, 0.14, 0.05 m; PCL's GICP on the same clouds from the same start 0.74, 0.37, -, 0.06 m:
+// 0.37, 0.14, 0.05 m; PCL's GICP on the same clouds from the same start 0.75, 0.38, 0.14, 0.05 m:
 // `cairn-bench-localization kitti`). The car drives straight (0.4-0.6 deg between neighbours); the
 // descriptors' yaw is off by up to 10 deg on these sweeps, and GICP takes it from there. Frames 0
 // and 19, 16.4 m apart, do not pass every gate.

@@ -9,6 +9,17 @@
 
 namespace cairn::mapper {
 
+Result<registration::Points> ScanLoopCloud(const place_recognition::OrganizedScan& scan, const MapperConfig& config) {
+  const registration::SanitizeResult clean = registration::Sanitize(scan.xyz, config.min_range_m, config.max_range_m);
+  if (clean.points.size() < 100) {
+    return Error{std::to_string(clean.points.size()) + " returns within " + std::to_string(config.min_range_m) + "-" +
+                 std::to_string(config.max_range_m) + " m (at least 100 needed)"};
+  }
+  registration::Points out;
+  for (const Eigen::Vector3f& p : LoopCloud(MapCloud(clean.points, config), config)) out.push_back(p.cast<double>());
+  return out;
+}
+
 Result<LoopCheck> CheckLoop(const place_recognition::OrganizedScan& query, const place_recognition::OrganizedScan& candidate,
                             const MapperConfig& config) {
   const auto method = place_recognition::MakeDescriptor(config.descriptor);
@@ -18,12 +29,9 @@ Result<LoopCheck> CheckLoop(const place_recognition::OrganizedScan& query, const
   const char* roles[2] = {"query", "candidate"};
   for (int i = 0; i < 2; ++i) {
     if (auto ok = place_recognition::Validate(*scans[i]); !ok) return Error{std::string(roles[i]) + " scan: " + ok.error()};
-    const registration::SanitizeResult clean = registration::Sanitize(scans[i]->xyz, config.min_range_m, config.max_range_m);
-    if (clean.points.size() < 100) {
-      return Error{std::string(roles[i]) + " scan: " + std::to_string(clean.points.size()) + " returns within " +
-                   std::to_string(config.min_range_m) + "-" + std::to_string(config.max_range_m) + " m (at least 100 needed)"};
-    }
-    for (const Eigen::Vector3f& p : LoopCloud(MapCloud(clean.points, config), config)) clouds[i].push_back(p.cast<double>());
+    auto cloud = ScanLoopCloud(*scans[i], config);
+    if (!cloud) return Error{std::string(roles[i]) + " scan: " + cloud.error()};
+    clouds[i] = std::move(*cloud);
   }
   LoopCheck out;
   const place_recognition::Descriptor dq = method->Describe(query), dc = method->Describe(candidate);

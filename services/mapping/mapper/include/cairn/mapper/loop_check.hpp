@@ -25,6 +25,10 @@ struct LoopCheck {
   std::size_t query_points = 0, candidate_points = 0;  ///< in the loop clouds (cloud_voxel_m)
 };
 
+/// The cloud a keyframe of `scan` would register with (its returns within range, at the map then
+/// the loop voxel); an error when fewer than 100 returns lie within range (the mapper's floor).
+Result<registration::Points> ScanLoopCloud(const place_recognition::OrganizedScan& scan, const MapperConfig& config);
+
 /// `config.descriptor` names the method; its gicp and verify options are the gates'. An error
 /// names a scan that is invalid or has fewer than 100 returns within range (the mapper's floor).
 Result<LoopCheck> CheckLoop(const place_recognition::OrganizedScan& query, const place_recognition::OrganizedScan& candidate,
